@@ -1,0 +1,55 @@
+# The README's two commands: `make demo` and `make test`. Each sets everything up from a bare
+# machine (Python 3.11, cmake, gcc) into .venv and then runs; a second run reuses .venv.
+SHELL := /bin/bash
+ROOT := $(abspath .)
+VENV := $(ROOT)/.venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip --disable-pip-version-check -q
+PYTHON ?= python3
+PACKAGES := $(patsubst %/setup.py,%,$(wildcard */setup.py))
+DEMO_OUT ?= $(ROOT)/out/demo
+ROS_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} \
+	AMENT_PREFIX_PATH=$(VENV) RMW_IMPLEMENTATION=rmw_fastrtps_cpp PATH=$(VENV)/bin:$$PATH
+
+.PHONY: setup demo test bench clean distclean
+setup: $(VENV)/.stamp-packages
+
+$(VENV)/.stamp-venv:
+	$(PYTHON) -m venv $(VENV)
+	touch $(VENV)/COLCON_IGNORE
+	touch $@
+
+$(VENV)/.stamp-deps: requirements.txt requirements.lock $(VENV)/.stamp-venv
+	$(PIP) install -c requirements.lock -r requirements.txt
+	touch $@
+
+MSG_SOURCES := $(wildcard auv_msgs/msg/*.msg) auv_msgs/CMakeLists.txt auv_msgs/package.xml \
+	auv_msgs/pyproject.toml
+$(VENV)/.stamp-msgs: $(MSG_SOURCES) $(VENV)/.stamp-deps
+	AMENT_PREFIX_PATH=$(VENV) CMAKE_PREFIX_PATH=$(VENV) PATH=$(VENV)/bin:$$PATH \
+		$(PIP) install --no-build-isolation --no-deps --force-reinstall ./auv_msgs
+	touch $@
+
+# Regular (not editable) installs: pip then lays out the ament index, share/<pkg> and
+# lib/<pkg>/<exe> that `ros2 run` needs. Any source change re-installs (a few seconds).
+PKG_SOURCES := $(foreach p,$(PACKAGES),$(wildcard $(p)/setup.py $(p)/package.xml \
+	$(p)/setup.cfg $(p)/scripts/* $(p)/config/* $(p)/resource/* $(p)/*/*.py))
+$(VENV)/.stamp-packages: $(PKG_SOURCES) $(VENV)/.stamp-msgs
+	$(PIP) install --no-build-isolation --no-deps --force-reinstall $(foreach p,$(PACKAGES),./$(p))
+	touch $@
+
+demo: setup
+	$(ROS_ENV) $(VENV)/bin/auv-mission scenarios/V-5_ten_random_mines.yaml --out $(DEMO_OUT)
+
+test: setup
+	$(ROS_ENV) $(PY) -m pytest test -q -p no:cacheprovider
+
+bench: setup
+	$(ROS_ENV) $(PY) bench/bench_dynamics.py
+	$(ROS_ENV) $(PY) bench/bench_mission.py
+
+clean:
+	rm -rf out build install log .pytest_cache
+
+distclean: clean
+	rm -rf $(VENV)

@@ -1,0 +1,1 @@
+"""Vehicle bridge: authenticated UDP line protocol, vehicle emulator and the bridge node."""

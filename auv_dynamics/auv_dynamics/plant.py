@@ -1,0 +1,245 @@
+"""AUV II plant: the model of :mod:`auv_dynamics.model` under a zero-order hold of commands.
+
+Frame: ``map_ned`` (x north, y east, heading psi clockwise from north, wrapped to [-pi, pi));
+body speeds U (surge) and V (sway) in base_link_frd relative to the water.
+
+Modes (:class:`~auv_dynamics.integrator.IntegratorMode`):
+
+- ``RK4`` (default): RK4 substeps of ``dt_s`` over each ``step``; rpm is clipped to
+  [0, rpm_max] (no reverse thrust), n^2 = rpm^2.
+- ``COTTLE1993``: Appendix A, one Euler step of the whole ``duration_s``
+  (X(i+1) = X(i) + X_dot(X(i), delta(i)) * delt) with the heading *advanced* (Appendix A's
+  ``X(4,i+1)=normal(X(4,i))`` is a bug, see THESIS_ERRATA); rpm is clipped to
+  [-rpm_max, rpm_max] and n^2 = rpm*|rpm| keeps the sign, as Appendix A's clip of n^2 does.
+
+Optional first-order actuator lags (``ActuatorLimits.*_time_constant_s > 0``) are solved
+exactly over each substep (the command is constant there): the RK4 stages see the positions at
+0, h/2 and h. COTTLE1993 uses the position at the start of the step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auv_dynamics.errors import CommandError, ParameterError, StateError
+from auv_dynamics.integrator import IntegratorMode
+from auv_dynamics.model import ScalarModel
+from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
+
+__all__ = ['VehicleState', 'ActuatorCommand', 'validate_command', 'Plant']
+
+FloatArray = NDArray[np.float64]
+_TWO_PI = 2.0 * math.pi
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """Vehicle state at time ``t_s``: body speeds (base_link_frd, relative to the water) and
+    pose in map_ned (x north, y east, psi clockwise from north)."""
+
+    t_s: float
+    u_m_s: float
+    v_m_s: float
+    r_rad_s: float
+    psi_rad: float
+    x_m: float
+    y_m: float
+
+    def __post_init__(self) -> None:
+        for name in ('t_s', 'u_m_s', 'v_m_s', 'r_rad_s', 'psi_rad', 'x_m', 'y_m'):
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise StateError(f'VehicleState.{name} must be finite, got {value!r}')
+
+    def as_array(self) -> FloatArray:
+        """X = [U, V, R, psi, x, y] (III-3)."""
+        return np.array([self.u_m_s, self.v_m_s, self.r_rad_s, self.psi_rad, self.x_m,
+                         self.y_m])
+
+    @classmethod
+    def from_array(cls, x: FloatArray, t_s: float) -> VehicleState:
+        """From X = [U, V, R, psi, x, y]; psi is stored as given."""
+        if np.shape(x) != (6,):
+            raise StateError(f'VehicleState.from_array needs shape (6,), got {np.shape(x)}')
+        u, v, r, psi, px, py = (float(e) for e in x)
+        return cls(t_s=float(t_s), u_m_s=u, v_m_s=v, r_rad_s=r, psi_rad=psi, x_m=px, y_m=py)
+
+
+@dataclass(frozen=True)
+class ActuatorCommand:
+    """Propeller rpm and bow / stern rudder angles (rad, positive trailing edge to port so
+    that a positive angle gives a positive (starboard) force ``Y_DR * U^2 * DR``).
+
+    A plain carrier (e.g. of a message): check it with :func:`validate_command`.
+    """
+
+    rpm: float
+    bow_rudder_rad: float
+    stern_rudder_rad: float
+
+
+def validate_command(cmd: ActuatorCommand, limits: ActuatorLimits, *,
+                     allow_reverse: bool = False) -> ActuatorCommand:
+    """Raise :class:`CommandError` on NaN/inf; return the command clipped to ``limits``.
+
+    rpm is clipped to [0, rpm_max], or to [-rpm_max, rpm_max] if ``allow_reverse``; the
+    rudders to +-rudder_limit_rad.
+    """
+    for name in ('rpm', 'bow_rudder_rad', 'stern_rudder_rad'):
+        value = getattr(cmd, name)
+        try:
+            ok = math.isfinite(float(value))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok:
+            raise CommandError(f'ActuatorCommand.{name} must be a finite number, got {value!r}')
+    lo = -limits.rpm_max if allow_reverse else 0.0
+    lim = limits.rudder_limit_rad
+    return ActuatorCommand(rpm=min(max(float(cmd.rpm), lo), limits.rpm_max),
+                           bow_rudder_rad=min(max(float(cmd.bow_rudder_rad), -lim), lim),
+                           stern_rudder_rad=min(max(float(cmd.stern_rudder_rad), -lim), lim))
+
+
+def _lag_factor(h: float, tau: float) -> tuple[float, float]:
+    """(exp(-h/2tau), exp(-h/tau)); (0, 0) without lag."""
+    if tau <= 0.0:
+        return 0.0, 0.0
+    e = math.exp(-0.5 * h / tau)
+    return e, e * e
+
+
+class Plant:
+    """AUV II horizontal-plane plant under a zero-order hold of :class:`ActuatorCommand`."""
+
+    def __init__(self, params: VehicleParams, *, limits: ActuatorLimits = ActuatorLimits(),
+                 current: Current = Current(), integrator: IntegratorMode = IntegratorMode.RK4,
+                 dt_s: float = 0.01, state0: VehicleState,
+                 actuators0: ActuatorCommand | None = None) -> None:
+        if not (math.isfinite(dt_s) and dt_s > 0.0):
+            raise ParameterError(f'Plant.dt_s must be finite and > 0, got {dt_s!r}')
+        if not isinstance(integrator, IntegratorMode):
+            raise ParameterError(f'Plant.integrator must be an IntegratorMode, got '
+                                 f'{integrator!r}')
+        self.params = params
+        self.limits = limits
+        self.current = current
+        self.integrator = integrator
+        self.dt_s = float(dt_s)
+        self._model = ScalarModel.from_params(params)
+        self._x = (0.0,) * 6
+        self._t = 0.0
+        self._act = (0.0, 0.0, 0.0)
+        self._act_start = self._act
+        self.reset(state0, actuators=actuators0)
+
+    @property
+    def reverse_thrust(self) -> bool:
+        """Whether negative rpm is allowed (only in COTTLE1993 mode)."""
+        return self.integrator is IntegratorMode.COTTLE1993
+
+    def reset(self, state: VehicleState, *, actuators: ActuatorCommand | None = None) -> None:
+        """Set the state (heading wrapped) and the actuator positions (default all zero)."""
+        self._t = state.t_s
+        self._x = (state.u_m_s, state.v_m_s, state.r_rad_s, _wrap(state.psi_rad), state.x_m,
+                   state.y_m)
+        act = ActuatorCommand(0.0, 0.0, 0.0) if actuators is None else actuators
+        act = validate_command(act, self.limits, allow_reverse=self.reverse_thrust)
+        self._act = (act.rpm, act.bow_rudder_rad, act.stern_rudder_rad)
+
+    @property
+    def state(self) -> VehicleState:
+        """Current state (map_ned pose, base_link_frd speeds)."""
+        u, v, r, psi, x, y = self._x
+        return VehicleState(t_s=self._t, u_m_s=u, v_m_s=v, r_rad_s=r, psi_rad=psi, x_m=x, y_m=y)
+
+    @property
+    def commanded_actuators(self) -> ActuatorCommand:
+        """Actuator positions now (the clipped command itself when the lags are off)."""
+        return ActuatorCommand(*self._act)
+
+    def _n2(self, rpm: float) -> float:
+        return rpm * abs(rpm)
+
+    def step(self, command: ActuatorCommand, duration_s: float) -> VehicleState:
+        """Advance ``duration_s`` under a zero-order hold of the clipped ``command``.
+
+        Raises:
+            CommandError: the command is not finite (the state is left untouched).
+            ParameterError: ``duration_s`` is not finite and > 0.
+        """
+        cmd = validate_command(command, self.limits, allow_reverse=self.reverse_thrust)
+        if not (math.isfinite(duration_s) and duration_s > 0.0):
+            raise ParameterError(f'Plant.step duration_s must be finite and > 0, got '
+                                 f'{duration_s!r}')
+        c = (cmd.rpm, cmd.bow_rudder_rad, cmd.stern_rudder_rad)
+        lim = self.limits
+        # Without a lag the actuators jump to the command at the start of the hold.
+        a = self._act
+        self._act_start = (a[0] if lim.rpm_time_constant_s > 0.0 else c[0],
+                           a[1] if lim.rudder_time_constant_s > 0.0 else c[1],
+                           a[2] if lim.rudder_time_constant_s > 0.0 else c[2])
+        if self.integrator is IntegratorMode.COTTLE1993:
+            x, act = self._euler(c, duration_s)
+        else:
+            x, act = self._rk4(c, duration_s)
+        if not all(math.isfinite(e) for e in x):
+            raise StateError(f'Plant.step produced a non-finite state {x!r}; state unchanged')
+        self._x, self._act = x, act
+        self._t = self._t + duration_s
+        return self.state
+
+    def _euler(self, c: tuple[float, float, float],
+               h: float) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+        lim = self.limits
+        a = self._act_start
+        u, v, r, psi, x, y = self._x
+        d = self._model.derivatives(u, v, r, psi, self._n2(a[0]), a[1], a[2],
+                                    self.current.x_m_s, self.current.y_m_s)
+        _, er = _lag_factor(h, lim.rpm_time_constant_s)
+        _, ed = _lag_factor(h, lim.rudder_time_constant_s)
+        act = (c[0] + (a[0] - c[0]) * er, c[1] + (a[1] - c[1]) * ed, c[2] + (a[2] - c[2]) * ed)
+        return ((u + h * d[0], v + h * d[1], r + h * d[2], _wrap(psi + h * d[3]),
+                 x + h * d[4], y + h * d[5]), act)
+
+    def _rk4(self, c: tuple[float, float, float],
+             duration_s: float) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+        n = max(1, math.ceil(duration_s / self.dt_s - 1e-9))
+        h = duration_s / n
+        hh, h6 = 0.5 * h, h / 6.0
+        lim = self.limits
+        er_half, er_full = _lag_factor(h, lim.rpm_time_constant_s)
+        ed_half, ed_full = _lag_factor(h, lim.rudder_time_constant_s)
+        f = self._model.derivatives
+        cx, cy = self.current.x_m_s, self.current.y_m_s
+        c_rpm, c_b, c_s = c
+        a_rpm, a_b, a_s = self._act_start
+        u, v, r, psi, x, y = self._x
+        for _ in range(n):
+            # Actuator positions at 0, h/2 and h (exact first-order lag, constant command).
+            m_rpm = c_rpm + (a_rpm - c_rpm) * er_half
+            e_rpm = c_rpm + (a_rpm - c_rpm) * er_full
+            m_b, e_b = c_b + (a_b - c_b) * ed_half, c_b + (a_b - c_b) * ed_full
+            m_s, e_s = c_s + (a_s - c_s) * ed_half, c_s + (a_s - c_s) * ed_full
+            n2_0, n2_m, n2_e = a_rpm * abs(a_rpm), m_rpm * abs(m_rpm), e_rpm * abs(e_rpm)
+            k1 = f(u, v, r, psi, n2_0, a_b, a_s, cx, cy)
+            k2 = f(u + hh * k1[0], v + hh * k1[1], r + hh * k1[2], psi + hh * k1[3],
+                   n2_m, m_b, m_s, cx, cy)
+            k3 = f(u + hh * k2[0], v + hh * k2[1], r + hh * k2[2], psi + hh * k2[3],
+                   n2_m, m_b, m_s, cx, cy)
+            k4 = f(u + h * k3[0], v + h * k3[1], r + h * k3[2], psi + h * k3[3],
+                   n2_e, e_b, e_s, cx, cy)
+            u += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+            v += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+            r += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+            psi = _wrap(psi + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]))
+            x += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
+            y += h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5])
+            a_rpm, a_b, a_s = e_rpm, e_b, e_s
+        return (u, v, r, psi, x, y), (a_rpm, a_b, a_s)

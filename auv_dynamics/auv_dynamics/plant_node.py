@@ -1,0 +1,202 @@
+"""ROS 2 node ``plant``: the simulated AUV II on the vehicle contract (see README).
+
+Subscribes the actuator command, publishes ``nav_msgs/Odometry`` (``map_ned`` /
+``base_link_frd``) and, in lockstep, owns ``/clock``:
+
+- lockstep (default): publishes odometry stamped t_k, waits for the command stamped t_k,
+  integrates [t_k, t_k+1] and publishes t_k+1. Message-driven, so a run is repeatable and as
+  fast as the graph allows. Odometry k is re-sent when no command k arrives within
+  ``lockstep.resend_timeout_s`` (recovers messages sent before discovery matched).
+- real time: integrates on a wall timer of ``dt_s`` with the latest command; a command
+  watchdog (``watchdog.timeout_s``) puts the rudders to zero and the rpm to
+  ``watchdog.safe_rpm`` when commands stop.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import rclpy
+from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from auv_dynamics.errors import CommandError, StateError
+from auv_dynamics.integrator import IntegratorMode
+from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
+from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
+from auv_dynamics.ros_common import (
+    QOS_CLOCK, QOS_STREAM, TOPICS, declare, diagnostic, ns_to_stamp, odometry_from_state,
+    seconds_to_ns, stamp_to_ns)
+
+__all__ = ['PlantNode', 'main']
+
+
+class PlantNode(Node):
+    """The AUV II plant on the vehicle contract."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__('plant', **kwargs)  # type: ignore[arg-type]
+        p = self._declare_parameters()
+        self._dt_ns = seconds_to_ns(p['dt_s'])
+        self._dt_s = self._dt_ns * 1e-9
+        self._max_steps = int(round(p['duration_s'] / self._dt_s)) if p['duration_s'] > 0 else 0
+        self._safe = ActuatorCommand(rpm=p['watchdog.safe_rpm'], bow_rudder_rad=0.0,
+                                     stern_rudder_rad=0.0)
+        self._plant = Plant(
+            VehicleParams.from_thesis(),
+            limits=ActuatorLimits(rudder_limit_rad=p['limits.rudder_limit_rad'],
+                                  rpm_max=p['limits.rpm_max'],
+                                  rudder_time_constant_s=p['limits.rudder_time_constant_s'],
+                                  rpm_time_constant_s=p['limits.rpm_time_constant_s']),
+            current=Current(x_m_s=p['current.x_m_s'], y_m_s=p['current.y_m_s']),
+            integrator=IntegratorMode(p['integrator']), dt_s=p['integration_step_s'],
+            state0=VehicleState(t_s=0.0, u_m_s=p['initial.u_m_s'], v_m_s=p['initial.v_m_s'],
+                                r_rad_s=p['initial.r_rad_s'],
+                                psi_rad=p['initial.heading_rad'], x_m=p['initial.x_m'],
+                                y_m=p['initial.y_m']))
+        self._lockstep = bool(p['lockstep'])
+        self._odom_pub = self.create_publisher(Odometry, p['topic.odometry'], QOS_STREAM)
+        self._clock_pub = self.create_publisher(Clock, TOPICS['clock'], QOS_CLOCK)
+        self._diag_pub = self.create_publisher(DiagnosticArray, p['topic.diagnostics'],
+                                               QOS_STREAM)
+        self.create_subscription(ActuatorCommandMsg, p['topic.command'], self._on_command,
+                                 QOS_STREAM)
+        self._step = 0
+        self._rejected = 0
+        self._watchdog_trips = 0
+        self._finished = False
+        self._started = False
+        self._last_sent = 0.0
+        self._resend_timeout_s = p['lockstep.resend_timeout_s']
+        self._min_subscribers = int(p['lockstep.min_subscribers'])
+        self._start_after = time.monotonic() + p['lockstep.start_delay_s']
+        self._watchdog_timeout_s = p['watchdog.timeout_s']
+        self._latest: ActuatorCommand | None = None
+        self._latest_wall = -math.inf
+        if self._lockstep:
+            self.create_timer(0.01, self._lockstep_tick)
+        else:
+            self.create_timer(self._dt_s, self._realtime_tick)
+
+    def _declare_parameters(self) -> dict[str, float | str | bool]:
+        defaults: dict[str, tuple[object, str]] = {
+            'lockstep': (True, 'message-driven lockstep time (simulation) or wall-clock'),
+            'dt_s': (0.1, 'control step [s]: the plant advances this much per command'),
+            'duration_s': (0.0, 'stop stepping after this simulated time [s]; 0 = never'),
+            'integrator': ('rk4', "'rk4' (RK4 substeps) or 'cottle1993' (Euler at dt_s)"),
+            'integration_step_s': (0.01, 'RK4 substep [s]'),
+            'initial.x_m': (0.0, 'initial north position [m] (map_ned)'),
+            'initial.y_m': (0.0, 'initial east position [m] (map_ned)'),
+            'initial.heading_rad': (0.0, 'initial heading, clockwise from north [rad]'),
+            'initial.u_m_s': (0.6096, 'initial surge speed [m/s] (2 ft/s, Appendix A)'),
+            'initial.v_m_s': (0.0, 'initial sway speed [m/s]'),
+            'initial.r_rad_s': (0.0, 'initial yaw rate [rad/s]'),
+            'current.x_m_s': (0.0, 'uniform current, north component [m/s]'),
+            'current.y_m_s': (0.0, 'uniform current, east component [m/s]'),
+            'limits.rudder_limit_rad': (math.radians(25.0), 'rudder limit [rad], (0, pi/2]'),
+            'limits.rpm_max': (500.0, 'propeller rpm limit [rev/min], > 0'),
+            'limits.rudder_time_constant_s': (0.0, 'rudder first-order lag [s]; 0 = none'),
+            'limits.rpm_time_constant_s': (0.0, 'propeller first-order lag [s]; 0 = none'),
+            'watchdog.timeout_s': (0.5, 'real time: command age that trips the watchdog [s]'),
+            'watchdog.safe_rpm': (0.0, 'rpm commanded by the watchdog [rev/min]'),
+            'lockstep.resend_timeout_s': (1.0, 're-send odometry k after this wall time [s]'),
+            'lockstep.min_subscribers': (1, 'odometry subscribers to wait for before step 0'),
+            'lockstep.start_delay_s': (0.0, 'wall time to wait before step 0 [s]'),
+            'topic.odometry': (TOPICS['odometry'], 'odometry topic (out)'),
+            'topic.command': (TOPICS['command'], 'actuator command topic (in)'),
+            'topic.diagnostics': (TOPICS['diagnostics'], 'diagnostics topic (out)'),
+        }
+        return {name: declare(self, name, d, desc)  # type: ignore[misc]
+                for name, (d, desc) in defaults.items()}
+
+    # --- lockstep -------------------------------------------------------------------------
+    def _lockstep_tick(self) -> None:
+        now = time.monotonic()
+        if not self._started:
+            if now < self._start_after or \
+                    self._odom_pub.get_subscription_count() < self._min_subscribers:
+                return
+            self._started = True
+            self._publish_state()
+            return
+        if not self._finished and now - self._last_sent > self._resend_timeout_s:
+            self._publish_state()  # the command for this step has not come: re-send
+
+    def _on_command(self, msg: ActuatorCommandMsg) -> None:
+        stamp = stamp_to_ns(msg.header.stamp)
+        cmd = ActuatorCommand(rpm=msg.propeller_rpm, bow_rudder_rad=msg.bow_rudder_rad,
+                              stern_rudder_rad=msg.stern_rudder_rad)
+        if not all(math.isfinite(v) for v in (cmd.rpm, cmd.bow_rudder_rad,
+                                                cmd.stern_rudder_rad)):
+            self._reject(f'command stamp {stamp} has a non-finite field (rpm/bow/stern); '
+                         'using the safe command')
+            cmd = self._safe
+        if not self._lockstep:
+            self._latest, self._latest_wall = cmd, time.monotonic()
+            return
+        expected = self._step * self._dt_ns
+        if not self._started or self._finished or stamp != expected:
+            if stamp > expected:
+                self._reject(f'command stamp {stamp} ns is ahead of step {expected} ns')
+            return  # an answer to an older step (a re-send): already applied
+        self._advance(cmd)
+        self._step += 1
+        if self._max_steps and self._step >= self._max_steps:
+            self._finished = True
+            self.get_logger().info(f'lockstep finished at t={self._step * self._dt_s:.1f} s')
+        self._publish_state()
+
+    # --- real time ------------------------------------------------------------------------
+    def _realtime_tick(self) -> None:
+        if self._max_steps and self._step >= self._max_steps:
+            return
+        fresh = time.monotonic() - self._latest_wall <= self._watchdog_timeout_s
+        if self._latest is not None and not fresh and self._latest is not self._safe:
+            self._watchdog_trips += 1
+            self._diag_pub.publish(diagnostic(
+                self, DiagnosticStatus.WARN, 'command watchdog: no fresh command, safing',
+                {'timeout_s': self._watchdog_timeout_s, 'trips': self._watchdog_trips}))
+            self._latest = self._safe
+        self._advance(self._latest if fresh and self._latest else self._safe)
+        self._step += 1
+        self._publish_state()
+
+    # --- shared ---------------------------------------------------------------------------
+    def _advance(self, cmd: ActuatorCommand) -> None:
+        try:
+            self._plant.step(cmd, self._dt_s)
+        except (CommandError, StateError) as err:
+            self._reject(f'plant step failed ({err}); applying the safe command')
+            self._plant.step(self._safe, self._dt_s)
+
+    def _publish_state(self) -> None:
+        stamp_ns = self._step * self._dt_ns if self._lockstep else \
+            self.get_clock().now().nanoseconds
+        self._clock_pub.publish(Clock(clock=ns_to_stamp(stamp_ns)))
+        self._odom_pub.publish(odometry_from_state(self._plant.state, stamp_ns))
+        self._last_sent = time.monotonic()
+
+    def _reject(self, message: str) -> None:
+        self._rejected += 1
+        self.get_logger().warning(message, throttle_duration_sec=1.0)
+        self._diag_pub.publish(diagnostic(self, DiagnosticStatus.WARN,
+                                          'plant: rejected input: ' + message,
+                                          {'rejected': self._rejected}))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run auv_dynamics plant``."""
+    rclpy.init(args=args)
+    node = PlantNode()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,150 @@
+"""Reflexive mine avoidance term delKa of dkappa/ds (thesis IV-22 .. IV-24, SENSOR_M.M).
+
+Bearings are relative to the *path* heading, positive clockwise (starboard), as Appendix B
+(``BRG = atan2(dy, dx) - THETA``, ``map_ned``). The term is repulsive: a mine to starboard
+(BRG > 0) gives dkappa/ds < 0, a turn to port.
+
+``AvoidanceMode.IMPROVED`` (default) implements the intent of IV-24 with the errata fixed:
+
+- per-mine sign of the bearing (Appendix B's ``abs(BRG)/BRG`` is a MATLAB matrix division
+  that gives one weighted common sign for all mines);
+- bearing exactly 0 counts as starboard (sign +1, the path turns to port): a defined
+  direction instead of Appendix B's NaN;
+- bearing factor ``1 - |BRG|/(pi/2)`` clipped to >= 0: mines behind the beam do not attract;
+- range factor ``(R_sensor - R)/(R - R_avoid)`` clipped to >= 0 beyond R_sensor and saturated
+  at its value at ``R_avoid + saturation_margin_m`` for every R closer than that, so it is finite
+  at and inside R_avoid and keeps pushing away (the printed IV-24 turns attractive inside
+  R_avoid, Appendix B's ``abs()`` makes it decrease again inside R_avoid).
+
+``AvoidanceMode.COTTLE1993`` reproduces Appendix B as far as it is finite:
+``delKa = -Kscale * sum(|rf| * bf * |BRG|) / BRG`` with MATLAB's row-vector division
+``a / b = (a . b) / (b . b)`` (the common sign), the unclipped bearing factor and ``abs`` on
+the range factor; only its two singularities are replaced (R == R_avoid: the saturated
+IMPROVED range factor; all bearings 0: per-mine sign +1).
+
+Units: the thesis computes dkappa/ds in 1/ft^2 with Kscale = 0.05 (both range and bearing factors
+are dimensionless), so ``k_scale_per_m2 = 0.05 / FT_TO_M**2`` gives the same path in metres.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from auv_dynamics.units import FT_TO_M, ft
+from auv_guidance.errors import GuidanceError
+
+__all__ = ['AvoidanceMode', 'AvoidanceParams', 'avoidance_dkds', 'THESIS_K_SCALE_PER_FT2']
+
+FloatArray = NDArray[np.float64]
+
+THESIS_K_SCALE_PER_FT2 = 0.05  # SENSOR_M.M Kscale, dkappa/ds in 1/ft^2 per unit factor
+
+
+class AvoidanceMode(Enum):
+    """Which avoidance formula (see module docstring)."""
+
+    IMPROVED = 'improved'
+    COTTLE1993 = 'cottle1993'
+
+
+@dataclass(frozen=True)
+class AvoidanceParams:
+    """Parameters of the avoidance term (IV-23, IV-24), SI.
+
+    Attributes:
+        sensor_range_m: Rh_sensor, mines closer than this are considered (thesis 50 ft).
+        avoid_range_m: Rh_avoid, minimum allowed range to a mine (thesis 20 ft).
+        k_scale_per_m2: Kscale in 1/m^2 (thesis 0.05 1/ft^2).
+        mode: formula variant.
+        saturation_margin_m: the range factor is held at its value at R_avoid + this margin
+            for closer mines (IMPROVED; also the COTTLE1993 guard at R == R_avoid).
+        closing_only: only mines whose range decreased since the previous step are used
+            (SENSOR_M.M); applied by the path generator.
+    """
+
+    sensor_range_m: float = ft(50.0)
+    avoid_range_m: float = ft(20.0)
+    k_scale_per_m2: float = THESIS_K_SCALE_PER_FT2 / FT_TO_M ** 2
+    mode: AvoidanceMode = AvoidanceMode.IMPROVED
+    saturation_margin_m: float = ft(1.0)
+    closing_only: bool = True
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.avoid_range_m) and self.avoid_range_m >= 0.0):
+            raise GuidanceError(f'AvoidanceParams.avoid_range_m must be >= 0 (m), '
+                                f'got {self.avoid_range_m}')
+        if not (math.isfinite(self.saturation_margin_m) and self.saturation_margin_m > 0.0):
+            raise GuidanceError(f'AvoidanceParams.saturation_margin_m must be > 0 (m), '
+                                f'got {self.saturation_margin_m}')
+        lo = self.avoid_range_m + self.saturation_margin_m
+        if not (math.isfinite(self.sensor_range_m) and self.sensor_range_m > lo):
+            raise GuidanceError(f'AvoidanceParams.sensor_range_m must be > avoid_range_m + '
+                                f'saturation_margin_m = {lo} (m), got {self.sensor_range_m}')
+        if not (math.isfinite(self.k_scale_per_m2) and self.k_scale_per_m2 >= 0.0):
+            raise GuidanceError(f'AvoidanceParams.k_scale_per_m2 must be >= 0 (1/m^2), '
+                                f'got {self.k_scale_per_m2}')
+        if not isinstance(self.mode, AvoidanceMode):
+            raise GuidanceError(f'AvoidanceParams.mode must be an AvoidanceMode, got {self.mode}')
+
+    @property
+    def range_factor_max(self) -> float:
+        """Saturation value of the range factor, at R = R_avoid + saturation_margin_m."""
+        return (self.sensor_range_m - self.avoid_range_m - self.saturation_margin_m) / \
+            self.saturation_margin_m
+
+
+def _range_factor(r: FloatArray, p: AvoidanceParams) -> FloatArray:
+    """IMPROVED range factor: (R_s - R)/(R - R_a), clipped to [0, range_factor_max]."""
+    r_sat = p.avoid_range_m + p.saturation_margin_m
+    rr = np.maximum(r, r_sat)
+    out = (p.sensor_range_m - rr) / (rr - p.avoid_range_m)
+    return np.clip(out, 0.0, p.range_factor_max)
+
+
+def _sign(b: FloatArray) -> FloatArray:
+    """Per-mine sign of the bearing with sign(0) = +1 (starboard, turn to port)."""
+    return np.where(b >= 0.0, 1.0, -1.0)
+
+
+def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
+                   params: AvoidanceParams) -> float:
+    """Avoidance dkappa/ds delKa (1/m^2) summed over the given mines (IV-23, IV-24).
+
+    Args:
+        ranges_m: ranges from the path point to the mines to avoid (already selected: within
+            sensor range and closing), shape (N,).
+        bearings_rad: bearings relative to the path heading, positive clockwise (starboard),
+            wrapped to [-pi, pi), shape (N,).
+        params: avoidance parameters.
+
+    Returns:
+        delKa; 0.0 for no mines. Always finite for finite inputs.
+    """
+    r = np.asarray(ranges_m, dtype=np.float64).reshape(-1)
+    b = np.asarray(bearings_rad, dtype=np.float64).reshape(-1)
+    if r.shape != b.shape:
+        raise GuidanceError(f'avoidance_dkds: ranges_m {r.shape} and bearings_rad {b.shape} '
+                            'must have the same length')
+    keep = np.isfinite(r) & np.isfinite(b)
+    r, b = r[keep], b[keep]
+    if r.size == 0:
+        return 0.0
+    if params.mode is AvoidanceMode.IMPROVED:
+        bf = np.maximum(1.0 - np.abs(b) / (0.5 * math.pi), 0.0)
+        return float(-params.k_scale_per_m2 * np.sum(_range_factor(r, params) * bf * _sign(b)))
+    # COTTLE1993: delKr = abs((Rs - R)./(R - Ra)); delKb = 1 - abs(BRG)*2/pi;
+    # delKa = -sum(delKr.*delKb.*abs(BRG)/BRG)*Kscale  (MATLAB: (a*b')/(b*b'), a scalar)
+    den = r - params.avoid_range_m
+    near = np.abs(den) < 1e-12
+    rf = np.where(near, params.range_factor_max,
+                  np.abs((params.sensor_range_m - r) / np.where(near, 1.0, den)))
+    bf = 1.0 - np.abs(b) * 2.0 / math.pi
+    a = rf * bf * np.abs(b)
+    bb = float(np.dot(b, b))
+    if bb == 0.0:
+        return float(-params.k_scale_per_m2 * np.sum(rf * bf * _sign(b)))
+    return float(-params.k_scale_per_m2 * np.dot(a, b) / bb)

@@ -1,0 +1,226 @@
+"""Continuous-curvature path generator with waypoints and reflexive mine avoidance.
+
+Thesis chapter IV (IV-13 .. IV-24) and Appendix B AVOID2.M / SENSOR_M.M with the errata fixed.
+Frame ``map_ned``: x north, y east, heading clockwise from north. Per ``step`` (10 Hz):
+
+1. waypoint criterion and speed of advance (``TrackFollower``, section IV-D);
+2. D, dtheta, dkappa for the current leg and delKp (IV-13, IV-15);
+3. delKa from the mines within sensor range of the path point whose range decreased since the
+   previous step (SENSOR_M.M; memory keyed per mine index of ``mines_xy``) (IV-23, IV-24);
+4. dkappa/ds = delKp + delKa clipped to +-dkds_max (IV-22, Appendix B);
+5. the reference at the current state (IV-20, IV-21), then ``advance`` with the clipped
+   dkappa/ds (IV-17 .. IV-19) and kappa clipped to +-kappa_max after the advance.
+
+Safe behaviour (``GuidanceMode.ALL_STOP``, latched until ``resume()``): a mine used for avoidance
+(within sensor range and closing) is at or inside ``all_stop_range_m`` (default R_avoid / 2) —
+the clipped curvature could not keep it out of R_avoid. The path then holds its pose: the
+reference is the current point and heading with zero speed, rates and curvature, like MOOS-IvP's
+all-stop. A start inside R_avoid is reported in the message and avoided normally (the saturated
+range factor turns away at the full dkappa/ds). After the final waypoint the path holds its pose
+the same way in ``GuidanceMode.FINISHED``. Non-finite mine rows are ignored (reported); the
+output never holds NaN.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from enum import Enum
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from auv_dynamics.units import FT_TO_M, wrap_angle
+from auv_guidance.avoidance import AvoidanceParams, avoidance_dkds
+from auv_guidance.errors import GuidanceError
+from auv_guidance.kinematics import (KinematicsMode, PathState, Reference, advance, reference,
+                                     with_terms)
+from auv_guidance.steering import signed_cross_track, steering_dkds
+from auv_guidance.waypoints import Track, TrackFollower
+
+__all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
+
+FloatArray = NDArray[np.float64]
+
+
+class GuidanceMode(Enum):
+    """What the generator is doing this step."""
+
+    TRACKING = 'tracking'
+    AVOIDING = 'avoiding'
+    FINISHED = 'finished'
+    ALL_STOP = 'all_stop'
+
+
+@dataclass(frozen=True)
+class PathGeneratorParams:
+    """Path generator parameters, SI (thesis values converted from feet).
+
+    Attributes:
+        k_per_m: maneuver sharpness k (IV-15), thesis 0.1 1/ft.
+        kappa_max_per_m: curvature limit, thesis 0.05 1/ft (Appendix B).
+        dkds_max_per_m2: dkappa/ds limit, thesis 0.005 1/ft^2 (Appendix B).
+        dt_s: step, thesis 0.1 s.
+        kinematics: path integration / differentiation variant.
+        avoidance: avoidance term parameters.
+        all_stop_range_m: a closing mine in sensor range at or inside this range latches
+            ALL_STOP (0 disables); must be <= avoidance.avoid_range_m.
+    """
+
+    k_per_m: float = 0.1 / FT_TO_M
+    kappa_max_per_m: float = 0.05 / FT_TO_M
+    dkds_max_per_m2: float = 0.005 / FT_TO_M ** 2
+    dt_s: float = 0.1
+    kinematics: KinematicsMode = KinematicsMode.EXACT
+    avoidance: AvoidanceParams = field(default_factory=AvoidanceParams)
+    all_stop_range_m: float = 0.5 * 20.0 * FT_TO_M
+
+    def __post_init__(self) -> None:
+        for name in ('k_per_m', 'kappa_max_per_m', 'dkds_max_per_m2', 'dt_s'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise GuidanceError(f'PathGeneratorParams.{name} must be finite and > 0, got {v}')
+        if not isinstance(self.kinematics, KinematicsMode):
+            raise GuidanceError('PathGeneratorParams.kinematics must be a KinematicsMode')
+        if not isinstance(self.avoidance, AvoidanceParams):
+            raise GuidanceError('PathGeneratorParams.avoidance must be an AvoidanceParams')
+        if not 0.0 <= self.all_stop_range_m <= self.avoidance.avoid_range_m:
+            raise GuidanceError('PathGeneratorParams.all_stop_range_m must be in [0, '
+                                f'avoidance.avoid_range_m = {self.avoidance.avoid_range_m}] '
+                                f'(m), got {self.all_stop_range_m}')
+
+
+@dataclass(frozen=True)
+class GuidanceOutput:
+    """One step of the generator: the reference for the autopilot plus diagnostics."""
+
+    reference: Reference
+    leg_index: int
+    waypoints_reached: int
+    finished: bool
+    mode: GuidanceMode
+    nearest_mine_range_m: float
+    message: str = ''
+    cross_track_m: float = 0.0
+    heading_error_rad: float = 0.0
+    mines_considered: int = 0
+
+
+def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
+    """(N, 2) float copy of the mines with non-finite rows replaced by +inf, and their count."""
+    if mines_xy is None:
+        return np.zeros((0, 2)), 0
+    m = np.array(mines_xy, dtype=np.float64)
+    if m.size == 0:
+        return np.zeros((0, 2)), 0
+    if m.ndim != 2 or m.shape[1] != 2:
+        raise GuidanceError(f'PathGenerator.step: mines_xy must have shape (N, 2), got {m.shape}')
+    bad = ~np.all(np.isfinite(m), axis=1)
+    m[bad] = np.inf
+    return m, int(np.count_nonzero(bad))
+
+
+class PathGenerator:
+    """Stateful path generator along a ``Track`` (module docstring), ``map_ned``."""
+
+    def __init__(self, track: Track, params: PathGeneratorParams | None = None, *,
+                 start: PathState, start_speed_m_s: float | None = None) -> None:
+        self.track = track
+        self.params = params if params is not None else PathGeneratorParams()
+        vals = (start.x_m, start.y_m, start.theta_rad, start.kappa_per_m, start.t_s)
+        if not all(math.isfinite(v) for v in vals):
+            raise GuidanceError(f'PathGenerator: start must be finite, got {start}')
+        kmax = self.params.kappa_max_per_m
+        self._state = replace(start, theta_rad=wrap_angle(start.theta_rad),
+                              kappa_per_m=min(max(start.kappa_per_m, -kmax), kmax))
+        self._follower = TrackFollower(track, start_speed_m_s=start_speed_m_s)
+        self._prev_ranges: FloatArray = np.zeros(0)
+        self._prev_ref: Reference | None = None
+        self._stopped = False
+        self._stop_message = ''
+        self._steps = 0
+
+    @property
+    def state(self) -> PathState:
+        """Current path state (the point the next reference is built at)."""
+        return self._state
+
+    def resume(self) -> None:
+        """Clear a latched ALL_STOP (operator action)."""
+        self._stopped = False
+        self._stop_message = ''
+
+    def _hold(self, mode: GuidanceMode, nearest: float, msg: str) -> GuidanceOutput:
+        st = replace(self._state, kappa_per_m=0.0)
+        ref = with_terms(reference(st, speed_m_s=0.0, speed_rate_m_s2=0.0, dkds_per_m2=0.0,
+                                   dt_s=self.params.dt_s),
+                         dkds_path_per_m2=0.0, dkds_avoid_per_m2=0.0)
+        self._state = replace(st, t_s=st.t_s + self.params.dt_s)
+        self._prev_ref = ref
+        f = self._follower
+        return GuidanceOutput(ref, f.leg_index, f.waypoints_reached, f.finished, mode, nearest,
+                              msg)
+
+    def step(self, mines_xy: ArrayLike | None = None) -> GuidanceOutput:
+        """Generate one reference (module docstring).
+
+        Args:
+            mines_xy: ESTIMATED mine positions in ``map_ned``, shape (N, 2); row i is mine
+                index i for the closing memory. None or empty: no mines.
+        """
+        p, av, st = self.params, self.params.avoidance, self._state
+        first = self._steps == 0
+        self._steps += 1
+        mines, n_bad = _mines_array(mines_xy)
+        dx, dy = mines[:, 0] - st.x_m, mines[:, 1] - st.y_m
+        with np.errstate(invalid='ignore'):
+            ranges = np.where(np.isfinite(dx), np.hypot(dx, dy), np.inf)
+            bearings = np.where(np.isfinite(ranges),
+                                np.mod(np.arctan2(dy, dx) - st.theta_rad + math.pi,
+                                       2.0 * math.pi) - math.pi, 0.0)
+        nearest = float(np.min(ranges)) if ranges.size else math.inf
+        prev = np.full(ranges.shape, np.nan)  # no memory: not closing (SENSOR_M.M i > 1)
+        n_prev = min(prev.size, self._prev_ranges.size)
+        prev[:n_prev] = self._prev_ranges[:n_prev]
+        self._prev_ranges = ranges
+        notes = [f'{n_bad} non-finite mine rows ignored'] if n_bad else []
+        if first and nearest < av.avoid_range_m:
+            notes.append(f'start inside R_avoid: mine {int(np.argmin(ranges))} at '
+                         f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
+        if self._stopped:
+            return self._hold(GuidanceMode.ALL_STOP, nearest, self._stop_message)
+        status = self._follower.update(st.x_m, st.y_m, st.t_s, p.dt_s)
+        if status.finished:
+            return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
+        leg = self.track.leg(status.leg_index)
+        d = signed_cross_track(st.x_m, st.y_m, leg)
+        dtheta = wrap_angle(st.theta_rad - leg.heading_rad)
+        dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
+                            cross_track=d, k=p.k_per_m)
+        use = ranges <= av.sensor_range_m
+        if av.closing_only:
+            with np.errstate(invalid='ignore'):
+                use &= ranges < prev
+        if p.all_stop_range_m > 0.0 and np.any(use & (ranges <= p.all_stop_range_m)):
+            i = int(np.argmin(np.where(use, ranges, np.inf)))
+            self._stopped = True
+            self._stop_message = (f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= '
+                                  f'all_stop_range {p.all_stop_range_m:.2f} m (unavoidable '
+                                  f'within kappa/dkds limits); holding pose')
+            return self._hold(GuidanceMode.ALL_STOP, nearest, self._stop_message)
+        dka = avoidance_dkds(ranges[use], bearings[use], av)
+        total = min(max(dkp + dka, -p.dkds_max_per_m2), p.dkds_max_per_m2)
+        ref = reference(st, speed_m_s=status.speed_m_s, speed_rate_m_s2=status.speed_rate_m_s2,
+                        dkds_per_m2=total, dt_s=p.dt_s, mode=p.kinematics,
+                        previous=self._prev_ref)
+        ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
+        new = advance(st, speed_m_s=status.speed_m_s, dkds_per_m2=total, dt_s=p.dt_s,
+                      mode=p.kinematics)
+        kmax = p.kappa_max_per_m
+        self._state = replace(new, kappa_per_m=min(max(new.kappa_per_m, -kmax), kmax))
+        self._prev_ref = ref
+        n_used = int(np.count_nonzero(use))
+        mode = GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING
+        if status.switched:
+            notes.append(f'waypoint {status.waypoints_reached} reached, leg {status.leg_index}')
+        return GuidanceOutput(ref, status.leg_index, status.waypoints_reached, False, mode,
+                              nearest, '; '.join(notes), d, dtheta, n_used)

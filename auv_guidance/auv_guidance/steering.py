@@ -1,0 +1,88 @@
+"""Path-keeping steering function of the curvature path generator (thesis IV-10 .. IV-16).
+
+Frame ``map_ned``: x north, y east, heading theta clockwise from north.
+
+Sign convention of the cross-track distance ``D`` (same as Appendix B AVOID2.M): ``D > 0`` when
+the path point lies to the *starboard* (right) of the leg, looking along the leg; ``D < 0`` to
+port. With this sign ``dD/ds = sin(theta - theta_leg)``, so ``D' ~ dtheta``, ``D'' = kappa -
+kappa_track`` and ``D''' = dkappa/ds``: the steering law IV-13 with IV-15 gives
+``(rho + k)^3 D = 0`` (IV-14) and D, dtheta, dkappa -> 0.
+
+Errata fixed: Appendix B's distance formula ``sqrt((m^2 x - m(y-b))^2 + ...)/(m^2+1)`` uses the
+slope m (fails for vertical legs) and its left/right test compares ``atan2`` angles (fails across
++-pi); the signed cross product used here is exact for every leg direction.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from auv_dynamics.units import wrap_angle
+from auv_guidance.errors import GuidanceError
+
+__all__ = ['Leg', 'signed_cross_track', 'along_track', 'steering_dkds']
+
+
+@dataclass(frozen=True)
+class Leg:
+    """Straight track leg from (x0, y0) to (x1, y1) in ``map_ned`` (a directed track)."""
+
+    x0_m: float
+    y0_m: float
+    x1_m: float
+    y1_m: float
+
+    def __post_init__(self) -> None:
+        values = (self.x0_m, self.y0_m, self.x1_m, self.y1_m)
+        if not all(math.isfinite(v) for v in values):
+            raise GuidanceError(f'Leg: coordinates must be finite, got {values}')
+        if self.length_m <= 0.0:
+            raise GuidanceError('Leg: start and end must differ (length_m > 0)')
+
+    @property
+    def length_m(self) -> float:
+        """Leg length."""
+        return math.hypot(self.x1_m - self.x0_m, self.y1_m - self.y0_m)
+
+    @property
+    def heading_rad(self) -> float:
+        """Track orientation theta_im (IV-11), clockwise from north, in [-pi, pi]."""
+        return math.atan2(self.y1_m - self.y0_m, self.x1_m - self.x0_m)
+
+
+def signed_cross_track(x_m: float, y_m: float, leg: Leg) -> float:
+    """Signed perpendicular distance D from the point to the leg's line (IV-13), ``map_ned``.
+
+    ``D = u x r`` (z of the cross product) with u the unit leg direction and r the vector from
+    the leg start to the point; positive to starboard of the leg (see module docstring).
+    """
+    ux = (leg.x1_m - leg.x0_m) / leg.length_m
+    uy = (leg.y1_m - leg.y0_m) / leg.length_m
+    return ux * (y_m - leg.y0_m) - uy * (x_m - leg.x0_m)
+
+
+def along_track(x_m: float, y_m: float, leg: Leg) -> float:
+    """Along-track progress of the point's projection from the leg start (m, ``map_ned``)."""
+    ux = (leg.x1_m - leg.x0_m) / leg.length_m
+    uy = (leg.y1_m - leg.y0_m) / leg.length_m
+    return ux * (x_m - leg.x0_m) + uy * (y_m - leg.y0_m)
+
+
+def steering_dkds(*, kappa: float, kappa_track: float, dtheta: float, cross_track: float,
+                  k: float) -> float:
+    """Path-keeping dkappa/ds = -(3k dkappa + 3k^2 dtheta + k^3 D) (IV-13 with IV-15).
+
+    Args:
+        kappa: path curvature (1/m).
+        kappa_track: curvature of the directed track kappa_im (1/m), 0 for straight legs.
+        dtheta: heading error theta - theta_im (rad); wrapped to [-pi, pi) here (IV-11).
+        cross_track: signed cross-track distance D (m), positive to starboard.
+        k: maneuver sharpness (1/m); 1/k is the characteristic length (IV-16).
+
+    Returns:
+        delKp, the path-keeping dkappa/ds in 1/m^2.
+    """
+    if not k > 0.0:
+        raise GuidanceError(f'steering_dkds: k must be > 0 (1/m), got {k}')
+    dk = kappa - kappa_track
+    return -(3.0 * k * dk + 3.0 * k * k * wrap_angle(dtheta) + k ** 3 * cross_track)

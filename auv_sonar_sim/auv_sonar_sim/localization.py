@@ -1,0 +1,167 @@
+"""Mine localization from sonar contacts and the vehicle pose (thesis section IV-D).
+
+Each contact (range R, bearing b relative to heading psi, + starboard) from the vehicle at
+(x, y) in ``map_ned`` is a world position ``z = (x + R cos a, y + R sin a)`` with ``a = psi + b``
+and covariance ``Rz = J diag(sr^2, sb^2) J^T + floor^2 I``, ``J = [[cos a, -R sin a],
+[sin a, R cos a]]`` (first-order propagation of the range/bearing noise; the floor keeps Rz
+invertible for a noise-free sonar). The vehicle pose is taken as exact.
+
+Association per scan: global nearest neighbour, greedy on increasing distance between a
+contact's position and a track estimate, each track and contact used at most once, accepted
+inside the gate (Euclidean ``gate_m``, or additionally the Mahalanobis distance
+``nu^T (P + Rz)^-1 nu <= gate_chi2`` with ``GateMode.MAHALANOBIS``). Unassociated contacts open
+new tracks. Each track is a linear Kalman filter of a static point (equivalently a weighted
+least-squares mean): ``K = P (P + Rz)^-1``, ``x += K nu``, ``P = (I - K) P``.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auv_dynamics.units import ft
+from auv_sonar_sim.errors import SonarSimError
+from auv_sonar_sim.minefield import Minefield
+from auv_sonar_sim.sonar import Detection
+
+__all__ = ['GateMode', 'LocalizationParams', 'MineEstimate', 'MineLocalizer',
+           'localization_errors', 'estimates_xy']
+
+FloatArray = NDArray[np.float64]
+
+
+class GateMode(Enum):
+    """Association gate."""
+
+    EUCLIDEAN = 'euclidean'
+    MAHALANOBIS = 'mahalanobis'
+
+
+@dataclass(frozen=True)
+class LocalizationParams:
+    """Localizer parameters, SI; noise std should match the sonar's."""
+
+    gate_m: float = ft(10.0)
+    range_noise_std_m: float = 0.0
+    bearing_noise_std_rad: float = 0.0
+    min_detections_to_report: int = 1
+    position_noise_floor_m: float = 0.01
+    gate_mode: GateMode = GateMode.EUCLIDEAN
+    gate_chi2: float = 13.8  # chi-square 2 dof, p = 0.001
+
+    def __post_init__(self) -> None:
+        for name in ('gate_m', 'position_noise_floor_m', 'gate_chi2'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise SonarSimError(f'LocalizationParams.{name} must be finite and > 0, got {v}')
+        for name in ('range_noise_std_m', 'bearing_noise_std_rad'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise SonarSimError(f'LocalizationParams.{name} must be finite and >= 0, '
+                                    f'got {v}')
+        n = self.min_detections_to_report
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise SonarSimError(f'LocalizationParams.min_detections_to_report must be an '
+                                f'integer >= 1, got {n}')
+        if not isinstance(self.gate_mode, GateMode):
+            raise SonarSimError('LocalizationParams.gate_mode must be a GateMode')
+
+
+@dataclass(frozen=True)
+class MineEstimate:
+    """Estimated mine position in ``map_ned`` with its 2x2 covariance (m^2)."""
+
+    id: int
+    x_m: float
+    y_m: float
+    covariance_m2: FloatArray
+    detection_count: int
+
+
+class _TrackFilter:
+    def __init__(self, tid: int, z: FloatArray, rz: FloatArray) -> None:
+        self.id, self.x, self.p, self.n = tid, z.copy(), rz.copy(), 1
+
+    def update(self, z: FloatArray, rz: FloatArray) -> None:
+        gain = self.p @ np.linalg.inv(self.p + rz)
+        self.x = self.x + gain @ (z - self.x)
+        p = (np.eye(2) - gain) @ self.p
+        self.p = 0.5 * (p + p.T)
+        self.n += 1
+
+    def estimate(self) -> MineEstimate:
+        cov = self.p.copy()
+        cov.setflags(write=False)
+        return MineEstimate(self.id, float(self.x[0]), float(self.x[1]), cov, self.n)
+
+
+class MineLocalizer:
+    """Multi-mine localizer (module docstring)."""
+
+    def __init__(self, params: LocalizationParams | None = None) -> None:
+        self.params = params if params is not None else LocalizationParams()
+        self._tracks: list[_TrackFilter] = []
+
+    def _measure(self, d: Detection, x: float, y: float, psi: float
+                 ) -> tuple[FloatArray, FloatArray]:
+        p, a, r = self.params, psi + d.bearing_rad, d.range_m
+        c, s = math.cos(a), math.sin(a)
+        jac = np.array([[c, -r * s], [s, r * c]])
+        rz = jac @ np.diag([p.range_noise_std_m ** 2, p.bearing_noise_std_rad ** 2]) @ jac.T
+        return np.array([x + r * c, y + r * s]), rz + p.position_noise_floor_m ** 2 * np.eye(2)
+
+    def update(self, detections: Sequence[Detection], x_m: float, y_m: float,
+               psi_rad: float) -> list[MineEstimate]:
+        """Fuse one scan taken at vehicle pose (x, y, psi) in ``map_ned``; returns estimates."""
+        if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(psi_rad)):
+            raise SonarSimError('MineLocalizer.update: pose must be finite')
+        meas = [self._measure(d, x_m, y_m, psi_rad) for d in detections
+                if math.isfinite(d.range_m) and math.isfinite(d.bearing_rad)]
+        p, pairs = self.params, []
+        for j, (z, rz) in enumerate(meas):
+            for i, tr in enumerate(self._tracks):
+                nu = z - tr.x
+                dist = math.hypot(nu[0], nu[1])
+                if dist > p.gate_m:
+                    continue
+                if p.gate_mode is GateMode.MAHALANOBIS and \
+                        float(nu @ np.linalg.solve(tr.p + rz, nu)) > p.gate_chi2:
+                    continue
+                pairs.append((dist, i, j))
+        used_t: set[int] = set()
+        used_m: set[int] = set()
+        for _, i, j in sorted(pairs):
+            if i in used_t or j in used_m:
+                continue
+            used_t.add(i)
+            used_m.add(j)
+            self._tracks[i].update(*meas[j])
+        for j, (z, rz) in enumerate(meas):
+            if j not in used_m:
+                self._tracks.append(_TrackFilter(len(self._tracks), z, rz))
+        return self.estimates
+
+    @property
+    def estimates(self) -> list[MineEstimate]:
+        """Tracks with at least ``min_detections_to_report`` contacts, in creation order."""
+        n = self.params.min_detections_to_report
+        return [t.estimate() for t in self._tracks if t.n >= n]
+
+
+def estimates_xy(estimates: Sequence[MineEstimate]) -> FloatArray:
+    """(N, 2) positions of the estimates (e.g. ``PathGenerator.step`` input), ``map_ned``."""
+    return np.array([[e.x_m, e.y_m] for e in estimates], dtype=np.float64).reshape(-1, 2)
+
+
+def localization_errors(estimates: Sequence[MineEstimate], minefield: Minefield) -> FloatArray:
+    """Per true mine: distance (m) to the nearest estimate; inf if there are no estimates."""
+    truth = minefield.positions_m
+    est = estimates_xy(estimates)
+    if est.shape[0] == 0:
+        return np.full(truth.shape[0], np.inf)
+    d = np.hypot(truth[:, None, 0] - est[None, :, 0], truth[:, None, 1] - est[None, :, 1])
+    return np.asarray(np.min(d, axis=1), dtype=np.float64)

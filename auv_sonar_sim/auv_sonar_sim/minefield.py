@@ -1,0 +1,222 @@
+"""Minefields: explicit, grid, seeded random, and YAML files (thesis IV-2 .. IV-7).
+
+Positions are in ``map_ned`` (x north, y east), metres. YAML layout (one of three sources)::
+
+    minefield:                 # optional wrapper
+      units: m                 # 'm' (default) or 'ft' (thesis figures)
+      mines:                   # explicit
+        - {x: 0.0, y: 0.0, id: 7}     # id optional (defaults to the list index)
+      # or grid: {origin: [x, y], spacing: 5.0, rows: 3, cols: 3}
+      # or random_uniform: {n: 20, x_range: [a, b], y_range: [a, b], seed: 1,
+      #                     clearance: 0.0, min_spacing: 0.0, keep_clear: [[x, y], ...]}
+
+Lengths in the file are in ``units``. Malformed input raises ``MinefieldError`` naming the field.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from auv_dynamics.units import FT_TO_M
+from auv_sonar_sim.errors import MinefieldError
+
+__all__ = ['Minefield', 'load_minefield', 'minefield_from_dict']
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Minefield:
+    """Ground-truth mine positions ``positions_m`` (N, 2) in ``map_ned`` and their ``ids``."""
+
+    positions_m: FloatArray
+    ids: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        pos = np.array(self.positions_m, dtype=np.float64).reshape(-1, 2) \
+            if np.size(self.positions_m) else np.zeros((0, 2))
+        if not np.all(np.isfinite(pos)):
+            raise MinefieldError('Minefield.positions_m must be finite')
+        ids = tuple(int(i) for i in self.ids)
+        if len(ids) != pos.shape[0]:
+            raise MinefieldError(f'Minefield.ids: {len(ids)} ids for {pos.shape[0]} mines')
+        if len(set(ids)) != len(ids):
+            raise MinefieldError('Minefield.ids must be unique')
+        pos.setflags(write=False)
+        object.__setattr__(self, 'positions_m', pos)
+        object.__setattr__(self, 'ids', ids)
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    @classmethod
+    def explicit(cls, points: ArrayLike, *, ids: Sequence[int] | None = None) -> Minefield:
+        """Mines at the given (N, 2) points (m, ``map_ned``)."""
+        pos = np.array(points, dtype=np.float64)
+        if pos.size and (pos.ndim != 2 or pos.shape[1] != 2):
+            raise MinefieldError(f'Minefield.explicit: points must be (N, 2), got {pos.shape}')
+        pos = pos.reshape(-1, 2)
+        return cls(pos, tuple(ids) if ids is not None else tuple(range(pos.shape[0])))
+
+    @classmethod
+    def grid(cls, origin: ArrayLike, spacing_m: float, rows: int, cols: int) -> Minefield:
+        """rows x cols mines from ``origin`` (x, y) stepping +x by row and +y by column."""
+        o = np.asarray(origin, dtype=np.float64).reshape(-1)
+        if o.shape != (2,) or not np.all(np.isfinite(o)):
+            raise MinefieldError('Minefield.grid: origin must be a finite (x, y)')
+        if not (math.isfinite(spacing_m) and spacing_m > 0.0):
+            raise MinefieldError(f'Minefield.grid: spacing_m must be > 0, got {spacing_m}')
+        if int(rows) != rows or int(cols) != cols or rows < 1 or cols < 1:
+            raise MinefieldError(f'Minefield.grid: rows, cols must be integers >= 1, '
+                                 f'got {rows}, {cols}')
+        r, c = np.meshgrid(np.arange(int(rows)), np.arange(int(cols)), indexing='ij')
+        pos = o + spacing_m * np.column_stack([r.ravel(), c.ravel()]).astype(np.float64)
+        return cls.explicit(pos)
+
+    @classmethod
+    def random_uniform(cls, *, n: int, x_range_m: tuple[float, float],
+                       y_range_m: tuple[float, float], seed: int, clearance_m: float = 0.0,
+                       keep_clear: ArrayLike | None = None, min_spacing_m: float = 0.0,
+                       max_tries: int = 100_000) -> Minefield:
+        """n mines uniform in the box (seeded ``numpy.random.Generator``), rejection sampled.
+
+        Mines are at least ``clearance_m`` from every ``keep_clear`` point (e.g. track start and
+        end) and at least ``min_spacing_m`` apart.
+        """
+        if int(n) != n or n < 0:
+            raise MinefieldError(f'Minefield.random_uniform: n must be an integer >= 0, got {n}')
+        for name, rng_ in (('x_range_m', x_range_m), ('y_range_m', y_range_m)):
+            if len(rng_) != 2 or not (math.isfinite(rng_[0]) and math.isfinite(rng_[1])
+                                      and rng_[1] > rng_[0]):
+                raise MinefieldError(f'Minefield.random_uniform: {name} must be (lo, hi) with '
+                                     f'hi > lo, got {rng_}')
+        if clearance_m < 0.0 or min_spacing_m < 0.0:
+            raise MinefieldError('Minefield.random_uniform: clearance_m and min_spacing_m '
+                                 'must be >= 0')
+        kc = np.zeros((0, 2)) if keep_clear is None else \
+            np.asarray(keep_clear, dtype=np.float64).reshape(-1, 2)
+        gen = np.random.default_rng(seed)
+        pts: list[FloatArray] = []
+        tries = 0
+        while len(pts) < n:
+            tries += 1
+            if tries > max_tries:
+                raise MinefieldError(f'Minefield.random_uniform: could not place {n} mines '
+                                     f'with clearance_m={clearance_m}, '
+                                     f'min_spacing_m={min_spacing_m}')
+            p = np.array([gen.uniform(*x_range_m), gen.uniform(*y_range_m)])
+            if kc.size and np.min(np.hypot(*(kc - p).T)) < clearance_m:
+                continue
+            if pts and np.min(np.hypot(*(np.array(pts) - p).T)) < min_spacing_m:
+                continue
+            pts.append(p)
+        return cls.explicit(np.array(pts).reshape(-1, 2))
+
+
+def _num(d: Mapping[str, Any], key: str, where: str) -> float:
+    if key not in d:
+        raise MinefieldError(f'{where}.{key}: missing')
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise MinefieldError(f'{where}.{key}: must be a finite number, got {v!r}')
+    return float(v)
+
+
+def _int(d: Mapping[str, Any], key: str, where: str, lo: int) -> int:
+    if key not in d:
+        raise MinefieldError(f'{where}.{key}: missing')
+    v = d[key]
+    if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+        raise MinefieldError(f'{where}.{key}: must be an integer >= {lo}, got {v!r}')
+    return v
+
+
+def _pair_v(v: Any, where: str) -> tuple[float, float]:
+    ok = isinstance(v, (list, tuple)) and len(v) == 2 and all(
+        isinstance(e, (int, float)) and not isinstance(e, bool) and math.isfinite(e) for e in v)
+    if not ok:
+        raise MinefieldError(f'{where}: must be a list of two finite numbers, got {v!r}')
+    return float(v[0]), float(v[1])
+
+
+def _pair(d: Mapping[str, Any], key: str, where: str) -> tuple[float, float]:
+    if key not in d:
+        raise MinefieldError(f'{where}.{key}: missing')
+    return _pair_v(d[key], f'{where}.{key}')
+
+
+def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
+    """Build a minefield from a parsed YAML mapping (module docstring)."""
+    if not isinstance(d, Mapping):
+        raise MinefieldError(f'minefield: must be a mapping, got {type(d).__name__}')
+    if 'minefield' in d:
+        d = d['minefield']
+        if not isinstance(d, Mapping):
+            raise MinefieldError('minefield: must be a mapping')
+    units = d.get('units', 'm')
+    if units not in ('m', 'ft'):
+        raise MinefieldError(f"minefield.units: must be 'm' or 'ft', got {units!r}")
+    s = FT_TO_M if units == 'ft' else 1.0
+    sources = [k for k in ('mines', 'grid', 'random_uniform') if k in d]
+    if len(sources) != 1:
+        raise MinefieldError('minefield: exactly one of mines, grid, random_uniform is required,'
+                             f' got {sources}')
+    src = sources[0]
+    if src == 'mines':
+        mines = d['mines']
+        if not isinstance(mines, list):
+            raise MinefieldError('minefield.mines: must be a list')
+        pts, ids = [], []
+        for i, m in enumerate(mines):
+            where = f'minefield.mines[{i}]'
+            if not isinstance(m, Mapping):
+                raise MinefieldError(f'{where}: must be a mapping with x, y')
+            pts.append((s * _num(m, 'x', where), s * _num(m, 'y', where)))
+            ids.append(_int(m, 'id', where, 0) if 'id' in m else i)
+        if len(set(ids)) != len(ids):
+            raise MinefieldError('minefield.mines[].id: ids must be unique')
+        return Minefield.explicit(np.array(pts).reshape(-1, 2), ids=ids)
+    g = d[src]
+    where = f'minefield.{src}'
+    if not isinstance(g, Mapping):
+        raise MinefieldError(f'{where}: must be a mapping')
+    if src == 'grid':
+        ox, oy = _pair(g, 'origin', where)
+        spacing = _num(g, 'spacing', where)
+        if spacing <= 0.0:
+            raise MinefieldError(f'{where}.spacing: must be > 0, got {spacing}')
+        return Minefield.grid((s * ox, s * oy), s * spacing, _int(g, 'rows', where, 1),
+                              _int(g, 'cols', where, 1))
+    xr, yr = _pair(g, 'x_range', where), _pair(g, 'y_range', where)
+    kc = g.get('keep_clear', [])
+    if not isinstance(kc, list):
+        raise MinefieldError(f'{where}.keep_clear: must be a list of [x, y]')
+    kcp = [_pair_v(p, f'{where}.keep_clear[{i}]') for i, p in enumerate(kc)]
+    clearance = _num(g, 'clearance', where) if 'clearance' in g else 0.0
+    spacing = _num(g, 'min_spacing', where) if 'min_spacing' in g else 0.0
+    return Minefield.random_uniform(
+        n=_int(g, 'n', where, 0), x_range_m=(s * xr[0], s * xr[1]),
+        y_range_m=(s * yr[0], s * yr[1]), seed=_int(g, 'seed', where, 0),
+        clearance_m=s * clearance, min_spacing_m=s * spacing,
+        keep_clear=s * np.array(kcp).reshape(-1, 2))
+
+
+def load_minefield(path: str | Path) -> Minefield:
+    """Load a minefield YAML file (module docstring); errors name the file and field."""
+    import yaml
+
+    try:
+        text = Path(path).read_text(encoding='utf-8')
+        data = yaml.safe_load(text)
+    except (OSError, yaml.YAMLError) as exc:
+        raise MinefieldError(f'{path}: cannot read minefield: {exc}') from exc
+    try:
+        return minefield_from_dict(data)
+    except MinefieldError as exc:
+        raise MinefieldError(f'{path}: {exc}') from exc

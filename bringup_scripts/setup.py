@@ -1,0 +1,24 @@
+"""auv_bringup: plain Python scripts that start the graph, record it, replay and analyse bags.
+
+Not a ROS package: its commands are installed in .venv/bin (auv-mission, auv-sim,
+auv-analyze, auv-play, auv-record).
+"""
+from setuptools import find_packages, setup
+
+setup(
+    name='auv_bringup',
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    install_requires=['setuptools'],
+    description='Bringup, recording, replay and analysis for the AUV II mine-avoidance graph.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'auv-mission = auv_bringup.mission:main',
+            'auv-sim = auv_bringup.sim:main',
+            'auv-analyze = auv_bringup.analyze:main',
+            'auv-play = auv_bringup.play:main',
+            'auv-record = auv_bringup.record:main',
+        ],
+    },
+)

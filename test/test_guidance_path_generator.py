@@ -1,0 +1,112 @@
+"""PathGenerator: per-step composition, all-stop, start inside R_avoid, robustness."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from auv_guidance.errors import GuidanceError
+from auv_guidance.kinematics import KinematicsMode, PathState
+from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams
+from auv_guidance.waypoints import Track, Waypoint
+
+U = 0.6096
+TRACK = Track([Waypoint(0.0, 0.0), Waypoint(200.0, 0.0)], speed_m_s=U, reached_radius_m=1.0)
+
+
+def _finite(out) -> bool:  # type: ignore[no-untyped-def]
+    r = out.reference
+    return bool(np.all(np.isfinite(np.concatenate([r.yd(), r.yd_dot(), r.yd_ddot()])))
+                and math.isfinite(r.dkds_per_m2) and math.isfinite(r.curvature_per_m))
+
+
+def test_total_dkds_is_clipped_sum_of_terms() -> None:
+    """Reference dk/ds = clip(delKp + delKa, +-dkds_max); the terms are carried (IV-22)."""
+    p = PathGeneratorParams()
+    gen = PathGenerator(TRACK, p, start=PathState(0.0, 3.0, 0.2))
+    mines = np.array([[20.0, 1.0]])
+    seen_avoid = False
+    for _ in range(400):
+        out = gen.step(mines)
+        r = out.reference
+        total = r.dkds_path_per_m2 + r.dkds_avoid_per_m2
+        assert r.dkds_per_m2 == pytest.approx(np.clip(total, -p.dkds_max_per_m2,
+                                                      p.dkds_max_per_m2), abs=1e-15)
+        seen_avoid |= out.mode is GuidanceMode.AVOIDING
+        assert (out.mode is GuidanceMode.AVOIDING) == (out.mines_considered > 0)
+    assert seen_avoid
+
+
+def test_all_stop_on_unavoidable_mine() -> None:
+    """A mine dead ahead at 4 m (inside R_avoid): ALL_STOP latches, pose held, no NaN."""
+    p = PathGeneratorParams()
+    gen = PathGenerator(TRACK, p, start=PathState(0.0, 0.0, 0.0))
+    mines = np.array([[4.0, 0.0]])
+    outs = [gen.step(mines) for _ in range(100)]
+    assert 'start inside R_avoid' in outs[0].message
+    stops = [i for i, o in enumerate(outs) if o.mode is GuidanceMode.ALL_STOP]
+    assert stops and stops == list(range(stops[0], 100))  # latched
+    held = outs[stops[0]].reference
+    for o in outs[stops[0]:]:
+        assert _finite(o)
+        assert 'ALL_STOP' in o.message
+        r = o.reference
+        assert (r.x_m, r.y_m, r.heading_rad) == (held.x_m, held.y_m, held.heading_rad)
+        assert r.speed_m_s == 0.0 and r.heading_rate_rad_s == 0.0 and r.curvature_per_m == 0.0
+    # the path never got closer than all_stop_range minus one step of travel
+    assert min(o.nearest_mine_range_m for o in outs) >= p.all_stop_range_m - U * p.dt_s
+    gen.resume()  # held pose: range not decreasing, so the first step moves on ...
+    assert gen.step(mines).mode is not GuidanceMode.ALL_STOP
+    assert any(gen.step(mines).mode is GuidanceMode.ALL_STOP for _ in range(5))  # ... re-latch
+
+
+def test_start_inside_r_avoid_mine_behind_continues() -> None:
+    """Inside R_avoid but opening (mine behind): reported, no all-stop, track continues."""
+    gen = PathGenerator(TRACK, start=PathState(0.0, 0.0, 0.0))
+    mines = np.array([[-4.0, 0.0]])
+    outs = [gen.step(mines) for _ in range(200)]
+    assert 'start inside R_avoid' in outs[0].message
+    assert all(o.mode is GuidanceMode.TRACKING for o in outs)
+    assert outs[-1].reference.x_m > 10.0
+
+
+def test_non_finite_and_empty_mines() -> None:
+    """NaN rows are ignored and reported; None, [] and (0, 2) mean no mines; no NaN out."""
+    gen = PathGenerator(TRACK, start=PathState(0.0, 1.0, 0.0))
+    out = gen.step(np.array([[np.nan, 1.0], [30.0, 0.5]]))
+    assert '1 non-finite' in out.message and _finite(out)
+    for m in (None, [], np.zeros((0, 2))):
+        out = gen.step(m)
+        assert out.nearest_mine_range_m == math.inf and _finite(out)
+    with pytest.raises(GuidanceError, match='mines_xy'):
+        gen.step(np.zeros((3, 3)))
+
+
+def test_closing_memory_per_index() -> None:
+    """A mine seen for the first time is not 'closing' (SENSOR_M.M i > 1); next step it is."""
+    gen = PathGenerator(TRACK, start=PathState(0.0, 0.0, 0.0))
+    m1 = np.array([[10.0, 2.0]])
+    assert gen.step(m1).mines_considered == 0
+    assert gen.step(m1).mines_considered == 1
+    m2 = np.array([[10.0, 2.0], [12.0, -2.0]])  # new index 1: no memory yet
+    assert gen.step(m2).mines_considered == 1
+    assert gen.step(m2).mines_considered == 2
+
+
+@pytest.mark.parametrize('mode', list(KinematicsMode))
+def test_kinematics_modes_track(mode: KinematicsMode) -> None:
+    """Both kinematics variants acquire the track (D -> 0) and stay finite."""
+    gen = PathGenerator(TRACK, PathGeneratorParams(kinematics=mode),
+                        start=PathState(0.0, 4.0, -0.5))
+    outs = [gen.step(None) for _ in range(1500)]
+    assert all(_finite(o) for o in outs)
+    assert abs(outs[-1].cross_track_m) < 1e-3  # 90 m = 30/k of exponential decay
+
+
+def test_params_validation() -> None:
+    """Bad parameters raise GuidanceError naming the field."""
+    with pytest.raises(GuidanceError, match='dt_s'):
+        PathGeneratorParams(dt_s=0.0)
+    with pytest.raises(GuidanceError, match='all_stop_range_m'):
+        PathGeneratorParams(all_stop_range_m=100.0)
