@@ -133,13 +133,18 @@ def test_parameter_validation_names_the_field() -> None:
 
 
 def test_plant_yaml_holds_the_dataclass_defaults() -> None:
-    # repr() round-trips floats exactly, so equality is exact.
+    # Flat dotted names as the plant node declares them; repr() round-trips floats exactly.
     data = yaml.safe_load((ROOT / 'auv_dynamics/config/plant.yaml').read_text())
     params = data['plant']['ros__parameters']
-    assert VehicleParams.from_mapping(params) == P
-    assert ActuatorLimits.from_mapping(params) == ActuatorLimits()
-    assert params['integrator'] == 'rk4' and params['dt_s'] == 0.01
-    assert (params['current_x_m_s'], params['current_y_m_s']) == (0.0, 0.0)
+
+    def group(prefix: str) -> dict[str, object]:
+        return {k[len(prefix):]: v for k, v in params.items() if k.startswith(prefix)}
+
+    assert VehicleParams.from_mapping(group('vehicle.')) == P
+    assert ActuatorLimits.from_mapping(group('limits.')) == ActuatorLimits()
+    assert Current(**group('current.')) == Current()  # type: ignore[arg-type]
+    assert params['integrator'] == 'rk4' and params['integration_step_s'] == 0.01
+    assert params['dt_s'] == 0.1
 
 
 def test_feet_coefficients_are_appendix_a() -> None:

@@ -23,7 +23,7 @@ from auv_dynamics.plant import VehicleState
 __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
     'stamp_to_ns', 'ns_to_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
-    'declare', 'StampCache', 'is_finite', 'diagnostic',
+    'declare', 'declare_flat', 'StampCache', 'is_finite', 'diagnostic',
 ]
 
 # Default topic names (each node takes them as parameters named topic.<key>).
@@ -158,3 +158,9 @@ def diagnostic(node: Node, level: bytes, message: str,
     msg.header.stamp = node.get_clock().now().to_msg()
     msg.status = [status]
     return msg
+
+
+def declare_flat(node: Node, defaults: dict[str, object]) -> dict[str, object]:
+    """Declare every ``name: default`` (see :mod:`auv_dynamics.flat_params`); return values."""
+    return {name: declare(node, name, default, f'{name} (README: node parameters)')
+            for name, default in defaults.items()}

@@ -4,7 +4,8 @@ Thesis chapter IV (IV-13 .. IV-24) and Appendix B AVOID2.M / SENSOR_M.M with the
 Frame ``map_ned``: x north, y east, heading clockwise from north. Per ``step`` (10 Hz):
 
 1. waypoint criterion and speed of advance (``TrackFollower``, section IV-D);
-2. D, dtheta, dkappa for the current leg and delKp (IV-13, IV-15);
+2. D, dtheta, dkappa for the current leg and delKp (IV-13, IV-15; by default in its
+   nested-saturation form, equal to IV-13 for small errors, see ``steering``);
 3. delKa from the mines within sensor range of the path point whose range decreased since the
    previous step (SENSOR_M.M; memory keyed per mine index of ``mines_xy``) (IV-23, IV-24);
 4. dkappa/ds = delKp + delKa clipped to +-dkds_max (IV-22, Appendix B);
@@ -17,7 +18,8 @@ the clipped curvature could not keep it out of R_avoid. The path then holds its 
 reference is the current point and heading with zero speed, rates and curvature, like MOOS-IvP's
 all-stop. A start inside R_avoid is reported in the message and avoided normally (the saturated
 range factor turns away at the full dkappa/ds). After the final waypoint the path holds its pose
-the same way in ``GuidanceMode.FINISHED``. Non-finite mine rows are ignored (reported); the
+the same way in ``GuidanceMode.FINISHED``. ALL_STOP also latches when the along-track progress
+on a leg stalls for ``stall_timeout_s`` (avoidance livelock around a mine on the track). Non-finite mine rows are ignored (reported); the
 output never holds NaN.
 """
 from __future__ import annotations
@@ -34,7 +36,8 @@ from auv_guidance.avoidance import AvoidanceParams, avoidance_dkds
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import (KinematicsMode, PathState, Reference, advance, reference,
                                      with_terms)
-from auv_guidance.steering import signed_cross_track, steering_dkds
+from auv_guidance.steering import (SteeringMode, along_track, signed_cross_track, steering_dkds,
+                                   steering_dkds_saturated)
 from auv_guidance.waypoints import Track, TrackFollower
 
 __all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
@@ -64,6 +67,13 @@ class PathGeneratorParams:
         avoidance: avoidance term parameters.
         all_stop_range_m: a closing mine in sensor range at or inside this range latches
             ALL_STOP (0 disables); must be <= avoidance.avoid_range_m.
+        steering: SATURATED (default, robust to large errors such as 180 deg lane turns) or
+            LINEAR (IV-13 as printed); identical for small errors.
+        approach_angle_max_rad: SATURATED: largest commanded approach angle to the track.
+        stall_timeout_s: ALL_STOP when the along-track progress on the current leg has not
+            grown by ``stall_progress_m`` for this long (reflexive avoidance can livelock
+            circling a mine on the track); 0 disables.
+        stall_progress_m: progress that resets the stall timer.
     """
 
     k_per_m: float = 0.1 / FT_TO_M
@@ -73,12 +83,25 @@ class PathGeneratorParams:
     kinematics: KinematicsMode = KinematicsMode.EXACT
     avoidance: AvoidanceParams = field(default_factory=AvoidanceParams)
     all_stop_range_m: float = 0.5 * 20.0 * FT_TO_M
+    steering: SteeringMode = SteeringMode.SATURATED
+    approach_angle_max_rad: float = math.radians(60.0)
+    stall_timeout_s: float = 300.0
+    stall_progress_m: float = 5.0 * FT_TO_M
 
     def __post_init__(self) -> None:
         for name in ('k_per_m', 'kappa_max_per_m', 'dkds_max_per_m2', 'dt_s'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise GuidanceError(f'PathGeneratorParams.{name} must be finite and > 0, got {v}')
+        if not 0.0 < self.approach_angle_max_rad <= math.pi:
+            raise GuidanceError('PathGeneratorParams.approach_angle_max_rad must be in (0, pi],'
+                                f' got {self.approach_angle_max_rad}')
+        if not (self.stall_timeout_s >= 0.0 and self.stall_progress_m > 0.0):
+            raise GuidanceError('PathGeneratorParams.stall_timeout_s must be >= 0 (s) and '
+                                'stall_progress_m > 0 (m), got '
+                                f'{self.stall_timeout_s}, {self.stall_progress_m}')
+        if not isinstance(self.steering, SteeringMode):
+            raise GuidanceError('PathGeneratorParams.steering must be a SteeringMode')
         if not isinstance(self.kinematics, KinematicsMode):
             raise GuidanceError('PathGeneratorParams.kinematics must be a KinematicsMode')
         if not isinstance(self.avoidance, AvoidanceParams):
@@ -138,6 +161,7 @@ class PathGenerator:
         self._stopped = False
         self._stop_message = ''
         self._steps = 0
+        self._best_along = (-1, -math.inf, self._state.t_s)  # leg, progress (m), time (s)
 
     @property
     def state(self) -> PathState:
@@ -148,6 +172,13 @@ class PathGenerator:
         """Clear a latched ALL_STOP (operator action)."""
         self._stopped = False
         self._stop_message = ''
+
+    def _stalled(self, leg_index: int, along_m: float, t_s: float) -> bool:
+        leg0, best, t0 = self._best_along
+        if leg_index != leg0 or along_m >= best + self.params.stall_progress_m:
+            self._best_along = (leg_index, along_m, t_s)
+            return False
+        return self.params.stall_timeout_s > 0.0 and t_s - t0 > self.params.stall_timeout_s
 
     def _hold(self, mode: GuidanceMode, nearest: float, msg: str) -> GuidanceOutput:
         st = replace(self._state, kappa_per_m=0.0)
@@ -192,10 +223,20 @@ class PathGenerator:
         if status.finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
         leg = self.track.leg(status.leg_index)
+        if self._stalled(status.leg_index, along_track(st.x_m, st.y_m, leg), st.t_s):
+            self._stopped = True
+            self._stop_message = (f'ALL_STOP: no progress on leg {status.leg_index} for '
+                                  f'{p.stall_timeout_s:.0f} s (avoidance livelock); holding pose')
+            return self._hold(GuidanceMode.ALL_STOP, nearest, self._stop_message)
         d = signed_cross_track(st.x_m, st.y_m, leg)
         dtheta = wrap_angle(st.theta_rad - leg.heading_rad)
-        dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
-                            cross_track=d, k=p.k_per_m)
+        if p.steering is SteeringMode.LINEAR:
+            dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
+                                cross_track=d, k=p.k_per_m)
+        else:
+            dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
+                                          cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
+                                          approach_angle_max_rad=p.approach_angle_max_rad)
         use = ranges <= av.sensor_range_m
         if av.closing_only:
             with np.errstate(invalid='ignore'):

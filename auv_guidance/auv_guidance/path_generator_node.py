@@ -30,6 +30,7 @@ from rclpy.parameter import Parameter
 
 from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp,
                                      seconds_to_ns, stamp_to_ns)
+from auv_dynamics.units import ft
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference
 from auv_guidance.path_generator import (GuidanceMode, GuidanceOutput, PathGenerator,
@@ -43,7 +44,8 @@ __all__ = ['PathGeneratorNode', 'reference_to_msg', 'main']
 Problem = tuple[str, str]  # (field, what is wrong with it)
 FloatArray = np.ndarray
 
-_THESIS_FT = 0.3048  # AVOID2.M track and speed are in feet
+# Defaults: the AVOID2.M run (track (-50, -50) -> (50, 50) ft, U = 2 ft/s, heading pi/4).
+_THESIS_TRACK_M = [ft(-50.0), ft(50.0)]
 
 
 def _declare_float_array(node: Node, name: str, default: list[float] | None,
@@ -97,6 +99,9 @@ def _estimates_problem(msg: MineEstimates) -> Problem | None:
             return bad
         if cov[0] < 0.0 or cov[3] < 0.0:
             return f'mines[{i}].covariance_m2', f'negative variance ({cov[0]}, {cov[3]})'
+    ids = [int(m.id) for m in msg.mines]
+    if len(set(ids)) != len(ids):
+        return 'mines[].id', f'duplicate ids {sorted(i for i in set(ids) if ids.count(i) > 1)}'
     return None
 
 
@@ -190,3 +195,263 @@ def _output_problem(msg: GuidanceReference) -> str | None:
         if not math.isfinite(getattr(msg, name)):
             return name
     return 'nearest_mine_range_m' if math.isnan(msg.nearest_mine_range_m) else None
+
+
+class PathGeneratorNode(Node):
+    """Path generator: one core step per input stamp (lockstep) or timer tick (real time)."""
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__('path_generator', **kwargs)  # type: ignore[arg-type]
+        self._topics = {key: str(declare(self, f'topic.{key}', TOPICS[key], f'{key} topic'))
+                        for key in ('estimates', 'odometry', 'reference', 'diagnostics')}
+        self._lockstep = bool(declare(self, 'lockstep', True,
+                                      'lockstep: one step per input stamp (see CONTRACT.md)'))
+        self._mode = str(declare(self, 'mode', 'track',
+                                 "'track' (waypoints + avoidance) or 'profile' (prescribed "
+                                 'curvature)'))
+        if self._mode not in ('track', 'profile'):
+            raise ValueError(f"mode must be 'track' or 'profile', got {self._mode!r}")
+        self._step_on = str(declare(
+            self, 'step_on', 'estimates' if self._mode == 'track' else 'odometry',
+            "lockstep trigger: 'estimates' or 'odometry' (default: estimates in track mode, "
+            'odometry in profile mode)'))
+        if self._step_on not in ('estimates', 'odometry'):
+            raise ValueError(f"step_on must be 'estimates' or 'odometry', got {self._step_on!r}")
+        max_future_s = float(declare(self, 'input.max_future_s', 1.0,
+                                     'reject stamps more than this ahead [s] (lockstep: of the '
+                                     'last processed stamp; real time: of the clock)'))
+        throttle_s = float(declare(self, 'diagnostics.warn_throttle_s', 2.0,
+                                   'minimum period of rejected-input warnings in the log [s]'))
+        self._guard = _Reporter(self, self._topics['diagnostics'], lockstep=self._lockstep,
+                                max_future_s=max_future_s, warn_throttle_s=throttle_s)
+        dt_s = float(declare(self, 'dt_s', 0.1, 'path step = real-time timer period [s]'))
+        start = PathState(
+            x_m=float(declare(self, 'start.x_m', ft(-50.0), 'path start x (north) [m]')),
+            y_m=float(declare(self, 'start.y_m', ft(-50.0), 'path start y (east) [m]')),
+            theta_rad=float(declare(self, 'start.heading_rad', math.pi / 4.0,
+                                    'path start heading, clockwise from north [rad]')),
+            kappa_per_m=float(declare(self, 'start.kappa_per_m', 0.0,
+                                      'path start curvature [1/m]')))
+        start_speed = float(declare(self, 'start.speed_m_s', -1.0,
+                                    'track mode: initial path speed [m/s]; < 0: start at the '
+                                    'desired speed'))
+        params = self._declare_generator_params(dt_s)
+        track = self._declare_track()
+        profile, profile_speed = self._declare_profile()
+        self._gen: PathGenerator | None = None
+        self._profile: ProfileReferenceGenerator | None = None
+        if self._mode == 'track':
+            self._gen = PathGenerator(track, params, start=start,
+                                      start_speed_m_s=start_speed if start_speed >= 0.0 else None)
+        else:
+            self._profile = ProfileReferenceGenerator(profile, start=start,
+                                                      speed_m_s=profile_speed, dt_s=dt_s,
+                                                      mode=params.kinematics)
+        self._rows: dict[int, int] = {}  # mine id -> row of mines_xy (closing memory per row)
+        self._mines: FloatArray = np.zeros((0, 2))
+        self._estimates_ns: int | None = None
+        self._last: tuple[int, GuidanceReference] | None = None
+        self._note = ''
+        self._pub = self.create_publisher(GuidanceReference, self._topics['reference'],
+                                          QOS_STREAM)
+        self._subs = [self.create_subscription(MineEstimates, self._topics['estimates'],
+                                               self._on_estimates, QOS_STREAM)]
+        if self._lockstep and self._step_on == 'odometry':
+            self._subs.append(self.create_subscription(Odometry, self._topics['odometry'],
+                                                       self._on_odometry, QOS_STREAM))
+        self._timer = None if self._lockstep else self.create_timer(dt_s, self._on_timer)
+        self.get_logger().info(f'path_generator: mode={self._mode}, lockstep={self._lockstep}, '
+                               f'step_on={self._step_on if self._lockstep else "timer"}')
+
+    def _declare_generator_params(self, dt_s: float) -> PathGeneratorParams:
+        d, a = PathGeneratorParams(), AvoidanceParams()
+        avoidance = AvoidanceParams(
+            sensor_range_m=float(declare(self, 'avoidance.sensor_range_m', a.sensor_range_m,
+                                         'Rh_sensor: mines within this range are avoided [m]')),
+            avoid_range_m=float(declare(self, 'avoidance.avoid_range_m', a.avoid_range_m,
+                                        'Rh_avoid: minimum allowed range to a mine [m]')),
+            k_scale_per_m2=float(declare(self, 'avoidance.k_scale_per_m2', a.k_scale_per_m2,
+                                         'Kscale of IV-24 [1/m^2]')),
+            mode=AvoidanceMode(str(declare(self, 'avoidance.mode', a.mode.value,
+                                           "'improved' or 'cottle1993' (Appendix B)"))),
+            saturation_margin_m=float(declare(
+                self, 'avoidance.saturation_margin_m', a.saturation_margin_m,
+                'range factor held at its value at Rh_avoid + this margin [m]')),
+            closing_only=bool(declare(self, 'avoidance.closing_only', a.closing_only,
+                                      'avoid only mines whose range decreases (SENSOR_M.M)')))
+        return PathGeneratorParams(
+            k_per_m=float(declare(self, 'k_per_m', d.k_per_m,
+                                  'maneuver sharpness k of IV-15 [1/m]')),
+            kappa_max_per_m=float(declare(self, 'kappa_max_per_m', d.kappa_max_per_m,
+                                          'curvature limit [1/m]')),
+            dkds_max_per_m2=float(declare(self, 'dkds_max_per_m2', d.dkds_max_per_m2,
+                                          'dkappa/ds limit [1/m^2]')),
+            dt_s=dt_s,
+            kinematics=KinematicsMode(str(declare(self, 'kinematics', d.kinematics.value,
+                                                  "'exact' or 'cottle1993' (Appendix B)"))),
+            avoidance=avoidance,
+            all_stop_range_m=float(declare(
+                self, 'all_stop_range_m', d.all_stop_range_m,
+                'a closing mine this close latches ALL_STOP [m] (0: never; <= avoid range)')))
+
+    def _declare_track(self) -> Track:
+        xs = _declare_float_array(self, 'track.waypoints_x_m', _THESIS_TRACK_M,
+                                  'waypoint x (north) [m], map_ned')
+        ys = _declare_float_array(self, 'track.waypoints_y_m', _THESIS_TRACK_M,
+                                  'waypoint y (east) [m], map_ned')
+        times = _declare_float_array(self, 'track.times_s', None,
+                                     'scheduled arrival time per waypoint [s, path clock]; '
+                                     'empty: unscheduled; an entry < 0: that one unscheduled')
+        if len(xs) != len(ys) or (times and len(times) != len(xs)):
+            raise ValueError(f'track.waypoints_x_m ({len(xs)}), track.waypoints_y_m '
+                             f'({len(ys)}) and a non-empty track.times_s ({len(times)}) '
+                             'must have the same length')
+        wps = [Waypoint(x, y, times[i] if times and times[i] >= 0.0 else None)
+               for i, (x, y) in enumerate(zip(xs, ys))]
+        t = Track.__dataclass_fields__  # defaults of the optional fields
+        return Track(
+            wps,
+            speed_m_s=float(declare(self, 'track.speed_m_s', ft(2.0),
+                                    'nominal path speed [m/s]')),
+            reached_radius_m=float(declare(self, 'track.reached_radius_m', ft(5.0),
+                                           'waypoint reached within this radius [m]')),
+            speed_min_m_s=float(declare(self, 'track.speed_min_m_s', t['speed_min_m_s'].default,
+                                        'minimum scheduled speed [m/s]')),
+            speed_max_m_s=float(declare(self, 'track.speed_max_m_s', t['speed_max_m_s'].default,
+                                        'maximum scheduled speed [m/s]')),
+            speed_rate_max_m_s2=float(declare(
+                self, 'track.speed_rate_max_m_s2', t['speed_rate_max_m_s2'].default,
+                'path speed rate limit [m/s^2]')),
+            criterion=ReachedCriterion(str(declare(
+                self, 'track.criterion', t['criterion'].default.value,
+                "'radius_or_perpendicular' or 'radius'"))))
+
+    def _declare_profile(self) -> tuple[CurvatureProfile, float]:
+        d = CurvatureProfile(ProfileKind.ZERO)
+        profile = CurvatureProfile(
+            ProfileKind(str(declare(self, 'profile.kind', 'zero',
+                                    "'zero', 'constant', 'sinusoid' or 'sawtooth'"))),
+            amplitude_per_m=float(declare(self, 'profile.amplitude_per_m', d.amplitude_per_m,
+                                          'curvature amplitude [1/m] (> 0: starboard)')),
+            wavelength_m=float(declare(self, 'profile.wavelength_m', d.wavelength_m,
+                                       'sinusoid / sawtooth period in arc length [m]')),
+            phase_rad=float(declare(self, 'profile.phase_rad', d.phase_rad,
+                                    'sinusoid / sawtooth phase at s = 0 [rad]')))
+        speed = float(declare(self, 'profile.speed_m_s', ft(2.0),
+                              'profile mode: constant path speed [m/s]'))
+        return profile, speed
+
+    @property
+    def rejected_count(self) -> int:
+        """Number of rejected input messages so far."""
+        return self._guard.rejected
+
+    def _mines_xy(self, msg: MineEstimates) -> FloatArray:
+        """(N, 2) mines, row per mine id in order of first appearance (stable closing memory)."""
+        for m in msg.mines:
+            self._rows.setdefault(int(m.id), len(self._rows))
+        xy = np.full((len(self._rows), 2), np.nan)
+        for m in msg.mines:
+            xy[self._rows[int(m.id)]] = (m.x_m, m.y_m)
+        return xy
+
+    def _republish_or_check(self, topic: str, stamp: int) -> bool:
+        """True if the step for ``stamp`` should run (repeat: republished; bad: rejected)."""
+        if self._last is not None and stamp == self._last[0]:
+            self._pub.publish(self._last[1])  # idempotent: same stamp, same reference
+            return False
+        problem = self._guard.stamp_problem(stamp, None if self._last is None else self._last[0])
+        if problem is not None:
+            self._guard.reject(topic, problem)
+            return False
+        return True
+
+    def _on_estimates(self, msg: MineEstimates) -> None:
+        try:
+            topic = self._topics['estimates']
+            problem = _estimates_problem(msg)
+            if problem is not None:
+                self._guard.reject(topic, problem)
+                return
+            stamp = stamp_to_ns(msg.header.stamp)
+            if self._lockstep and self._step_on == 'estimates':
+                if self._republish_or_check(topic, stamp):
+                    self._step(stamp, self._mines_xy(msg))
+                return
+            problem = self._guard.stamp_problem(stamp, self._estimates_ns)
+            if problem is not None:
+                self._guard.reject(topic, problem)
+                return
+            self._estimates_ns, self._mines = stamp, self._mines_xy(msg)
+        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+            self._guard.error('estimates callback', exc)
+
+    def _on_odometry(self, msg: Odometry) -> None:
+        try:
+            topic = self._topics['odometry']
+            problem = _odometry_problem(msg)
+            if problem is not None:
+                self._guard.reject(topic, problem)
+                return
+            stamp = stamp_to_ns(msg.header.stamp)
+            if self._republish_or_check(topic, stamp):
+                self._step(stamp, self._mines)
+        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+            self._guard.error('odometry callback', exc)
+
+    def _on_timer(self) -> None:
+        try:
+            self._step(self.get_clock().now().nanoseconds, self._mines)
+        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+            self._guard.error('timer callback', exc)
+
+    def _step(self, stamp: int, mines_xy: FloatArray) -> None:
+        if self._gen is not None:
+            out = self._gen.step(mines_xy)
+            msg = reference_to_msg(out.reference, stamp, mode=out.mode, leg_index=out.leg_index,
+                                   waypoints_reached=out.waypoints_reached,
+                                   nearest_mine_range_m=out.nearest_mine_range_m)
+            self._report(out)
+        else:
+            assert self._profile is not None
+            msg = reference_to_msg(self._profile.step(), stamp, mode=GuidanceMode.TRACKING)
+        bad = _output_problem(msg)
+        if bad is not None:
+            raise ArithmeticError(f'guidance core produced a non-finite {bad}; not published')
+        self._last = (stamp, msg)
+        self._pub.publish(msg)
+
+    def _report(self, out: GuidanceOutput) -> None:
+        """Log and publish the core's message (waypoint reached, ALL_STOP, ...) when it changes."""
+        if not out.message or out.message == self._note:
+            self._note = out.message
+            return
+        self._note = out.message
+        self.get_logger().info(f'{out.mode.value}: {out.message}')
+        level = DiagnosticStatus.WARN if out.mode is GuidanceMode.ALL_STOP else DiagnosticStatus.OK
+        self._guard.publish(level, 'guidance', out.message,
+                            (('mode', out.mode.value), ('leg_index', str(out.leg_index)),
+                             ('waypoints_reached', str(out.waypoints_reached))))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the path generator node until shutdown."""
+    rclpy.init(args=args)
+    try:
+        node = PathGeneratorNode()
+    except (ValueError, ParameterException) as exc:  # invalid parameters
+        get_logger('path_generator').fatal(f'invalid configuration: {exc}')
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -16,11 +16,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import Enum
 
 from auv_dynamics.units import wrap_angle
 from auv_guidance.errors import GuidanceError
 
-__all__ = ['Leg', 'signed_cross_track', 'along_track', 'steering_dkds']
+__all__ = ['Leg', 'SteeringMode', 'signed_cross_track', 'along_track', 'steering_dkds',
+           'steering_dkds_saturated']
+
+
+class SteeringMode(Enum):
+    """Path-keeping law: the thesis' linear IV-13, or its nested-saturation form."""
+
+    LINEAR = 'linear'
+    SATURATED = 'saturated'
 
 
 @dataclass(frozen=True)
@@ -86,3 +95,28 @@ def steering_dkds(*, kappa: float, kappa_track: float, dtheta: float, cross_trac
         raise GuidanceError(f'steering_dkds: k must be > 0 (1/m), got {k}')
     dk = kappa - kappa_track
     return -(3.0 * k * dk + 3.0 * k * k * wrap_angle(dtheta) + k ** 3 * cross_track)
+
+
+def steering_dkds_saturated(*, kappa: float, kappa_track: float, dtheta: float,
+                            cross_track: float, k: float, approach_angle_max_rad: float,
+                            kappa_max: float) -> float:
+    """IV-13/IV-15 in cascade form with saturated intermediate commands (large errors).
+
+    IV-13 with IV-15 factors exactly as ``-3k (kappa - kappa_c)``, ``kappa_c = kappa_track -
+    k (dtheta - dtheta_c)``, ``dtheta_c = -(k/3) D``. Here ``dtheta_c`` is limited to
+    +-approach_angle_max_rad and ``kappa_c - kappa_track`` to +-kappa_max, so far from the
+    track the path closes it at a bounded angle and curvature instead of the saturated triple
+    integrator winding up (limit cycle / divergence with the linear law under the kappa and
+    dkappa/ds clips). Inside the unsaturated region it equals ``steering_dkds`` exactly.
+    """
+    if not k > 0.0:
+        raise GuidanceError(f'steering_dkds_saturated: k must be > 0 (1/m), got {k}')
+    if not 0.0 < approach_angle_max_rad <= math.pi:
+        raise GuidanceError('steering_dkds_saturated: approach_angle_max_rad must be in '
+                            f'(0, pi], got {approach_angle_max_rad}')
+    if not kappa_max > 0.0:
+        raise GuidanceError(f'steering_dkds_saturated: kappa_max must be > 0, got {kappa_max}')
+    amax = approach_angle_max_rad
+    dtheta_c = min(max(-k * cross_track / 3.0, -amax), amax)
+    kappa_c = min(max(-k * wrap_angle(dtheta - dtheta_c), -kappa_max), kappa_max)
+    return -3.0 * k * (kappa - kappa_track - kappa_c)

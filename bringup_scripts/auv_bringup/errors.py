@@ -1,7 +1,7 @@
 """Exceptions of auv_bringup (recording, bag reading, metrics, figures)."""
 from __future__ import annotations
 
-__all__ = ['BringupError', 'RecordError', 'BagError']
+__all__ = ['BringupError', 'RecordError', 'BagError', 'ScenarioError', 'MissionError']
 
 
 class BringupError(ValueError):
@@ -14,3 +14,11 @@ class RecordError(BringupError):
 
 class BagError(BringupError):
     """A bag is missing, unreadable, or holds no complete lockstep step."""
+
+
+class ScenarioError(BringupError):
+    """A scenario file is malformed; the message names the field and the allowed values."""
+
+
+class MissionError(BringupError):
+    """A mission run failed (a node died, the run stalled or missed its deadline)."""

@@ -1,0 +1,359 @@
+"""ROS node ``vehicle_bridge``: the vehicle contract over the AUV1 UDP link (drop-in for the plant).
+
+Publishes ``topic.odometry`` (and ``topic.clock`` in lockstep) from accepted STATE datagrams,
+stamped with their t_ns; forwards ``topic.command`` as CMD datagrams after validation (a NaN,
+inf or out-of-range command is never sent: the safe command goes instead). In real time a
+command watchdog sends the safe command while no valid ROS command came for
+``watchdog.timeout_s``. ``topic.diagnostics`` carries the link counters. A receive thread
+hands datagrams to the executor through a guard condition (no polling latency).
+"""
+from __future__ import annotations
+
+import math
+import socket
+import sys
+import threading
+import time
+from collections import deque
+from typing import Any
+
+import rclpy
+from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from auv_bridge.errors import BridgeError, ConfigError
+from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage, open_udp_socket
+from auv_bridge.protocol import parse_endpoint
+from auv_bridge.security import Receiver, Sender, load_key
+from auv_bridge.watchdog import CommandWatchdog
+from auv_dynamics.plant import VehicleState
+from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, ns_to_stamp,
+                                     odometry_from_state, stamp_to_ns)
+
+__all__ = ['VehicleBridge', 'command_is_valid', 'main']
+
+_OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+
+def command_is_valid(rpm: float, bow: float, stern: float, *, rpm_max: float,
+                     rudder_limit_rad: float, allow_reverse: bool) -> str:
+    """'' if the command may be sent, else the reason (NaN/inf or out of range)."""
+    if not all(isinstance(v, float) and math.isfinite(v) for v in (rpm, bow, stern)):
+        return f'non-finite command rpm={rpm!r} bow={bow!r} stern={stern!r}'
+    lo = -rpm_max if allow_reverse else 0.0
+    if not lo <= rpm <= rpm_max:
+        return f'rpm {rpm!r} outside [{lo!r}, {rpm_max!r}]'
+    if abs(bow) > rudder_limit_rad or abs(stern) > rudder_limit_rad:
+        return f'rudder bow={bow!r} stern={stern!r} outside +-{rudder_limit_rad!r} rad'
+    return ''
+
+
+class _Latency:
+    """Last N latencies in microseconds: median, p99, max for the diagnostics."""
+
+    def __init__(self, size: int = 2000) -> None:
+        self._us: deque[float] = deque(maxlen=size)
+
+    def add(self, dt_ns: int) -> None:
+        self._us.append(dt_ns * 1e-3)
+
+    def summary(self) -> dict[str, float]:
+        if not self._us:
+            return {}
+        s = sorted(self._us)
+        return {'median_us': s[len(s) // 2], 'p99_us': s[min(len(s) - 1, int(0.99 * len(s)))],
+                'max_us': s[-1]}
+
+
+class VehicleBridge(Node):
+    """Vehicle contract (odometry out, actuator command in) over the authenticated UDP link."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('vehicle_bridge', **kwargs)
+        def d(name: str, default: object, text: str) -> object:
+            return declare(self, name, default, text)
+
+        self.lockstep = bool(d('lockstep', True, 'lockstep (CONTRACT.md) or real time'))
+        self.start_delay_s = float(d('lockstep.start_delay_s', 0.5, 'wait before step 0 [s]'))
+        self.min_subscribers = int(d('lockstep.min_subscribers', 1,
+                                     'odometry subscriptions needed before step 0'))
+        self.resend_timeout_s = float(d('lockstep.resend_timeout_s', 0.5,
+                                        'republish odometry k without command k [s]'))
+        topics = {key: str(d(f'topic.{key}', TOPICS[key], f'{key} topic'))
+                  for key in ('odometry', 'command', 'clock', 'diagnostics')}
+        key_file = str(d('link.key_file', '', 'shared key file (mode 0600, >= 16 bytes)'))
+        allow_remote = bool(d('link.allow_non_loopback', False, 'allow non-127/8 endpoints'))
+        bind = parse_endpoint(str(d('link.bind', '127.0.0.1:47002', 'local IPV4:PORT')),
+                              allow_non_loopback=allow_remote)
+        self.peer = parse_endpoint(str(d('link.peer', '127.0.0.1:47001', 'vehicle IPV4:PORT')),
+                                   allow_non_loopback=allow_remote)
+        allow_wr = bool(d('link.allow_world_readable_key', False, 'accept an o+r key file'))
+        backstep = int(d('link.max_backstep_ns', 0, 'tolerated stamp step back [ns]'))
+        self.state_timeout_s = float(d('link.state_timeout_s', 1.0, 'vehicle silent -> ERROR'))
+        wd_timeout = float(d('watchdog.timeout_s', 0.5, 'no ROS command -> safe command [s]'))
+        self.period_s = float(d('watchdog.period_s', 0.05, 'watchdog / housekeeping period'))
+        self.rpm_max = float(d('command.rpm_max', 500.0, 'rpm limit'))
+        self.rudder_limit_rad = float(d('command.rudder_limit_rad', math.radians(25.0),
+                                        'rudder limit [rad]'))
+        self.allow_reverse = bool(d('command.allow_reverse', False, 'allow rpm < 0'))
+        safe_rpm = float(d('command.safe_rpm', 0.0, 'rpm of the safe command'))
+        diag_period_s = float(d('diagnostics.period_s', 1.0, 'diagnostics period [s]'))
+        if command_is_valid(safe_rpm, 0.0, 0.0, rpm_max=self.rpm_max,
+                            rudder_limit_rad=self.rudder_limit_rad,
+                            allow_reverse=self.allow_reverse):
+            raise ConfigError(f'command.safe_rpm {safe_rpm!r} is outside the rpm limits')
+        if not key_file:
+            raise ConfigError('parameter link.key_file is required (a file, mode 0600)')
+        key = load_key(key_file, allow_world_readable=allow_wr)
+        self.safe = (safe_rpm, 0.0, 0.0)
+        self._sender = Sender(key)
+        self.receiver = Receiver(key, expect=MessageKind.STATE, peer=self.peer,
+                                 max_backstep_ns=backstep)
+        self.watchdog = CommandWatchdog(wd_timeout)
+        self.counters = {k: 0 for k in (
+            'states', 'state_resends', 'odometry_published', 'odometry_resends', 'commands',
+            'commands_sent', 'invalid_commands', 'safe_commands', 'duplicate_commands',
+            'unexpected_stamps', 'early_commands', 'send_errors', 'watchdog_trips')}
+        self._latency_rx, self._latency_tx = _Latency(), _Latency()
+        self._latest: StateMessage | None = None
+        self._latest_odom: Odometry | None = None
+        self._prev_t_ns: int | None = None
+        self._published_t_ns: int | None = None
+        self._last_pub_s = -math.inf
+        self._last_state_s: float | None = None
+        self._forwarded: tuple[int, float] | None = None
+        self._last_cmd_t_ns = 0
+        self._t_start = time.monotonic()
+        self._started = not self.lockstep
+        self._rejected_reported = 0
+        self._invalid_reason = ''
+
+        self._pub_odom = self.create_publisher(Odometry, topics['odometry'], QOS_STREAM)
+        self._pub_clock = (self.create_publisher(Clock, topics['clock'], QOS_CLOCK)
+                           if self.lockstep else None)
+        self._pub_diag = self.create_publisher(DiagnosticArray, topics['diagnostics'],
+                                               QOS_STREAM)
+        self.create_subscription(ActuatorCommandMsg, topics['command'], self._on_command,
+                                 QOS_STREAM)
+        self._queue: deque[tuple[bytes, Any, int]] = deque()
+        self._guard = self.create_guard_condition(self._drain)
+        self._sock = open_udp_socket(bind)
+        self._sock.settimeout(0.1)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._receive_loop, name='udp_rx', daemon=True)
+        self._thread.start()
+        self.create_timer(self.period_s, self._on_timer)
+        self.create_timer(diag_period_s, self.publish_diagnostics)
+        self.get_logger().info(
+            f'{"lockstep" if self.lockstep else "real time"}: bound {bind[0]}:{bind[1]}, '
+            f'vehicle {self.peer[0]}:{self.peer[1]}')
+
+    # ---- UDP side -------------------------------------------------------------------------
+    def _receive_loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                data, source = self._sock.recvfrom(4096)
+            except (TimeoutError, BlockingIOError):
+                continue
+            except OSError:
+                if self._stop.is_set():
+                    return
+                time.sleep(0.01)
+                continue
+            self._queue.append((data, source, time.monotonic_ns()))
+            self._guard.trigger()
+
+    def _drain(self) -> None:
+        while self._queue:
+            data, source, t_rx_ns = self._queue.popleft()
+            try:
+                msg = self.receiver.accept(data, source)
+            except BridgeError as exc:
+                self.get_logger().debug(f'dropped datagram from {source}: {exc}')
+                continue
+            assert isinstance(msg, StateMessage)
+            self._on_state(msg, t_rx_ns)
+
+    def _on_state(self, msg: StateMessage, t_rx_ns: int) -> None:
+        self.counters['states'] += 1
+        self._last_state_s = time.monotonic()
+        if self._latest is not None and msg.t_ns == self._latest.t_ns:
+            self.counters['state_resends'] += 1
+            self._forwarded = None  # the vehicle still waits: forward command k again
+        else:
+            self._prev_t_ns = None if self._latest is None else self._latest.t_ns
+        self._latest = msg
+        state = VehicleState(t_s=msg.t_ns * 1e-9, u_m_s=msg.u_m_s, v_m_s=msg.v_m_s,
+                             r_rad_s=msg.r_rad_s, psi_rad=msg.psi_rad, x_m=msg.x_m, y_m=msg.y_m)
+        self._latest_odom = odometry_from_state(state, msg.t_ns)
+        if self._started:
+            self._publish_odometry()
+            self._latency_rx.add(time.monotonic_ns() - t_rx_ns)
+
+    def _publish_odometry(self) -> None:
+        if self._latest is None or self._latest_odom is None:
+            return
+        if self._pub_clock is not None:
+            self._pub_clock.publish(Clock(clock=ns_to_stamp(self._latest.t_ns)))
+        self._pub_odom.publish(self._latest_odom)
+        if self._published_t_ns == self._latest.t_ns:
+            self.counters['odometry_resends'] += 1
+        self._published_t_ns = self._latest.t_ns
+        self._last_pub_s = time.monotonic()
+        self.counters['odometry_published'] += 1
+
+    def _send(self, t_ns: int, command: tuple[float, float, float], *, safe: bool) -> None:
+        try:
+            data = self._sender.seal(CommandMessage(0, t_ns, *command))
+            self._sock.sendto(data, self.peer)
+        except (BridgeError, OSError) as exc:
+            self.counters['send_errors'] += 1
+            self.get_logger().error(f'command not sent: {exc}')
+            return
+        self.counters['commands_sent'] += 1
+        if safe:
+            self.counters['safe_commands'] += 1
+
+    # ---- ROS side -------------------------------------------------------------------------
+    def _on_command(self, msg: ActuatorCommandMsg) -> None:
+        t0 = time.monotonic_ns()
+        self.counters['commands'] += 1
+        stamp = stamp_to_ns(msg.header.stamp)
+        command = (msg.propeller_rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
+        reason = command_is_valid(*command, rpm_max=self.rpm_max,
+                                  rudder_limit_rad=self.rudder_limit_rad,
+                                  allow_reverse=self.allow_reverse)
+        if self.lockstep:
+            latest = self._latest
+            if latest is None:
+                self.counters['early_commands'] += 1
+                return
+            if stamp == self._prev_t_ns:
+                self.counters['duplicate_commands'] += 1
+                self._publish_odometry()  # command k-1 again: its output is odometry k
+                return
+            if stamp != latest.t_ns:
+                self.counters['unexpected_stamps'] += 1
+                return
+            now = time.monotonic()
+            if (self._forwarded is not None and self._forwarded[0] == stamp
+                    and now - self._forwarded[1] < self.resend_timeout_s):
+                self.counters['duplicate_commands'] += 1
+                return
+            self._forwarded = (stamp, now)
+        elif stamp < self._last_cmd_t_ns:
+            self.counters['unexpected_stamps'] += 1
+            return
+        if reason:
+            self._reject_command(reason)
+            command = self.safe
+        elif not self.lockstep:
+            self.watchdog.feed(time.monotonic())
+        self._last_cmd_t_ns = stamp
+        self._send(stamp, command, safe=bool(reason))
+        self._latency_tx.add(time.monotonic_ns() - t0)
+
+    def _reject_command(self, reason: str) -> None:
+        self.counters['invalid_commands'] += 1
+        self._invalid_reason = reason
+        self.get_logger().error(f'invalid command replaced by the safe command: {reason}')
+        self.publish_diagnostics()
+
+    def _on_timer(self) -> None:
+        now = time.monotonic()
+        if not self.lockstep:
+            tripped_before = self.watchdog.tripped
+            if self.watchdog.expired(now):
+                if not tripped_before:
+                    self.counters['watchdog_trips'] = self.watchdog.trips
+                    self.get_logger().warning(
+                        f'watchdog: no valid command for {self.watchdog.last_reaction_s:.3f} s,'
+                        ' sending the safe command')
+                self._send(self._last_cmd_t_ns, self.safe, safe=True)
+                if not tripped_before:
+                    self.publish_diagnostics()
+            return
+        if not self._started:
+            if (now - self._t_start >= self.start_delay_s
+                    and self._pub_odom.get_subscription_count() >= self.min_subscribers):
+                self._started = True
+                self._publish_odometry()
+            return
+        latest = self._latest
+        answered = self._forwarded is not None and latest is not None \
+            and self._forwarded[0] == latest.t_ns
+        if latest is not None and not answered and now - self._last_pub_s >= \
+                self.resend_timeout_s:
+            self._publish_odometry()
+
+    def stats(self) -> dict[str, Any]:
+        """Every counter and latency summary reported in the diagnostics."""
+        out: dict[str, Any] = {**self.counters}
+        out.update({f'rx_{k}': v for k, v in self.receiver.counters.items()})
+        out.update({f'state_to_odometry_{k}': v for k, v in self._latency_rx.summary().items()})
+        out.update({f'command_to_datagram_{k}': v for k, v in self._latency_tx.summary().items()})
+        out['watchdog_expired'] = (not self.lockstep) and self.watchdog.tripped
+        out['watchdog_last_reaction_s'] = self.watchdog.last_reaction_s
+        out['last_state_t_ns'] = None if self._latest is None else self._latest.t_ns
+        return out
+
+    def publish_diagnostics(self) -> None:
+        """One DiagnosticStatus 'vehicle_bridge: link' with every counter."""
+        now = time.monotonic()
+        level, text = _OK, 'link ok'
+        rejected = self.receiver.rejected
+        if rejected > self._rejected_reported:
+            level, text = _WARN, f'{rejected - self._rejected_reported} datagrams rejected'
+        self._rejected_reported = rejected
+        if not self.lockstep and self.watchdog.tripped:
+            level, text = _WARN, 'command watchdog: sending the safe command'
+        if self._invalid_reason:
+            level, text = _ERROR, f'invalid command replaced: {self._invalid_reason}'
+            self._invalid_reason = ''
+        silent = now - (self._last_state_s if self._last_state_s is not None else self._t_start)
+        if silent > self.state_timeout_s:
+            level, text = _ERROR, f'no vehicle state for {silent:.1f} s'
+        status = DiagnosticStatus(level=level, name='vehicle_bridge: link', message=text,
+                                  hardware_id=f'{self.peer[0]}:{self.peer[1]}')
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in self.stats().items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._pub_diag.publish(array)
+
+    def destroy_node(self) -> None:
+        """Stop the receive thread and close the socket, then destroy the node."""
+        self._stop.set()
+        try:
+            self._sock.shutdown(socket.SHUT_RDWR)
+        except OSError:
+            pass
+        self._thread.join(timeout=1.0)
+        self._sock.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run auv_bridge vehicle_bridge``."""
+    rclpy.init(args=args)
+    node: VehicleBridge | None = None
+    try:
+        node = VehicleBridge()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (BridgeError, OSError) as exc:
+        print(f'vehicle_bridge: {exc}', file=sys.stderr, flush=True)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

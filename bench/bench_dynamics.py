@@ -1,0 +1,72 @@
+"""Benchmark of the plant and the sliding-mode autopilot (prints figures; no asserts).
+
+Run: PYTHONPATH=auv_dynamics:auv_autopilot:auv_guidance .venv/bin/python bench/bench_dynamics.py
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from auv_autopilot.closed_loop import run_closed_loop
+from auv_autopilot.sliding_mode import SlidingModeController
+from auv_dynamics.params import VehicleParams
+from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
+from auv_dynamics.units import ft
+from auv_guidance.kinematics import PathState
+from auv_guidance.profiles import CurvatureProfile, ProfileKind, generate_references
+
+P = VehicleParams.from_thesis()
+UD = ft(2.0)
+S0 = VehicleState(0.0, UD, 0.0, 0.0, 0.0, 0.0, 0.0)
+PROFILE = CurvatureProfile(ProfileKind.SINUSOID, 0.0375 / 0.3048, ft(200.0))
+
+
+def best_of(fn: object, repeat: int = 5) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()  # type: ignore[operator]
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def per_call_us(fn: object, n: int) -> float:
+    def loop() -> None:
+        for _ in range(n):
+            fn()  # type: ignore[operator]
+    return best_of(loop) / n * 1e6
+
+
+def closed_loop_seconds(sim_s: float) -> tuple[float, float]:
+    """(wall time of plant + autopilot, wall time of generating the references)."""
+    t0 = time.perf_counter()
+    refs = generate_references(PROFILE, start=PathState(0.0, 0.0, 0.0), speed_m_s=UD,
+                               duration_s=sim_s)
+    t_refs = time.perf_counter() - t0
+    plant = Plant(P, state0=S0, dt_s=0.01)
+    ctrl = SlidingModeController(P)
+    t0 = time.perf_counter()
+    run_closed_loop(refs, plant, ctrl, dt_control_s=0.1)
+    return time.perf_counter() - t0, t_refs
+
+
+def main() -> None:
+    plant = Plant(P, state0=S0, dt_s=0.01)
+    cmd = ActuatorCommand(450.0, 0.1, -0.05)
+    ctrl = SlidingModeController(P)
+    x = S0.as_array()
+    yd, yd1, yd2 = np.array([0.01, 0.02, -0.01]), np.array([0.0, UD, 0.0]), np.zeros(3)
+    print(f'one RK4 substep (plant.step 0.01 s):     {per_call_us(lambda: plant.step(cmd, 0.01), 20000):7.2f} us')
+    print(f'one 10 Hz plant step (10 RK4 substeps): {per_call_us(lambda: plant.step(cmd, 0.1), 5000):7.2f} us')
+    print(f'one autopilot evaluation (compute):      {per_call_us(lambda: ctrl.compute(x, yd, yd1, yd2), 20000):7.2f} us')
+    for sim_s in (100.0, 160.0, 1000.0, 10000.0):
+        runs = [closed_loop_seconds(sim_s) for _ in range(3 if sim_s < 5000 else 1)]
+        wall = min(w for w, _ in runs)
+        refs = min(r for _, r in runs)
+        print(f'closed loop {sim_s:7.0f} s simulated (RK4 0.01 s, 10 Hz): {wall:8.3f} s wall '
+              f'({wall / sim_s * 1e3:6.3f} ms per simulated s; references {refs:.3f} s)')
+
+
+if __name__ == '__main__':
+    main()

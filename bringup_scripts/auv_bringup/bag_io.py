@@ -1,0 +1,297 @@
+"""Read a mission bag into a :class:`MissionRecord` (no ROS needed; pure Python + rosbags).
+
+Bags carry their message definitions, so :func:`read_mission` works on any machine with
+``rosbags``: ``AnyReader`` registers auv_msgs from the bag's own msgdefs.
+
+Rows are joined by header stamp (lockstep, ``join='stamp'``): one row per stamp for which
+odometry, reference and command all exist; a stamp missing any of the three (the partial last
+step of a stopped or crashed run) is dropped and counted in ``meta.extra['incomplete_steps']``.
+Duplicates of a stamp (lockstep resends) keep the first message. Status and detections are
+joined on the same stamp (NaN / 0 where absent). ``join='latest'`` (real-time runs) takes, for
+each odometry stamp, the latest reference, command and status stamped at or before it.
+
+A bag cut short (recorder killed: no ``metadata.yaml``, an MCAP without its summary and footer,
+an uncommitted sqlite3 transaction) is repaired into a temporary copy first; see
+docs/bags_analysis.md for what survives.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import sqlite3
+import tempfile
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from rosbags.highlevel import AnyReader
+
+from auv_bringup.errors import BagError
+from auv_bringup.record_types import MissionMeta, MissionRecord
+
+__all__ = ['DEFAULT_TOPICS', 'TOPIC_TYPES', 'META_KEY', 'META_FILE', 'auv_msg_dir',
+           'auv_typestore', 'open_bag', 'read_bag_meta', 'read_mission']
+
+#: Contract topic names (the defaults of auv_dynamics.ros_common.TOPICS, without its rclpy).
+DEFAULT_TOPICS: dict[str, str] = {
+    'odometry': '/auv/odometry', 'command': '/auv/actuator_command',
+    'reference': '/auv/guidance/reference', 'detections': '/auv/sonar/detections',
+    'estimates': '/auv/mines/estimates', 'status': '/auv/autopilot/status',
+    'truth': '/sim/mines_truth', 'diagnostics': '/diagnostics', 'clock': '/clock',
+}
+TOPIC_TYPES: dict[str, str] = {
+    'odometry': 'nav_msgs/msg/Odometry', 'command': 'auv_msgs/msg/ActuatorCommand',
+    'reference': 'auv_msgs/msg/GuidanceReference', 'detections': 'auv_msgs/msg/SonarDetections',
+    'estimates': 'auv_msgs/msg/MineEstimates', 'status': 'auv_msgs/msg/SlidingModeStatus',
+    'truth': 'auv_msgs/msg/MineEstimates', 'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    'clock': 'rosgraph_msgs/msg/Clock',
+}
+META_KEY = 'auv_bringup.meta'  # metadata.yaml custom_data key (JSON of MissionMeta.to_dict)
+META_FILE = 'auv_meta.json'  # the same JSON, written when the bag is opened (survives a crash)
+_MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+
+def auv_msg_dir() -> Path:
+    """Directory of auv_msgs/*.msg: ament index share/auv_msgs/msg, else the source tree."""
+    candidates = []
+    for prefix in filter(None, os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)):
+        candidates.append(Path(prefix) / 'share' / 'auv_msgs' / 'msg')
+    candidates.append(Path(__file__).resolve().parents[2] / 'auv_msgs' / 'msg')
+    for path in candidates:
+        if any(path.glob('*.msg')):
+            return path
+    raise BagError(f'auv_msgs .msg files not found in {[str(c) for c in candidates]}')
+
+
+def auv_typestore() -> Any:
+    """rosbags typestore: ROS 2 Jazzy types + auv_msgs registered from their .msg files."""
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types: dict[str, Any] = {}
+    for msg in sorted(auv_msg_dir().glob('*.msg')):
+        types.update(get_types_from_msg(msg.read_text(), f'auv_msgs/msg/{msg.stem}'))
+    store.register(types)
+    return store
+
+
+def _repair_mcap(src: Path, dst: Path) -> None:
+    """Copy the complete records of an unfinished MCAP and close it (DataEnd + Footer)."""
+    data = memoryview(src.read_bytes())
+    if bytes(data[:8]) != _MCAP_MAGIC:
+        raise BagError(f'{src}: not an MCAP file (bad magic)')
+    pos = end = 8
+    while pos + 9 <= len(data):
+        op = data[pos]
+        size = int.from_bytes(data[pos + 1:pos + 9], 'little')
+        if not 0x01 <= op <= 0x0E or op == 0x02 or pos + 9 + size > len(data):
+            break  # unknown/footer op or a record cut short: keep what precedes it
+        pos = end = pos + 9 + size
+    with dst.open('wb') as out:
+        out.write(data[:end])
+        out.write(b'\x0f' + (4).to_bytes(8, 'little') + bytes(4))  # DataEnd, crc 0
+        out.write(b'\x02' + (20).to_bytes(8, 'little') + bytes(20) + _MCAP_MAGIC)  # no summary
+
+
+def _repair_sqlite(src: Path, dst: Path) -> None:
+    """Copy an unfinished .db3 (+ its hot journal) and let sqlite roll back what is uncommitted."""
+    shutil.copyfile(src, dst)
+    journal = src.with_name(src.name + '-journal')
+    if journal.exists():
+        shutil.copyfile(journal, dst.with_name(dst.name + '-journal'))
+    try:
+        with sqlite3.connect(dst) as conn:
+            conn.execute('SELECT count(*) FROM messages').fetchone()
+    except sqlite3.DatabaseError as err:
+        raise BagError(f'{src}: unrecoverable sqlite3 bag ({err})') from None
+
+
+def _storage_file(path: Path) -> Path:
+    if path.is_file():
+        return path
+    files = sorted(path.glob('*.mcap')) + sorted(path.glob('*.db3'))
+    if len(files) != 1:
+        raise BagError(f'{path}: expected one .mcap or .db3 file, found {[f.name for f in files]}')
+    return files[0]
+
+
+@contextmanager
+def open_bag(bag_path: str | Path) -> Iterator[tuple[AnyReader, str | None]]:
+    """Open a bag directory or storage file; yield (AnyReader, repair note or None).
+
+    Raises:
+        BagError: the path is missing or the bag cannot be read even after repair.
+    """
+    path = Path(bag_path)
+    if not path.exists():
+        raise BagError(f'bag not found: {path}')
+    note: str | None = None
+    with tempfile.TemporaryDirectory(prefix='auv_bag_') as tmp:
+        target = path
+        try:
+            reader = AnyReader([path])
+            reader.open()
+        except Exception as err:  # noqa: BLE001 - any reader failure triggers the repair
+            src = _storage_file(path)
+            target = Path(tmp) / src.name
+            (_repair_mcap if src.suffix == '.mcap' else _repair_sqlite)(src, target)
+            note = f'repaired unfinished bag ({type(err).__name__}: {err})'
+            try:
+                reader = AnyReader([target])
+                reader.open()
+            except Exception as err2:  # noqa: BLE001
+                raise BagError(f'cannot read bag {path}: {err2} (first error: {err})') from None
+        try:
+            yield reader, note
+        finally:
+            reader.close()
+
+
+def read_bag_meta(bag_path: str | Path) -> MissionMeta:
+    """MissionMeta stored by the recorder (metadata.yaml custom_data, else auv_meta.json)."""
+    path = Path(bag_path)
+    directory = path if path.is_dir() else path.parent
+    try:
+        info = yaml.safe_load((directory / 'metadata.yaml').read_text())
+        text = (info['rosbag2_bagfile_information'].get('custom_data') or {}).get(META_KEY)
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        text = None
+    if text is None and (directory / META_FILE).exists():
+        text = (directory / META_FILE).read_text()
+    try:
+        return MissionMeta.from_dict(json.loads(text) if text else None)
+    except (ValueError, TypeError) as err:
+        raise BagError(f'{path}: invalid mission meta: {err}') from None
+
+
+def _ns(stamp: Any) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _odometry(m: Any) -> tuple[float, ...]:
+    p, q, tw = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist
+    psi = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return p.x, p.y, psi, tw.linear.x, tw.linear.y, tw.angular.z
+
+
+_REF_FIELDS = ('heading_rad', 'x_m', 'y_m', 'speed_m_s', 'curvature_per_m', 'dkds_per_m2',
+               'dkds_path_per_m2', 'dkds_avoid_per_m2', 'arc_length_m', 'nearest_mine_range_m',
+               'leg_index', 'waypoints_reached', 'mode')
+_ODOM_FIELDS = ('x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s')
+
+
+def _as_of(keys: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Index of the latest key <= each ``at`` (-1 where none)."""
+    return np.searchsorted(keys, at, side='right') - 1
+
+
+def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = None,
+                 meta: MissionMeta | Mapping[str, Any] | None = None,
+                 join: Literal['stamp', 'latest'] = 'stamp') -> MissionRecord:
+    """Read a recorded mission (see the module docstring for the join rules).
+
+    Args:
+        bag_path: Bag directory (or its .mcap / .db3 file).
+        topics: Topic names by contract key, overriding :data:`DEFAULT_TOPICS`.
+        meta: Overrides the meta stored in the bag (items given here win).
+        join: 'stamp' (lockstep) or 'latest' (real-time runs).
+
+    Raises:
+        BagError: missing/unreadable bag, or not one complete step in it.
+    """
+    names = {**DEFAULT_TOPICS, **dict(topics or {})}
+    by_topic = {names[k]: k for k in ('odometry', 'reference', 'command', 'status',
+                                      'detections', 'estimates', 'truth')}
+    tables: dict[str, dict[int, tuple[Any, ...]]] = {k: {} for k in by_topic.values()}
+    log_ns: dict[str, dict[int, int]] = {'odometry': {}, 'command': {}}
+    last_raw: dict[str, tuple[bytes, str]] = {}
+    sensor_range: float | None = None
+    with open_bag(bag_path) as (reader, note):
+        conns = [c for c in reader.connections if c.topic in by_topic]
+        for conn, t_log, raw in reader.messages(connections=conns):
+            key = by_topic[conn.topic]
+            if key in ('estimates', 'truth'):
+                last_raw[key] = (raw, conn.msgtype)
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            stamp = _ns(msg.header.stamp)
+            if stamp in tables[key]:
+                continue  # a lockstep resend of this stamp: keep the first
+            if key == 'odometry':
+                row: tuple[Any, ...] = _odometry(msg)
+            elif key == 'reference':
+                row = tuple(getattr(msg, f) for f in _REF_FIELDS)
+            elif key == 'command':
+                row = (msg.propeller_rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
+            elif key == 'status':
+                row = (tuple(msg.sigma), tuple(msg.command_unsaturated), tuple(msg.saturated))
+            else:
+                row = (len(msg.detections),)
+                sensor_range = sensor_range or float(msg.range_max_m)
+            tables[key][stamp] = row
+            if key in log_ns:
+                log_ns[key][stamp] = t_log
+        finals = {k: reader.deserialize(*v).mines for k, v in last_raw.items()}
+    odom, ref, cmd = tables['odometry'], tables['reference'], tables['command']
+    if join == 'stamp':
+        stamps = np.array(sorted(odom.keys() & ref.keys() & cmd.keys()), dtype=np.int64)
+        incomplete = len((odom.keys() | ref.keys() | cmd.keys())) - len(stamps)
+        pick = {k: [tables[k].get(int(s)) for s in stamps] for k in ('reference', 'command',
+                                                                      'status')}
+    else:
+        at = np.array(sorted(odom), dtype=np.int64)
+        pick, ok = {}, np.ones(len(at), bool)
+        for k in ('reference', 'command', 'status'):
+            keys = np.array(sorted(tables[k]), dtype=np.int64)
+            idx = _as_of(keys, at)
+            if k != 'status':
+                ok &= idx >= 0
+            pick[k] = [tables[k][int(keys[i])] if i >= 0 else None for i in idx]
+        stamps = at[ok]
+        pick = {k: [v for v, good in zip(rows, ok) if good] for k, rows in pick.items()}
+        incomplete = int((~ok).sum())
+    if len(stamps) == 0:
+        found = {k: len(v) for k, v in tables.items()}
+        raise BagError(f'{bag_path}: no complete step (odometry + reference + command of one '
+                       f'stamp); messages by topic: {found}')
+    o = np.array([odom[int(s)] for s in stamps], dtype=np.float64)
+    r = np.array(pick['reference'], dtype=np.float64)
+    arrays: dict[str, Any] = {'t_s': stamps * 1e-9}
+    arrays.update({name: o[:, i] for i, name in enumerate(_ODOM_FIELDS)})
+    ref_names = ['ref_heading_rad', 'ref_x_m', 'ref_y_m', 'ref_speed_m_s', *_REF_FIELDS[4:]]
+    arrays.update({name: r[:, i] for i, name in enumerate(ref_names)})
+    c = np.array(pick['command'], dtype=np.float64)
+    arrays.update(rpm=c[:, 0], bow_rudder_rad=c[:, 1], stern_rudder_rad=c[:, 2])
+    nan3 = ((math.nan,) * 3, (math.nan,) * 3, (False,) * 3)
+    status = [s if s is not None else nan3 for s in pick['status']]
+    arrays['sigma'] = np.array([s[0] for s in status], dtype=np.float64)
+    arrays['command_unsaturated'] = np.array([s[1] for s in status], dtype=np.float64)
+    arrays['saturated'] = np.array([s[2] for s in status], dtype=bool)
+    arrays['detections_per_step'] = np.array(
+        [tables['detections'].get(int(s), (0,))[0] for s in stamps], dtype=np.int64)
+    est = finals.get('estimates', [])
+    arrays['mine_estimates_xy_m'] = np.array([(m.x_m, m.y_m) for m in est]).reshape(-1, 2)
+    arrays['mine_estimate_counts'] = np.array([m.detection_count for m in est], dtype=np.int64)
+    if 'truth' in finals:
+        arrays['truth_mines_xy_m'] = np.array([(m.x_m, m.y_m) for m in finals['truth']]
+                                              ).reshape(-1, 2)
+    stored = read_bag_meta(bag_path)
+    merged = stored.to_dict()
+    if isinstance(meta, MissionMeta):
+        overrides = {k: v for k, v in meta.to_dict().items() if v is not None}
+    else:
+        overrides = dict(meta or {})
+    extra = {**stored.extra, **dict(overrides.pop('extra', None) or {})}
+    merged.update(overrides)
+    merged['extra'] = {**extra, 'incomplete_steps': incomplete, 'repaired': note}
+    if merged.get('sensor_range_m') is None:
+        merged['sensor_range_m'] = sensor_range
+    if merged.get('wall_time_s') is None:
+        first, last = int(stamps[0]), int(stamps[-1])
+        end = log_ns['command'].get(last, log_ns['odometry'][last])
+        merged['wall_time_s'] = max(end - log_ns['odometry'][first], 0) * 1e-9
+    return MissionRecord.from_arrays(arrays, meta=merged)

@@ -1,0 +1,140 @@
+"""Offline mission: the graph's core objects called in the graph's order, in one process.
+
+Per control step k (the lockstep order of the README):
+state k -> sonar scan -> localizer update -> path generator step (or curvature profile) ->
+sliding-mode law -> plant integrates [t_k, t_k+1].
+Nodes read the heading from the odometry quaternion; so does this loop, so that an offline
+run and a lockstep graph run see bit-identical inputs and give the same trajectory.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from auv_autopilot.sliding_mode import SlidingModeController
+from auv_dynamics.frames import heading_through_quaternion
+from auv_dynamics.params import VehicleParams
+from auv_dynamics.plant import Plant, VehicleState
+from auv_guidance.kinematics import Reference
+from auv_guidance.path_generator import GuidanceMode, PathGenerator
+from auv_guidance.profiles import ProfileReferenceGenerator
+from auv_sonar_sim.localization import MineLocalizer, estimates_xy
+from auv_sonar_sim.sonar import Sonar
+
+from auv_bringup.record_types import MissionMeta, MissionRecord, ReferenceMode
+from auv_bringup.scenario import GuidanceKind, Scenario
+
+__all__ = ['GuidanceStep', 'build_plant', 'build_controller', 'build_guidance', 'run_offline',
+           'mission_meta']
+
+MODE_CODES = {GuidanceMode.TRACKING: ReferenceMode.TRACKING,
+              GuidanceMode.AVOIDING: ReferenceMode.AVOIDING,
+              GuidanceMode.FINISHED: ReferenceMode.FINISHED,
+              GuidanceMode.ALL_STOP: ReferenceMode.ALL_STOP}
+
+
+@dataclass(frozen=True)
+class GuidanceStep:
+    """What the path generator node publishes for one step."""
+
+    reference: Reference
+    leg_index: int
+    waypoints_reached: int
+    mode: ReferenceMode
+    nearest_mine_range_m: float
+
+
+def build_plant(sc: Scenario) -> Plant:
+    """The plant of a scenario, at its initial state."""
+    x, y, psi = sc.initial_pose
+    return Plant(VehicleParams.from_thesis(), limits=sc.limits, current=sc.current,
+                 integrator=sc.integrator, dt_s=sc.integration_step_s,
+                 state0=VehicleState(t_s=0.0, u_m_s=sc.initial_u_m_s, v_m_s=sc.initial.v_m_s,
+                                     r_rad_s=sc.initial.r_rad_s, psi_rad=psi, x_m=x, y_m=y))
+
+
+def build_controller(sc: Scenario) -> SlidingModeController:
+    """The autopilot core of a scenario."""
+    return SlidingModeController(VehicleParams.from_thesis(), sc.gains, sc.limits,
+                                 min_speed_m_s=sc.min_speed_m_s)
+
+
+def build_guidance(sc: Scenario) -> Callable[[np.ndarray], GuidanceStep]:
+    """A step function: estimated mines (N, 2) -> the guidance output of this step."""
+    if sc.guidance_kind is GuidanceKind.PROFILE:
+        assert sc.profile is not None
+        gen = ProfileReferenceGenerator(sc.profile, start=sc.start, speed_m_s=sc.speed_m_s,
+                                        dt_s=sc.dt_s, mode=sc.path_params.kinematics)
+
+        def profile_step(mines_xy: np.ndarray) -> GuidanceStep:
+            return GuidanceStep(gen.step(), 0, 0, ReferenceMode.TRACKING, float('inf'))
+        return profile_step
+    assert sc.track is not None
+    pg = PathGenerator(sc.track, sc.path_params, start=sc.start)
+
+    def track_step(mines_xy: np.ndarray) -> GuidanceStep:
+        out = pg.step(mines_xy)
+        return GuidanceStep(out.reference, out.leg_index, out.waypoints_reached,
+                            MODE_CODES[out.mode], out.nearest_mine_range_m)
+    return track_step
+
+
+def mission_meta(sc: Scenario, wall_time_s: float | None = None) -> MissionMeta:
+    """Metadata of a scenario's run (limits, track, ranges)."""
+    wps = None if sc.track is None else np.array([[w.x_m, w.y_m] for w in sc.track.waypoints])
+    return MissionMeta(scenario_name=sc.name, avoid_range_m=sc.path_params.avoidance.avoid_range_m,
+                       sensor_range_m=sc.sonar.range_max_m,
+                       rudder_limit_rad=sc.limits.rudder_limit_rad, rpm_max=sc.limits.rpm_max,
+                       waypoints_xy_m=wps, goal_radius_m=sc.goal_radius_m,
+                       wall_time_s=wall_time_s, extra={'figure': sc.figure})
+
+
+def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = None
+                ) -> MissionRecord:
+    """Run a scenario without ROS; one row per control step."""
+    t0 = time.perf_counter()
+    plant, ctrl, guide = build_plant(sc), build_controller(sc), build_guidance(sc)
+    sonar, localizer = Sonar(sc.minefield, sc.sonar), MineLocalizer(sc.localization)
+    n = sc.steps
+    cols: dict[str, list[object]] = {k: [] for k in (
+        't_s', 'x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s', 'ref_heading_rad',
+        'ref_x_m', 'ref_y_m', 'ref_speed_m_s', 'curvature_per_m', 'dkds_per_m2',
+        'dkds_path_per_m2', 'dkds_avoid_per_m2', 'arc_length_m', 'nearest_mine_range_m',
+        'leg_index', 'waypoints_reached', 'mode', 'rpm', 'bow_rudder_rad', 'stern_rudder_rad',
+        'sigma', 'command_unsaturated', 'saturated', 'detections_per_step')}
+    estimates: list = []  # type: ignore[type-arg]
+    for k in range(n):
+        s = plant.state
+        psi = heading_through_quaternion(s.psi_rad)  # what a node reads from odometry
+        detections = sonar.scan(s.x_m, s.y_m, psi)
+        estimates = localizer.update(detections, s.x_m, s.y_m, psi)
+        g = guide(estimates_xy(estimates))
+        x = s.as_array()
+        x[3] = psi
+        ref = g.reference
+        out = ctrl.compute(x, ref.yd(), ref.yd_dot(), ref.yd_ddot())
+        row = {'t_s': k * sc.dt_s, 'x_m': s.x_m, 'y_m': s.y_m, 'psi_rad': psi, 'u_m_s': s.u_m_s,
+               'v_m_s': s.v_m_s, 'r_rad_s': s.r_rad_s, 'ref_heading_rad': ref.heading_rad,
+               'ref_x_m': ref.x_m, 'ref_y_m': ref.y_m, 'ref_speed_m_s': ref.speed_m_s,
+               'curvature_per_m': ref.curvature_per_m, 'dkds_per_m2': ref.dkds_per_m2,
+               'dkds_path_per_m2': ref.dkds_path_per_m2,
+               'dkds_avoid_per_m2': ref.dkds_avoid_per_m2, 'arc_length_m': ref.arc_length_m,
+               'nearest_mine_range_m': g.nearest_mine_range_m, 'leg_index': g.leg_index,
+               'waypoints_reached': g.waypoints_reached, 'mode': int(g.mode),
+               'rpm': out.command.rpm, 'bow_rudder_rad': out.command.bow_rudder_rad,
+               'stern_rudder_rad': out.command.stern_rudder_rad, 'sigma': out.sigma,
+               'command_unsaturated': out.delta_unsaturated, 'saturated': out.saturated,
+               'detections_per_step': len(detections)}
+        for key, value in row.items():
+            cols[key].append(value)
+        plant.step(out.command, sc.dt_s)
+        if progress is not None:
+            progress(k + 1, n)
+    arrays = {k: np.array(v) for k, v in cols.items()}
+    arrays['mine_estimates_xy_m'] = estimates_xy(estimates)
+    arrays['mine_estimate_counts'] = np.array([e.detection_count for e in estimates], dtype=int)
+    arrays['truth_mines_xy_m'] = sc.minefield.positions_m
+    return MissionRecord.from_arrays(arrays, meta=mission_meta(sc, time.perf_counter() - t0))

@@ -1,0 +1,259 @@
+"""Bag recorder for the contract topics: raw CDR in, rosbags Writer out (MCAP or sqlite3).
+
+``auv-record --out BAG_DIR [--storage mcap|sqlite3] [--topics ...] [--meta-json FILE]``
+subscribes (``raw=True``) to every contract topic, prints ``recorder ready`` once its
+subscriptions exist, writes each message's CDR bytes as it arrives (log time = receive wall
+time, kept non-decreasing) and closes the bag on SIGINT/SIGTERM *before* destroying its node
+(FastDDS may hang in destroy). Each connection carries rosbags' message definition and
+RIHS01 hash; the hash reported by the live publisher is compared with it (they agree for
+every contract type on Jazzy; a mismatch is reported on stderr and the computed hash, the
+one consistent with the stored definition, is written).
+
+Crash safety: every ``flush_period_s`` the pending MCAP chunk is closed and flushed to the OS
+(sqlite3: the transaction is committed), so a SIGKILL loses at most that period;
+:func:`auv_bringup.bag_io.read_mission` repairs such an unfinished bag.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import signal
+import sys
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from functools import partial
+from pathlib import Path
+from typing import Any, Literal
+
+import rclpy
+import rclpy.executors
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                QosTime)
+from rosbags.rosbag2 import StoragePlugin, Writer
+
+from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
+                                auv_typestore)
+from auv_bringup.errors import BringupError
+from auv_bringup.record_types import MissionMeta
+
+__all__ = ['Recorder', 'contract_topics', 'main']
+
+Storage = Literal['mcap', 'sqlite3']
+
+
+def contract_topics(names: Mapping[str, str] | None = None) -> dict[str, str]:
+    """Topic name -> message type for every contract topic (names by key override)."""
+    merged = {**DEFAULT_TOPICS, **dict(names or {})}
+    return {merged[k]: TOPIC_TYPES[k] for k in DEFAULT_TOPICS}
+
+
+def _msg_class(type_name: str) -> Any:
+    pkg, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{pkg}.msg'), name)
+
+
+def _qos_time(duration: Any) -> QosTime:
+    sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)
+    return QosTime(sec, nsec)
+
+
+def _enum(cls: Any, value: Any) -> Any:
+    try:
+        return cls(int(value))
+    except ValueError:
+        return cls.UNKNOWN
+
+
+def _rosbags_qos(p: QoSProfile) -> Qos:
+    """rclpy QoSProfile -> rosbags Qos (rmw enum values are shared)."""
+    return Qos(_enum(QosHistory, p.history), int(p.depth), _enum(QosReliability, p.reliability),
+               _enum(QosDurability, p.durability), _qos_time(p.deadline), _qos_time(p.lifespan),
+               _enum(QosLiveliness, p.liveliness), _qos_time(p.liveliness_lease_duration),
+               bool(p.avoid_ros_namespace_conventions))
+
+
+class Recorder:
+    """Records topics of ``node`` into a new bag; usable in-process with any executor.
+
+    Args:
+        node: Node that owns the subscriptions (and the flush timer).
+        out_dir: New bag directory (must not exist).
+        storage: 'mcap' (default; Foxglove/PlotJuggler read it) or 'sqlite3'.
+        topics: Topic name -> message type; default :func:`contract_topics`.
+        meta: Mission meta stored in the bag (custom_data and ``auv_meta.json``).
+        latched: Topics subscribed transient-local (late joiners get the last sample);
+            default the truth topic.
+        depth: Reader queue depth of each subscription.
+        flush_period_s: Chunk close / commit period (crash safety); 0 disables the timer.
+    """
+
+    def __init__(self, node: Node, out_dir: str | Path, *, storage: Storage = 'mcap',
+                 topics: Mapping[str, str] | None = None,
+                 meta: MissionMeta | Mapping[str, Any] | None = None,
+                 latched: Sequence[str] = (DEFAULT_TOPICS['truth'],), depth: int = 100,
+                 flush_period_s: float = 0.5) -> None:
+        if storage not in ('mcap', 'sqlite3'):
+            raise BringupError(f"Recorder.storage must be 'mcap' or 'sqlite3', got {storage!r}")
+        if depth < 1 or not flush_period_s >= 0.0:
+            raise BringupError('Recorder.depth must be >= 1 and flush_period_s >= 0')
+        self.node = node
+        self.path = Path(out_dir)
+        self.storage = storage
+        self.topics = dict(topics or contract_topics())
+        meta_obj = meta if isinstance(meta, MissionMeta) else MissionMeta.from_dict(meta)
+        meta_json = json.dumps(meta_obj.to_dict())
+        self._typestore = auv_typestore()
+        self._writer = Writer(self.path, version=Writer.VERSION_LATEST,
+                              storage_plugin=StoragePlugin[storage.upper()])
+        self._writer.set_custom_data(META_KEY, meta_json)
+        self._writer.open()
+        (self.path / META_FILE).write_text(meta_json)
+        self._lock = threading.Lock()
+        self._conns: dict[str, Any] = {}
+        self.counts: dict[str, int] = dict.fromkeys(self.topics, 0)
+        self.hash_mismatches: dict[str, list[str]] = {}
+        self._last_ns = 0
+        self._closed = False
+        self._t_open = time.monotonic()
+        for topic, type_name in self.topics.items():
+            durable = topic in latched
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if durable
+                             else DurabilityPolicy.VOLATILE)
+            node.create_subscription(_msg_class(type_name), topic,
+                                     partial(self._on_message, topic), qos, raw=True)
+        self._timer = (node.create_timer(flush_period_s, self.flush)
+                       if flush_period_s > 0.0 else None)
+
+    def _connection(self, topic: str) -> Any:
+        type_name = self.topics[topic]
+        computed = self._typestore.hash_rihs01(type_name)
+        infos = self.node.get_publishers_info_by_topic(topic)
+        live = sorted({str(i.topic_type_hash) for i in infos} - {'INVALID'})
+        if live and live != [computed]:
+            self.hash_mismatches[topic] = live
+            print(f'auv-record: {topic}: publisher type hash {live} != computed {computed}; '
+                  'writing the computed one (it matches the stored definition)', file=sys.stderr)
+        qos = list(dict.fromkeys(_rosbags_qos(i.qos_profile) for i in infos))
+        msgdef, _ = self._typestore.generate_msgdef(type_name, ros_version=2)
+        return self._writer.add_connection(topic, type_name, msgdef=msgdef, rihs01=computed,
+                                           offered_qos_profiles=qos)
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        with self._lock:
+            if self._closed:
+                return
+            conn = self._conns.get(topic)
+            if conn is None:
+                conn = self._conns[topic] = self._connection(topic)
+            self._last_ns = max(time.time_ns(), self._last_ns)
+            self._writer.write(conn, self._last_ns, data)
+            self.counts[topic] += 1
+
+    def flush(self) -> None:
+        """Make everything received so far survive a crash (rosbags storage internals)."""
+        with self._lock:
+            storage = self._writer.storage
+            if self._closed or storage is None:
+                return
+            if self.storage == 'mcap':
+                if storage.chunk.msgs:  # type: ignore[attr-defined]
+                    storage.close_chunk()  # type: ignore[attr-defined]
+                storage.bio.flush()  # type: ignore[attr-defined]
+            else:
+                storage.conn.commit()  # type: ignore[attr-defined]
+
+    def close(self) -> dict[str, int]:
+        """Close the bag (idempotent; call before destroying the node); messages per topic."""
+        with self._lock:
+            if not self._closed:
+                self._closed = True
+                if self._timer is not None:
+                    self._timer.cancel()
+                self._writer.close()
+        return dict(self.counts)
+
+    def summary(self) -> str:
+        """One line: total, duration and messages per topic."""
+        total = sum(self.counts.values())
+        per = ' '.join(f'{t}={n}' for t, n in self.counts.items())
+        return (f'recorded {total} messages in {time.monotonic() - self._t_open:.1f} s '
+                f'to {self.path}: {per}')
+
+
+def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog='auv-record', description=__doc__.splitlines()[0])
+    ap.add_argument('--out', required=True, type=Path, help='new bag directory')
+    ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    ap.add_argument('--topics', nargs='+', metavar='TOPIC[:TYPE]',
+                    help='topics to record (default: every contract topic); a non-contract '
+                         'topic needs its type, e.g. /foo:std_msgs/msg/String')
+    ap.add_argument('--meta-json', type=Path, help='JSON file with the mission meta')
+    ap.add_argument('--flush-period', type=float, default=0.5, metavar='S',
+                    help='crash-safety flush period [s] (default 0.5)')
+    ap.add_argument('--executor', choices=('events', 'single'), default='events')
+    return ap.parse_args(argv)
+
+
+def _topic_map(specs: Sequence[str] | None) -> dict[str, str]:
+    known = contract_topics()
+    if not specs:
+        return known
+    out = {}
+    for spec in specs:
+        name, _, type_name = spec.partition(':')
+        if not (type_name or name in known):
+            raise BringupError(f'auv-record: {name} is not a contract topic: give NAME:TYPE')
+        out[name] = type_name or known[name]
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console script ``auv-record``; returns the exit code."""
+    args = _parse(argv)
+    try:
+        topics = _topic_map(args.topics)
+        meta = json.loads(args.meta_json.read_text()) if args.meta_json else None
+    except (OSError, ValueError) as err:
+        print(f'auv-record: {err}', file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    node = Node('auv_recorder')
+    if args.executor == 'events':
+        from rclpy.experimental.events_executor import EventsExecutor
+        executor: Any = EventsExecutor()
+    else:
+        executor = rclpy.executors.SingleThreadedExecutor()
+    try:
+        recorder = Recorder(node, args.out, storage=args.storage, topics=topics, meta=meta,
+                            flush_period_s=args.flush_period)
+    except (OSError, ValueError) as err:
+        print(f'auv-record: {err}', file=sys.stderr)
+        node.destroy_node()
+        rclpy.try_shutdown()
+        return 2
+    executor.add_node(node)
+    print('recorder ready', flush=True)
+    try:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        recorder.close()
+        print(recorder.summary(), flush=True)
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

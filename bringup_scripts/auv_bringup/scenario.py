@@ -1,0 +1,290 @@
+"""Mission scenarios: one YAML file, SI units, validated with errors that name the field.
+
+The format is documented in the README ("Scenario format"). A :class:`Scenario` builds the
+core objects (plant, autopilot, path generator or curvature profile, sonar, localizer) for
+the offline simulator and the per-node ROS parameters for the graph, from the same values.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
+from auv_dynamics.integrator import IntegratorMode
+from auv_dynamics.params import ActuatorLimits, Current
+from auv_guidance.avoidance import AvoidanceParams
+from auv_guidance.kinematics import KinematicsMode, PathState
+from auv_guidance.path_generator import PathGeneratorParams
+from auv_guidance.profiles import CurvatureProfile
+from auv_guidance.waypoints import Track, Waypoint
+from auv_sonar_sim.localization import LocalizationParams
+from auv_sonar_sim.minefield import Minefield, minefield_from_dict
+from auv_sonar_sim.sonar import SonarParams
+
+from auv_bringup.errors import ScenarioError
+
+__all__ = ['Scenario', 'GuidanceKind', 'load_scenario', 'scenario_from_dict']
+
+_TOP_KEYS = {'name', 'description', 'figure', 'duration_s', 'dt_s', 'integrator',
+             'integration_step_s', 'vehicle', 'autopilot', 'guidance', 'minefield', 'sonar',
+             'localization', 'goal_radius_m'}
+
+
+class GuidanceKind(enum.Enum):
+    """Where the reference comes from."""
+
+    TRACK = 'track'      # waypoint track + steering function + avoidance (chapter IV)
+    PROFILE = 'profile'  # prescribed curvature kappa(s) from a start pose (chapter III)
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Initial vehicle state relative to the path start (offsets) in map_ned, SI."""
+
+    offset_x_m: float = 0.0
+    offset_y_m: float = 0.0
+    offset_heading_rad: float = 0.0
+    u_m_s: float | None = None  # None: the path speed
+    v_m_s: float = 0.0
+    r_rad_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario (see module docstring)."""
+
+    name: str
+    description: str
+    figure: str
+    duration_s: float
+    dt_s: float
+    integrator: IntegratorMode
+    integration_step_s: float
+    initial: InitialState
+    current: Current
+    limits: ActuatorLimits
+    gains: SlidingModeGains
+    min_speed_m_s: float
+    guidance_kind: GuidanceKind
+    start: PathState
+    speed_m_s: float
+    track: Track | None
+    path_params: PathGeneratorParams
+    profile: CurvatureProfile | None
+    minefield: Minefield
+    sonar: SonarParams
+    localization: LocalizationParams
+    goal_radius_m: float
+    source: Mapping[str, Any] = field(default_factory=dict, compare=False)
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps."""
+        return int(round(self.duration_s / self.dt_s))
+
+    @property
+    def initial_u_m_s(self) -> float:
+        """Initial surge speed (the path speed unless given)."""
+        return self.speed_m_s if self.initial.u_m_s is None else self.initial.u_m_s
+
+    @property
+    def initial_pose(self) -> tuple[float, float, float]:
+        """(x, y, heading) of the vehicle at t = 0 (map_ned)."""
+        return (self.start.x_m + self.initial.offset_x_m,
+                self.start.y_m + self.initial.offset_y_m,
+                self.start.theta_rad + self.initial.offset_heading_rad)
+
+
+def _path(where: str, key: str) -> str:
+    return f'{where}.{key}' if where else key
+
+
+def _coerce(value: Any, hint: Any, where: str) -> Any:
+    """Convert a YAML value to ``hint`` (float, int, bool, str, Enum, tuple of floats)."""
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, getattr(__import__('types'), 'UnionType', None)):
+        if value is None and type(None) in args:
+            return None
+        hint = next(a for a in args if a is not type(None))
+        origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        allowed = [m.value for m in hint]
+        if value not in allowed:
+            raise ScenarioError(f'{where}: must be one of {allowed}, got {value!r}')
+        return hint(value)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f'{where}: must be true or false, got {value!r}')
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f'{where}: must be an integer, got {value!r}')
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(float(value)):
+            raise ScenarioError(f'{where}: must be a finite number, got {value!r}')
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f'{where}: must be a string, got {value!r}')
+        return value
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)) or len(value) != len(args):
+            raise ScenarioError(f'{where}: must be a list of {len(args)} numbers, got {value!r}')
+        return tuple(_coerce(v, a, f'{where}[{i}]') for i, (v, a) in enumerate(zip(value, args)))
+    raise ScenarioError(f'{where}: unsupported field type {hint!r}')
+
+
+def _build(cls: type, data: Any, where: str, *, skip: set[str] = frozenset(),  # type: ignore[assignment]
+           **fixed: Any) -> Any:
+    """Build dataclass ``cls`` from a mapping; unknown keys and bad values name the field."""
+    if data is None:
+        data = {}
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f'{where}: must be a mapping, got {type(data).__name__}')
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls) if f.init and f.name not in skip
+             and f.name not in fixed and f.name != '_'}
+    unknown = set(data) - names
+    if unknown:
+        raise ScenarioError(f'{where}: unknown key(s) {sorted(unknown)}; allowed: '
+                            f'{sorted(names)}')
+    kwargs = {k: _coerce(v, hints[k], _path(where, k)) for k, v in data.items()}
+    try:
+        return cls(**kwargs, **fixed)
+    except (ValueError, TypeError) as err:
+        raise ScenarioError(f'{where}: {err}') from err
+
+
+def _section(d: Mapping[str, Any], key: str, where: str = '') -> Mapping[str, Any]:
+    value = d.get(key, {})
+    if value is None:
+        value = {}
+    if not isinstance(value, Mapping):
+        raise ScenarioError(f'{_path(where, key)}: must be a mapping, got {type(value).__name__}')
+    return value
+
+
+def _gains(d: Mapping[str, Any]) -> tuple[SlidingModeGains, float]:
+    a = dict(_section(d, 'autopilot'))
+    base = {'text': TEXT_GAINS, 'appendix_a': APPENDIX_A_GAINS}
+    name = a.pop('gains', 'text')
+    if name not in base:
+        raise ScenarioError(f"autopilot.gains: must be one of {sorted(base)}, got {name!r}")
+    g = base[name]
+    min_speed = _coerce(a.pop('min_speed_m_s', 0.1), float, 'autopilot.min_speed_m_s')
+    over = {'lambda_': a.pop('lambda', g.lambda_), 'eta': a.pop('eta', g.eta),
+            'phi': a.pop('phi', g.phi)}
+    if a:
+        raise ScenarioError(f'autopilot: unknown key(s) {sorted(a)}; allowed: gains, lambda, '
+                            'eta, phi, min_speed_m_s')
+    return _build(SlidingModeGains, over, 'autopilot'), min_speed
+
+
+def _guidance(d: Mapping[str, Any]) -> dict[str, Any]:
+    g = dict(_section(d, 'guidance'))
+    kind = _coerce(g.pop('mode', 'track'), GuidanceKind, 'guidance.mode')
+    start = _build(PathState, g.pop('start', None), 'guidance.start', skip={'s_m', 't_s'})
+    speed = _coerce(g.pop('speed_m_s', 0.6096), float, 'guidance.speed_m_s')
+    if speed <= 0.0:
+        raise ScenarioError(f'guidance.speed_m_s: must be > 0 (m/s), got {speed}')
+    avoidance = _build(AvoidanceParams, g.pop('avoidance', None), 'guidance.avoidance')
+    track_d = g.pop('track', None)
+    profile_d = g.pop('profile', None)
+    params = _build(PathGeneratorParams, g, 'guidance', skip={'dt_s'},
+                    avoidance=avoidance, dt_s=float(d.get('dt_s', 0.1)))
+    track = profile = None
+    if kind is GuidanceKind.TRACK:
+        if not isinstance(track_d, Mapping) or 'waypoints' not in track_d:
+            raise ScenarioError('guidance.track.waypoints: required in track mode')
+        wps = track_d['waypoints']
+        if not isinstance(wps, list):
+            raise ScenarioError('guidance.track.waypoints: must be a list')
+        waypoints = tuple(_build(Waypoint, w if isinstance(w, Mapping) else
+                                 _pair_waypoint(w, f'guidance.track.waypoints[{i}]'),
+                                 f'guidance.track.waypoints[{i}]') for i, w in enumerate(wps))
+        rest = {k: v for k, v in track_d.items() if k != 'waypoints'}
+        rest.setdefault('speed_m_s', speed)
+        track = _build(Track, rest, 'guidance.track', waypoints=waypoints)
+    else:
+        profile = _build(CurvatureProfile, profile_d, 'guidance.profile')
+    return {'guidance_kind': kind, 'start': start, 'speed_m_s': speed, 'track': track,
+            'path_params': params, 'profile': profile}
+
+
+def _pair_waypoint(w: Any, where: str) -> dict[str, Any]:
+    if not isinstance(w, (list, tuple)) or len(w) not in (2, 3):
+        raise ScenarioError(f'{where}: must be [x_m, y_m], [x_m, y_m, time_s] or a mapping, '
+                            f'got {w!r}')
+    out = {'x_m': w[0], 'y_m': w[1]}
+    if len(w) == 3:
+        out['time_s'] = w[2]
+    return out
+
+
+def scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
+    """Validate a parsed scenario mapping; raises ScenarioError naming the field."""
+    if not isinstance(d, Mapping):
+        raise ScenarioError(f'scenario: must be a mapping, got {type(d).__name__}')
+    unknown = set(d) - _TOP_KEYS
+    if unknown:
+        raise ScenarioError(f'scenario: unknown key(s) {sorted(unknown)}; allowed: '
+                            f'{sorted(_TOP_KEYS)}')
+    num = {k: _coerce(d.get(k, dv), float, k) for k, dv in
+           (('duration_s', 60.0), ('dt_s', 0.1), ('integration_step_s', 0.01),
+            ('goal_radius_m', 3.048))}
+    for k, v in num.items():
+        if v <= 0.0:
+            raise ScenarioError(f'{k}: must be > 0, got {v}')
+    if num['dt_s'] > 1.0 or num['integration_step_s'] > num['dt_s']:
+        raise ScenarioError('dt_s / integration_step_s: need 0 < integration_step_s <= dt_s '
+                            f"<= 1 s, got {num['integration_step_s']} and {num['dt_s']}")
+    veh = _section(d, 'vehicle')
+    unknown = set(veh) - {'initial', 'current', 'limits'}
+    if unknown:
+        raise ScenarioError(f'vehicle: unknown key(s) {sorted(unknown)}; allowed: initial, '
+                            'current, limits')
+    gains, min_speed = _gains(d)
+    mf = d.get('minefield')
+    try:
+        minefield = Minefield.explicit([]) if mf is None else minefield_from_dict(mf)
+    except ValueError as err:
+        raise ScenarioError(str(err)) from err
+    return Scenario(
+        name=_coerce(d.get('name', source_name or 'scenario'), str, 'name'),
+        description=_coerce(d.get('description', ''), str, 'description'),
+        figure=_coerce(d.get('figure', ''), str, 'figure'),
+        duration_s=num['duration_s'], dt_s=num['dt_s'],
+        integrator=_coerce(d.get('integrator', 'rk4'), IntegratorMode, 'integrator'),
+        integration_step_s=num['integration_step_s'],
+        initial=_build(InitialState, veh.get('initial'), 'vehicle.initial'),
+        current=_build(Current, veh.get('current'), 'vehicle.current'),
+        limits=_build(ActuatorLimits, veh.get('limits'), 'vehicle.limits'),
+        gains=gains, min_speed_m_s=min_speed, **_guidance(d), minefield=minefield,
+        sonar=_build(SonarParams, d.get('sonar'), 'sonar'),
+        localization=_build(LocalizationParams, d.get('localization'), 'localization'),
+        goal_radius_m=num['goal_radius_m'], source=dict(d))
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as err:
+        raise ScenarioError(f'scenario file {p}: {err.strerror}') from err
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ScenarioError(f'scenario file {p}: not valid YAML ({err})') from err
+    return scenario_from_dict(data, source_name=p.stem)
