@@ -57,9 +57,13 @@ def main() -> None:
     ctrl = SlidingModeController(P)
     x = S0.as_array()
     yd, yd1, yd2 = np.array([0.01, 0.02, -0.01]), np.array([0.0, UD, 0.0]), np.zeros(3)
-    print(f'one RK4 substep (plant.step 0.01 s):     {per_call_us(lambda: plant.step(cmd, 0.01), 20000):7.2f} us')
-    print(f'one 10 Hz plant step (10 RK4 substeps): {per_call_us(lambda: plant.step(cmd, 0.1), 5000):7.2f} us')
-    print(f'one autopilot evaluation (compute):      {per_call_us(lambda: ctrl.compute(x, yd, yd1, yd2), 20000):7.2f} us')
+    one = per_call_us(lambda: plant.step(cmd, 0.01), 20000)
+    ten = per_call_us(lambda: plant.step(cmd, 0.1), 5000)
+    law = per_call_us(lambda: ctrl.compute(x, yd, yd1, yd2), 20000)
+    print(f'plant.step(0.01 s) = one RK4 step incl. call overhead: {one:7.2f} us')
+    print(f'plant.step(0.1 s)  = 10 RK4 substeps:                  {ten:7.2f} us '
+          f'(-> {(ten - one) / 9.0:5.2f} us per extra substep)')
+    print(f'one autopilot evaluation (compute):                    {law:7.2f} us')
     for sim_s in (100.0, 160.0, 1000.0, 10000.0):
         runs = [closed_loop_seconds(sim_s) for _ in range(3 if sim_s < 5000 else 1)]
         wall = min(w for w, _ in runs)

@@ -7,6 +7,7 @@ same inputs, converted with the node's own ``reference_to_msg`` (exact equality)
 """
 from __future__ import annotations
 
+import copy
 import math
 import time
 import uuid
@@ -275,15 +276,16 @@ def test_real_time_timer_steps_with_latest_estimates(make_harness) -> None:
     assert h.spin_until(lambda: len(h.diagnostics) >= 1)
     assert h.diagnostics[0].message.startswith('header.stamp: stale')
     n = len(h.outputs)
-    assert h.spin_until(lambda: len(h.outputs) >= n + 8)
-    received = []
-    for o in h.outputs:
-        o0 = GuidanceReference(**{f: getattr(o, f) for f in o.get_fields_and_field_types()})
-        o0.header.stamp = ns_to_stamp(0)
-        received.append(o0)
+    assert h.spin_until(lambda: len(h.outputs) >= n + 5)
+    received = [copy.deepcopy(o) for o in h.outputs]
+    for o in received:
+        o.header.stamp = ns_to_stamp(0)
     j0 = expected.index(received[0])
-    # until the estimates arrived the core ran without mines; after that it uses them
-    assert received[:n] == expected[j0:j0 + n]
-    assert min(o.nearest_mine_range_m for o in h.outputs[n:]) < math.inf
+    # until the estimates arrived the core ran without mines (nearest range inf, equal to the
+    # core's sequence); from then on it uses them
+    n_free = sum(o.nearest_mine_range_m == math.inf for o in received)
+    assert 3 <= n_free < len(received)
+    assert received[:n_free] == expected[j0:j0 + n_free]
+    assert all(o.nearest_mine_range_m < math.inf for o in received[n_free:])
     stamps = [stamp_to_ns(o.header.stamp) for o in h.outputs]
     assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)

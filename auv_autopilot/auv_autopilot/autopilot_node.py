@@ -63,6 +63,10 @@ class AutopilotNode(Node):
             'gains.eta': ([0.0] * 3, 'override eta (rad/s, m/s, m/s); all zero = the gain set'),
             'gains.phi': ([0.0] * 3, 'override phi (rad, m, m); all zero = the gain set'),
             'min_speed_m_s': (0.1, 'below this surge speed the law degrades safely [m/s]'),
+            'open_loop.enabled': (False, 'publish the fixed open_loop.* command (thesis V-1)'),
+            'open_loop.rpm': (500.0, 'open-loop propeller rpm [rev/min]'),
+            'open_loop.bow_rudder_rad': (0.0, 'open-loop bow rudder [rad]'),
+            'open_loop.stern_rudder_rad': (0.0, 'open-loop stern rudder [rad]'),
             'limits.rudder_limit_rad': (math.radians(25.0), 'rudder limit [rad]'),
             'limits.rpm_max': (500.0, 'propeller rpm limit [rev/min]'),
             'safe.rpm': (0.0, 'rpm of the safe command [rev/min]'),
@@ -91,6 +95,9 @@ class AutopilotNode(Node):
                                                  min_speed_m_s=p['min_speed_m_s'])
         self._safe = ActuatorCommand(rpm=p['safe.rpm'], bow_rudder_rad=0.0,
                                      stern_rudder_rad=0.0)
+        self._open_loop = ActuatorCommand(
+            rpm=p['open_loop.rpm'], bow_rudder_rad=p['open_loop.bow_rudder_rad'],
+            stern_rudder_rad=p['open_loop.stern_rudder_rad']) if p['open_loop.enabled'] else None
         self._lockstep = bool(p['lockstep'])
         self._hold_after_s = float(p['stale.hold_after_s'])
         self._safe_after_s = float(p['stale.safe_after_s'])
@@ -160,6 +167,9 @@ class AutopilotNode(Node):
 
     # --- law ------------------------------------------------------------------------------
     def _answer(self, stamp: int, odom: Odometry, ref: GuidanceReference) -> None:
+        if self._open_loop is not None:
+            self._publish(stamp, self._open_loop, None, SlidingModeStatus.STATE_ACTIVE)
+            return
         try:
             state = state_from_odometry(odom)
             yd, yd_dot, yd_ddot = reference_arrays(ref)

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from auv_autopilot.errors import AutopilotInputError, GainError
 from auv_autopilot.gains import TEXT_GAINS, SlidingModeGains
-from auv_dynamics.model import ScalarModel, forcing, input_matrix, jacobian, mass_matrix
+from auv_dynamics.model import ScalarModel, input_matrix, jacobian, mass_matrix
 from auv_dynamics.params import ActuatorLimits, VehicleParams
 from auv_dynamics.plant import ActuatorCommand
 
@@ -67,7 +67,8 @@ def transformation_matrix(x: FloatArray, p: VehicleParams,
                           lambda_: tuple[float, float, float]) -> FloatArray:
     """lambda H M^-1 Fx M^-1 G of III-26 (numpy matrix form)."""
     minv = np.linalg.inv(mass_matrix(p))
-    return np.diag(lambda_) @ H @ minv @ jacobian(x, p) @ minv @ input_matrix(x, p)  # type: ignore[no-any-return]
+    s = np.diag(lambda_) @ H @ minv @ jacobian(x, p) @ minv @ input_matrix(x, p)
+    return s  # type: ignore[no-any-return]
 
 
 def _vector(name: str, value: FloatArray, n: int) -> list[float]:

@@ -20,8 +20,8 @@ __all__ = ['derivatives_ft', 'simulate_ft']
 FloatArray = NDArray[np.float64]
 
 
-def derivatives_ft(x: FloatArray, delta: FloatArray, *, current_ft_s: tuple[float, float] = (
-        0.0, 0.0)) -> FloatArray:
+def derivatives_ft(x: FloatArray, delta: FloatArray, *,
+                   current_ft_s: tuple[float, float] = (0.0, 0.0)) -> FloatArray:
     """X_dot = inv(M) (F + G delta) in feet, Appendix A's matrices (delta = [n^2, DRb, DRs])."""
     k = thesis_feet_coefficients()
     mass = k['mass']
@@ -38,7 +38,8 @@ def derivatives_ft(x: FloatArray, delta: FloatArray, *, current_ft_s: tuple[floa
                   [0.0, k['ndrb'] * u**2, k['ndrs'] * u**2],
                   [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
     xdot = np.linalg.inv(m) @ (f + g @ np.asarray(delta, dtype=np.float64))
-    return xdot + np.array([0.0, 0.0, 0.0, 0.0, current_ft_s[0], current_ft_s[1]])  # type: ignore[no-any-return]
+    cur = np.array([0.0, 0.0, 0.0, 0.0, current_ft_s[0], current_ft_s[1]])
+    return xdot + cur  # type: ignore[no-any-return]
 
 
 def simulate_ft(x0: FloatArray, commands: Sequence[tuple[float, float, float]], *,

@@ -170,6 +170,8 @@ class Plant:
     def step(self, command: ActuatorCommand, duration_s: float) -> VehicleState:
         """Advance ``duration_s`` under a zero-order hold of the clipped ``command``.
 
+        RK4: ceil(duration_s / dt_s) equal substeps; COTTLE1993: one Euler step.
+
         Raises:
             CommandError: the command is not finite (the state is left untouched).
             ParameterError: ``duration_s`` is not finite and > 0.

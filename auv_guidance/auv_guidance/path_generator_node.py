@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from enum import Enum
 
 import numpy as np
 import rclpy
@@ -31,12 +32,12 @@ from rclpy.parameter import Parameter
 from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp,
                                      seconds_to_ns, stamp_to_ns)
 from auv_dynamics.units import ft
-from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
-from auv_guidance.kinematics import KinematicsMode, PathState, Reference
+from auv_guidance.avoidance import AvoidanceParams
+from auv_guidance.kinematics import PathState, Reference
 from auv_guidance.path_generator import (GuidanceMode, GuidanceOutput, PathGenerator,
                                          PathGeneratorParams)
 from auv_guidance.profiles import CurvatureProfile, ProfileKind, ProfileReferenceGenerator
-from auv_guidance.waypoints import ReachedCriterion, Track, Waypoint
+from auv_guidance.waypoints import Track, Waypoint
 from auv_msgs.msg import GuidanceReference, MineEstimates
 
 __all__ = ['PathGeneratorNode', 'reference_to_msg', 'main']
@@ -60,6 +61,23 @@ def _declare_float_array(node: Node, name: str, default: list[float] | None,
     except ParameterUninitializedException:
         return []
     return [float(v) for v in value] if value is not None else []
+
+
+def _declare_fields(node: Node, prefix: str, defaults: object,
+                    fields: dict[str, str]) -> dict[str, object]:
+    """Declare ``prefix + name`` for fields of the dataclass instance ``defaults``; typed values.
+
+    Enum fields are string parameters holding the enum value; float fields are floats.
+    """
+    out: dict[str, object] = {}
+    for name, text in fields.items():
+        d = getattr(defaults, name)
+        if isinstance(d, Enum):
+            out[name] = type(d)(str(declare(node, prefix + name, d.value, text)))
+        else:
+            v = declare(node, prefix + name, d, text)
+            out[name] = float(v) if isinstance(d, float) else v  # type: ignore[arg-type]
+    return out
 
 
 def _first_nonfinite(fields: Iterable[tuple[str, float]]) -> Problem | None:
@@ -167,6 +185,12 @@ _MODE = {GuidanceMode.TRACKING: GuidanceReference.MODE_TRACKING,
          GuidanceMode.ALL_STOP: GuidanceReference.MODE_ALL_STOP}
 
 
+_REF_FIELDS = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s', 'y_rate_m_s',
+               'heading_accel_rad_s2', 'x_accel_m_s2', 'y_accel_m_s2', 'speed_m_s',
+               'curvature_per_m', 'dkds_per_m2', 'dkds_path_per_m2', 'dkds_avoid_per_m2',
+               'arc_length_m')
+
+
 def reference_to_msg(ref: Reference, stamp_ns: int, *, mode: GuidanceMode, leg_index: int = 0,
                      waypoints_reached: int = 0,
                      nearest_mine_range_m: float = math.inf) -> GuidanceReference:
@@ -174,10 +198,7 @@ def reference_to_msg(ref: Reference, stamp_ns: int, *, mode: GuidanceMode, leg_i
     msg = GuidanceReference()
     msg.header.stamp = ns_to_stamp(stamp_ns)
     msg.header.frame_id = FRAME_MAP
-    for name in ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s', 'y_rate_m_s',
-                 'heading_accel_rad_s2', 'x_accel_m_s2', 'y_accel_m_s2', 'speed_m_s',
-                 'curvature_per_m', 'dkds_per_m2', 'dkds_path_per_m2', 'dkds_avoid_per_m2',
-                 'arc_length_m'):
+    for name in _REF_FIELDS:
         setattr(msg, name, float(getattr(ref, name)))
     msg.nearest_mine_range_m = float(nearest_mine_range_m)
     msg.leg_index = int(leg_index)
@@ -188,10 +209,7 @@ def reference_to_msg(ref: Reference, stamp_ns: int, *, mode: GuidanceMode, leg_i
 
 def _output_problem(msg: GuidanceReference) -> str | None:
     """Name of a NaN/inf output field (nearest_mine_range_m may be +inf), or None."""
-    for name in ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s', 'y_rate_m_s',
-                 'heading_accel_rad_s2', 'x_accel_m_s2', 'y_accel_m_s2', 'speed_m_s',
-                 'curvature_per_m', 'dkds_per_m2', 'dkds_path_per_m2', 'dkds_avoid_per_m2',
-                 'arc_length_m'):
+    for name in _REF_FIELDS:
         if not math.isfinite(getattr(msg, name)):
             return name
     return 'nearest_mine_range_m' if math.isnan(msg.nearest_mine_range_m) else None
@@ -264,35 +282,21 @@ class PathGeneratorNode(Node):
                                f'step_on={self._step_on if self._lockstep else "timer"}')
 
     def _declare_generator_params(self, dt_s: float) -> PathGeneratorParams:
-        d, a = PathGeneratorParams(), AvoidanceParams()
-        avoidance = AvoidanceParams(
-            sensor_range_m=float(declare(self, 'avoidance.sensor_range_m', a.sensor_range_m,
-                                         'Rh_sensor: mines within this range are avoided [m]')),
-            avoid_range_m=float(declare(self, 'avoidance.avoid_range_m', a.avoid_range_m,
-                                        'Rh_avoid: minimum allowed range to a mine [m]')),
-            k_scale_per_m2=float(declare(self, 'avoidance.k_scale_per_m2', a.k_scale_per_m2,
-                                         'Kscale of IV-24 [1/m^2]')),
-            mode=AvoidanceMode(str(declare(self, 'avoidance.mode', a.mode.value,
-                                           "'improved' or 'cottle1993' (Appendix B)"))),
-            saturation_margin_m=float(declare(
-                self, 'avoidance.saturation_margin_m', a.saturation_margin_m,
-                'range factor held at its value at Rh_avoid + this margin [m]')),
-            closing_only=bool(declare(self, 'avoidance.closing_only', a.closing_only,
-                                      'avoid only mines whose range decreases (SENSOR_M.M)')))
-        return PathGeneratorParams(
-            k_per_m=float(declare(self, 'k_per_m', d.k_per_m,
-                                  'maneuver sharpness k of IV-15 [1/m]')),
-            kappa_max_per_m=float(declare(self, 'kappa_max_per_m', d.kappa_max_per_m,
-                                          'curvature limit [1/m]')),
-            dkds_max_per_m2=float(declare(self, 'dkds_max_per_m2', d.dkds_max_per_m2,
-                                          'dkappa/ds limit [1/m^2]')),
-            dt_s=dt_s,
-            kinematics=KinematicsMode(str(declare(self, 'kinematics', d.kinematics.value,
-                                                  "'exact' or 'cottle1993' (Appendix B)"))),
-            avoidance=avoidance,
-            all_stop_range_m=float(declare(
-                self, 'all_stop_range_m', d.all_stop_range_m,
-                'a closing mine this close latches ALL_STOP [m] (0: never; <= avoid range)')))
+        avoidance = AvoidanceParams(**_declare_fields(self, 'avoidance.', AvoidanceParams(), {
+            'sensor_range_m': 'Rh_sensor: mines within this range are avoided [m]',
+            'avoid_range_m': 'Rh_avoid: minimum allowed range to a mine [m]',
+            'k_scale_per_m2': 'Kscale of IV-24 [1/m^2]',
+            'mode': "'improved' or 'cottle1993' (Appendix B as printed)",
+            'saturation_margin_m': 'range factor held at its value at Rh_avoid + margin [m]',
+            'closing_only': 'avoid only mines whose range decreases (SENSOR_M.M)'}))
+        return PathGeneratorParams(dt_s=dt_s, avoidance=avoidance, **_declare_fields(
+            self, '', PathGeneratorParams(), {
+                'k_per_m': 'maneuver sharpness k of IV-15 [1/m]',
+                'kappa_max_per_m': 'curvature limit [1/m]',
+                'dkds_max_per_m2': 'dkappa/ds limit [1/m^2]',
+                'kinematics': "'exact' or 'cottle1993' (Appendix B / IV-19 as printed)",
+                'all_stop_range_m': 'a closing mine this close latches ALL_STOP [m] (0: never; '
+                                    '<= avoidance.avoid_range_m)'}))
 
     def _declare_track(self) -> Track:
         xs = _declare_float_array(self, 'track.waypoints_x_m', _THESIS_TRACK_M,
@@ -308,35 +312,23 @@ class PathGeneratorNode(Node):
                              'must have the same length')
         wps = [Waypoint(x, y, times[i] if times and times[i] >= 0.0 else None)
                for i, (x, y) in enumerate(zip(xs, ys))]
-        t = Track.__dataclass_fields__  # defaults of the optional fields
-        return Track(
-            wps,
-            speed_m_s=float(declare(self, 'track.speed_m_s', ft(2.0),
-                                    'nominal path speed [m/s]')),
-            reached_radius_m=float(declare(self, 'track.reached_radius_m', ft(5.0),
-                                           'waypoint reached within this radius [m]')),
-            speed_min_m_s=float(declare(self, 'track.speed_min_m_s', t['speed_min_m_s'].default,
-                                        'minimum scheduled speed [m/s]')),
-            speed_max_m_s=float(declare(self, 'track.speed_max_m_s', t['speed_max_m_s'].default,
-                                        'maximum scheduled speed [m/s]')),
-            speed_rate_max_m_s2=float(declare(
-                self, 'track.speed_rate_max_m_s2', t['speed_rate_max_m_s2'].default,
-                'path speed rate limit [m/s^2]')),
-            criterion=ReachedCriterion(str(declare(
-                self, 'track.criterion', t['criterion'].default.value,
-                "'radius_or_perpendicular' or 'radius'"))))
+        defaults = Track([Waypoint(0.0, 0.0), Waypoint(1.0, 0.0)], speed_m_s=ft(2.0),
+                         reached_radius_m=ft(5.0))
+        return Track(wps, **_declare_fields(self, 'track.', defaults, {  # type: ignore[arg-type]
+            'speed_m_s': 'nominal path speed [m/s]',
+            'reached_radius_m': 'waypoint reached within this radius [m]',
+            'speed_min_m_s': 'minimum scheduled speed [m/s]',
+            'speed_max_m_s': 'maximum scheduled speed [m/s]',
+            'speed_rate_max_m_s2': 'path speed rate limit [m/s^2]',
+            'criterion': "'radius_or_perpendicular' or 'radius'"}))
 
     def _declare_profile(self) -> tuple[CurvatureProfile, float]:
-        d = CurvatureProfile(ProfileKind.ZERO)
-        profile = CurvatureProfile(
-            ProfileKind(str(declare(self, 'profile.kind', 'zero',
-                                    "'zero', 'constant', 'sinusoid' or 'sawtooth'"))),
-            amplitude_per_m=float(declare(self, 'profile.amplitude_per_m', d.amplitude_per_m,
-                                          'curvature amplitude [1/m] (> 0: starboard)')),
-            wavelength_m=float(declare(self, 'profile.wavelength_m', d.wavelength_m,
-                                       'sinusoid / sawtooth period in arc length [m]')),
-            phase_rad=float(declare(self, 'profile.phase_rad', d.phase_rad,
-                                    'sinusoid / sawtooth phase at s = 0 [rad]')))
+        profile = CurvatureProfile(**_declare_fields(  # type: ignore[arg-type]
+            self, 'profile.', CurvatureProfile(ProfileKind.ZERO), {
+                'kind': "'zero', 'constant', 'sinusoid' or 'sawtooth'",
+                'amplitude_per_m': 'curvature amplitude A [1/m] (> 0: starboard)',
+                'wavelength_m': 'sinusoid / sawtooth period in arc length [m]',
+                'phase_rad': 'sinusoid / sawtooth phase at s = 0 [rad]'}))
         speed = float(declare(self, 'profile.speed_m_s', ft(2.0),
                               'profile mode: constant path speed [m/s]'))
         return profile, speed

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auv_autopilot.sliding_mode import SlidingModeController
+from auv_autopilot.sliding_mode import SlidingModeController, SlidingModeOutput
 from auv_dynamics.frames import heading_through_quaternion
 from auv_dynamics.params import VehicleParams
-from auv_dynamics.plant import Plant, VehicleState
+from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_guidance.kinematics import Reference
 from auv_guidance.path_generator import GuidanceMode, PathGenerator
 from auv_guidance.profiles import ProfileReferenceGenerator
@@ -82,6 +82,16 @@ def build_guidance(sc: Scenario) -> Callable[[np.ndarray], GuidanceStep]:
     return track_step
 
 
+def _open_loop_output(sc: Scenario) -> SlidingModeOutput:
+    """The fixed command of an open-loop scenario, shaped like a law output (no sigma)."""
+    assert sc.open_loop is not None
+    cmd = ActuatorCommand(sc.open_loop.rpm, sc.open_loop.bow_rudder_rad,
+                          sc.open_loop.stern_rudder_rad)
+    nan3 = np.full(3, np.nan)
+    return SlidingModeOutput(sigma=nan3, delta_unsaturated=nan3, command=cmd,
+                             saturated=(False, False, False), low_speed=False)
+
+
 def mission_meta(sc: Scenario, wall_time_s: float | None = None) -> MissionMeta:
     """Metadata of a scenario's run (limits, track, ranges)."""
     wps = None if sc.track is None else np.array([[w.x_m, w.y_m] for w in sc.track.waypoints])
@@ -98,6 +108,7 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
     t0 = time.perf_counter()
     plant, ctrl, guide = build_plant(sc), build_controller(sc), build_guidance(sc)
     sonar, localizer = Sonar(sc.minefield, sc.sonar), MineLocalizer(sc.localization)
+    open_loop = None if sc.open_loop is None else _open_loop_output(sc)
     n = sc.steps
     cols: dict[str, list[object]] = {k: [] for k in (
         't_s', 'x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s', 'ref_heading_rad',
@@ -115,7 +126,8 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
         x = s.as_array()
         x[3] = psi
         ref = g.reference
-        out = ctrl.compute(x, ref.yd(), ref.yd_dot(), ref.yd_ddot())
+        out = ctrl.compute(x, ref.yd(), ref.yd_dot(), ref.yd_ddot()) if open_loop is None \
+            else open_loop
         row = {'t_s': k * sc.dt_s, 'x_m': s.x_m, 'y_m': s.y_m, 'psi_rad': psi, 'u_m_s': s.u_m_s,
                'v_m_s': s.v_m_s, 'r_rad_s': s.r_rad_s, 'ref_heading_rad': ref.heading_rad,
                'ref_x_m': ref.x_m, 'ref_y_m': ref.y_m, 'ref_speed_m_s': ref.speed_m_s,

@@ -58,6 +58,15 @@ class InitialState:
 
 
 @dataclass(frozen=True)
+class OpenLoop:
+    """A fixed actuator command instead of the sliding-mode law (thesis V-1)."""
+
+    rpm: float = 500.0
+    bow_rudder_rad: float = 0.0
+    stern_rudder_rad: float = 0.0
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario (see module docstring)."""
 
@@ -73,6 +82,7 @@ class Scenario:
     limits: ActuatorLimits
     gains: SlidingModeGains
     min_speed_m_s: float
+    open_loop: OpenLoop | None
     guidance_kind: GuidanceKind
     start: PathState
     speed_m_s: float
@@ -175,8 +185,10 @@ def _section(d: Mapping[str, Any], key: str, where: str = '') -> Mapping[str, An
     return value
 
 
-def _gains(d: Mapping[str, Any]) -> tuple[SlidingModeGains, float]:
+def _gains(d: Mapping[str, Any]) -> tuple[SlidingModeGains, float, OpenLoop | None]:
     a = dict(_section(d, 'autopilot'))
+    ol = a.pop('open_loop', None)
+    open_loop = None if ol is None else _build(OpenLoop, ol, 'autopilot.open_loop')
     base = {'text': TEXT_GAINS, 'appendix_a': APPENDIX_A_GAINS}
     name = a.pop('gains', 'text')
     if name not in base:
@@ -187,8 +199,8 @@ def _gains(d: Mapping[str, Any]) -> tuple[SlidingModeGains, float]:
             'phi': a.pop('phi', g.phi)}
     if a:
         raise ScenarioError(f'autopilot: unknown key(s) {sorted(a)}; allowed: gains, lambda, '
-                            'eta, phi, min_speed_m_s')
-    return _build(SlidingModeGains, over, 'autopilot'), min_speed
+                            'eta, phi, min_speed_m_s, open_loop')
+    return _build(SlidingModeGains, over, 'autopilot'), min_speed, open_loop
 
 
 def _guidance(d: Mapping[str, Any]) -> dict[str, Any]:
@@ -254,7 +266,7 @@ def scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
     if unknown:
         raise ScenarioError(f'vehicle: unknown key(s) {sorted(unknown)}; allowed: initial, '
                             'current, limits')
-    gains, min_speed = _gains(d)
+    gains, min_speed, open_loop = _gains(d)
     mf = d.get('minefield')
     try:
         minefield = Minefield.explicit([]) if mf is None else minefield_from_dict(mf)
@@ -270,7 +282,7 @@ def scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
         initial=_build(InitialState, veh.get('initial'), 'vehicle.initial'),
         current=_build(Current, veh.get('current'), 'vehicle.current'),
         limits=_build(ActuatorLimits, veh.get('limits'), 'vehicle.limits'),
-        gains=gains, min_speed_m_s=min_speed, **_guidance(d), minefield=minefield,
+        gains=gains, min_speed_m_s=min_speed, open_loop=open_loop, **_guidance(d), minefield=minefield,
         sonar=_build(SonarParams, d.get('sonar'), 'sonar'),
         localization=_build(LocalizationParams, d.get('localization'), 'localization'),
         goal_radius_m=num['goal_radius_m'], source=dict(d))

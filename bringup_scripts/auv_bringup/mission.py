@@ -1,0 +1,333 @@
+"""``auv-mission SCENARIO --out DIR``: fly a scenario through the real node graph.
+
+Starts the recorder, sonar, localization, path generator, autopilot and the plant (or the
+vehicle bridge and its emulator) as separate processes, waits for discovery, runs the
+scenario to its end in lockstep (or on wall-clock time with ``--realtime``), stops every
+process within a deadline, and writes the bag, ``metrics.json`` and the figures to DIR.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import secrets
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from auv_bringup.errors import BringupError, MissionError
+from auv_bringup.graph_params import (
+    ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
+from auv_bringup.scenario import Scenario, load_scenario
+
+__all__ = ['main', 'run_mission', 'MissionResult']
+
+EXECUTABLES = {'plant': ('auv_dynamics', 'plant'), 'autopilot': ('auv_autopilot', 'autopilot'),
+               'path_generator': ('auv_guidance', 'path_generator'),
+               'sonar': ('auv_sonar_sim', 'sonar'), 'localization': ('auv_sonar_sim', 'localization'),
+               'vehicle_bridge': ('auv_bridge', 'vehicle_bridge')}
+
+
+@dataclass
+class Child:
+    """A process of the graph."""
+
+    name: str
+    popen: subprocess.Popen[bytes]
+    log: Path
+
+
+@dataclass
+class MissionResult:
+    """Where a mission's outputs are, and how it went."""
+
+    out_dir: Path
+    bag: Path
+    metrics: dict[str, Any]
+    figures: list[Path]
+    steps: int
+    startup_s: float
+    run_wall_s: float
+    failed: list[str] = field(default_factory=list)
+
+
+def ros_environment(env: dict[str, str] | None = None) -> dict[str, str]:
+    """The environment for the graph: loopback-only discovery unless the user set otherwise."""
+    out = dict(os.environ if env is None else env)
+    out.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    out.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 200))
+    out.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
+    out.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    out['PYTHONUNBUFFERED'] = '1'
+    bindir = str(Path(sys.prefix) / 'bin')
+    if bindir not in out.get('PATH', '').split(os.pathsep):
+        out['PATH'] = bindir + os.pathsep + out.get('PATH', '')
+    return out
+
+
+def executable(name: str) -> list[str]:
+    """The command ``ros2 run <pkg> <exe>`` would run (ament index lookup)."""
+    from ament_index_python.packages import get_package_prefix
+    pkg, exe = EXECUTABLES[name]
+    return [str(Path(get_package_prefix(pkg)) / 'lib' / pkg / exe)]
+
+
+class Graph:
+    """The child processes of one mission, with deadlines."""
+
+    def __init__(self, out_dir: Path, env: dict[str, str]) -> None:
+        self.out_dir, self.env = out_dir, env
+        (out_dir / 'logs').mkdir(parents=True, exist_ok=True)
+        self.children: list[Child] = []
+
+    def start(self, name: str, argv: list[str]) -> Child:
+        log = self.out_dir / 'logs' / f'{name}.log'
+        popen = subprocess.Popen(argv, env=self.env, stdin=subprocess.DEVNULL,
+                                 stdout=open(log, 'wb'), stderr=subprocess.STDOUT,  # noqa: SIM115
+                                 start_new_session=True)
+        child = Child(name, popen, log)
+        self.children.append(child)
+        return child
+
+    def dead(self) -> list[Child]:
+        return [c for c in self.children if c.popen.poll() is not None]
+
+    def stop(self, children: list[Child], deadline_s: float) -> list[str]:
+        """SIGINT, wait up to the deadline, SIGKILL the rest; names of the killed ones."""
+        for c in children:
+            if c.popen.poll() is None:
+                _signal(c, signal.SIGINT)
+        end = time.monotonic() + deadline_s
+        killed = []
+        for c in children:
+            try:
+                c.popen.wait(timeout=max(0.0, end - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                _signal(c, signal.SIGKILL)
+                c.popen.wait(timeout=5)
+                killed.append(c.name)
+        return killed
+
+
+def _signal(child: Child, sig: int) -> None:
+    try:
+        os.killpg(child.popen.pid, sig)
+    except ProcessLookupError:
+        pass
+
+
+def _wait_line(child: Child, text: str, timeout_s: float) -> None:
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if text in child.log.read_text(errors='replace'):
+            return
+        if child.popen.poll() is not None:
+            break
+        time.sleep(0.02)
+    raise MissionError(f'{child.name} did not report {text!r} within {timeout_s} s:\n'
+                       + child.log.read_text(errors='replace')[-2000:])
+
+
+def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage: str = 'mcap',
+                plant: str = 'sim', figures: bool = True, stall_timeout_s: float = 20.0,
+                quiet: bool = False) -> MissionResult:
+    """Run ``sc`` through the node graph; see the module docstring."""
+    import rclpy
+    from auv_msgs.msg import MineEstimate, MineEstimates
+    from nav_msgs.msg import Odometry
+    from rclpy.executors import SingleThreadedExecutor
+
+    from auv_dynamics.ros_common import (
+        FRAME_MAP, QOS_LATCHED, QOS_STREAM, TOPICS, stamp_to_ns)
+
+    t_start = time.monotonic()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    bag = out_dir / 'bag'
+    if bag.exists():
+        raise MissionError(f'{bag} exists: choose a fresh --out directory (bags are never '
+                           'overwritten)')
+    env = ros_environment()
+    minefield_file = write_minefield(sc, out_dir / 'params' / 'minefield.yaml')
+    params = node_parameters(sc, minefield_file=minefield_file, lockstep=not realtime)
+    n_subs = len(ODOMETRY_SUBSCRIBERS) + 2 + (1 if params['path_generator']['step_on']
+                                              == 'odometry' else 0)  # + recorder + runner
+    params['plant']['lockstep.min_subscribers'] = n_subs
+    files = write_parameter_files(params, out_dir / 'params')
+    graph = Graph(out_dir, env)
+    rclpy.init()
+    node = rclpy.create_node('auv_mission')
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    truth_pub = node.create_publisher(MineEstimates, TOPICS['truth'], QOS_LATCHED)
+    truth = MineEstimates()
+    truth.header.frame_id = FRAME_MAP
+    truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]), detection_count=0)
+                   for i, p in zip(sc.minefield.ids, sc.minefield.positions_m)]
+    truth_pub.publish(truth)
+    progress = {'stamp': -1, 'wall': time.monotonic()}
+    failed: list[str] = []
+    t_run = None
+    try:
+        recorder = graph.start('recorder', [str(Path(sys.prefix) / 'bin' / 'auv-record'),
+                                            '--out', str(bag), '--storage', storage])
+        _wait_line(recorder, 'recorder ready', 30.0)
+        order = ['sonar', 'localization', 'path_generator', 'autopilot']
+        for name in order:
+            graph.start(name, executable(name) + ['--ros-args', '--params-file',
+                                                  str(files[name])])
+        if plant == 'sim':
+            graph.start('plant', executable('plant') + ['--ros-args', '--params-file',
+                                                        str(files['plant'])])
+        else:
+            _start_bridge(graph, sc, params['plant'], out_dir)
+        # Wait until every topic has its endpoints in this process' view of the graph.
+        expect = {TOPICS['odometry']: (1, n_subs - 1), TOPICS['command']: (1, 2),
+                  TOPICS['reference']: (1, 2), TOPICS['detections']: (1, 2),
+                  TOPICS['estimates']: (1, 2)}
+
+        def graph_ready() -> bool:
+            return all(node.count_publishers(t) >= p and node.count_subscribers(t) >= s
+                       for t, (p, s) in expect.items())
+        end = time.monotonic() + 30.0
+        while not graph_ready():
+            executor.spin_once(timeout_sec=0.05)
+            if graph.dead() or time.monotonic() > end:
+                raise MissionError('the graph did not come up: '
+                                   + _dead_report(graph.dead() or graph.children))
+        settle = time.monotonic() + 0.3
+        while time.monotonic() < settle:
+            executor.spin_once(timeout_sec=0.05)
+
+        def on_odometry(msg: Odometry) -> None:
+            stamp = stamp_to_ns(msg.header.stamp)
+            if stamp > progress['stamp']:
+                progress['stamp'], progress['wall'] = stamp, time.monotonic()
+        # Creating this subscription completes the plant's subscriber count: step 0 starts.
+        node.create_subscription(Odometry, TOPICS['odometry'], on_odometry, QOS_STREAM)
+        startup_s = time.monotonic() - t_start
+        t_run = time.monotonic()
+        last_print = t_run
+        end_stamp = int(round(sc.duration_s * 1e9))
+        while progress['stamp'] < end_stamp:
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            dead = graph.dead()
+            if dead:
+                failed = [c.name for c in dead]
+                raise MissionError('node process exited during the run: ' + _dead_report(dead))
+            if now - progress['wall'] > stall_timeout_s:
+                raise MissionError(f'the run stalled at t={progress["stamp"] * 1e-9:.1f} s '
+                                   f'(no odometry for {stall_timeout_s} s)')
+            if not quiet and now - last_print > 2.0:
+                last_print = now
+                sim_t = max(progress['stamp'], 0) * 1e-9
+                print(f'  t = {sim_t:6.1f} / {sc.duration_s:.1f} s sim, real-time factor '
+                      f'{sim_t / max(now - t_run, 1e-9):5.1f}x', flush=True)
+        run_wall_s = time.monotonic() - t_run
+    except KeyboardInterrupt:
+        failed.append('interrupted')
+        run_wall_s = time.monotonic() - (t_run or t_start)
+        startup_s = 0.0
+    finally:
+        nodes = [c for c in graph.children if c.name != 'recorder']
+        killed = graph.stop(nodes, deadline_s=5.0)
+        if killed and not quiet:
+            print(f'  killed past the deadline: {", ".join(killed)}', flush=True)
+        rec = [c for c in graph.children if c.name == 'recorder']
+        graph.stop(rec, deadline_s=20.0)
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    result = _analyse(sc, out_dir, bag, run_wall_s, figures)
+    result.startup_s, result.failed = startup_s, failed
+    if failed:
+        raise MissionError(f'mission interrupted ({", ".join(failed)}); the bag up to that '
+                           f'point is in {bag}')
+    if not quiet:
+        print(f'  {result.steps} steps in {run_wall_s:.2f} s wall '
+              f'(real-time factor {result.metrics.get("real_time_factor")}x), start-up '
+              f'{startup_s:.2f} s', flush=True)
+    return result
+
+
+def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path) -> None:
+    key = out_dir / 'params' / 'bridge.key'
+    key.write_bytes(secrets.token_hex(32).encode())
+    key.chmod(0o600)
+    p = plant_params
+    graph.start('vehicle_emulator', [
+        str(Path(sys.prefix) / 'bin' / 'auv-vehicle-emulator'), '--key-file', str(key),
+        '--lockstep', '--initial', ','.join(repr(float(v)) for v in (
+            p['initial.u_m_s'], p['initial.v_m_s'], p['initial.r_rad_s'],
+            p['initial.heading_rad'], p['initial.x_m'], p['initial.y_m'])),
+        '--current', f"{p['current.x_m_s']!r},{p['current.y_m_s']!r}",
+        '--integrator', p['integrator'], '--duration', repr(sc.duration_s)])
+    graph.start('vehicle_bridge', executable('vehicle_bridge') + [
+        '--ros-args', '-p', f'key_file:={key}', '-p', 'lockstep:=true',
+        '-p', f"lockstep.min_subscribers:={p['lockstep.min_subscribers']}"])
+
+
+def _dead_report(children: list[Child]) -> str:
+    parts = []
+    for c in children:
+        code = c.popen.poll()
+        tail = c.log.read_text(errors='replace')[-1500:] if c.log.exists() else ''
+        parts.append(f'{c.name} (exit code {code}); log {c.log}:\n{tail}')
+    return '\n'.join(parts)
+
+
+def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
+             figures: bool) -> MissionResult:
+    from auv_bringup.bag_io import read_mission
+    from auv_bringup.metrics import compute_metrics, write_metrics
+    from auv_bringup.offline import mission_meta
+
+    record = read_mission(bag)
+    meta = mission_meta(sc, run_wall_s)
+    record = type(record).from_arrays(
+        {f: getattr(record, f) for f in record.__dataclass_fields__ if f not in ('_', 'meta')},
+        meta=meta)
+    metrics = compute_metrics(record, wall_time_s=run_wall_s)
+    write_metrics(out_dir / 'metrics.json', metrics)
+    figs: list[Path] = []
+    if figures:
+        from auv_bringup.plots import write_figures
+        figs = write_figures(record, out_dir / 'figures')
+    return MissionResult(out_dir, bag, metrics, figs, record.n_steps, 0.0, run_wall_s)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line entry point."""
+    ap = argparse.ArgumentParser(prog='auv-mission', description=__doc__.splitlines()[0])
+    ap.add_argument('scenario', type=Path, help='scenario YAML file (see README)')
+    ap.add_argument('--out', type=Path, required=True, help='output directory (fresh)')
+    ap.add_argument('--realtime', action='store_true', help='wall-clock time, not lockstep')
+    ap.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap')
+    ap.add_argument('--plant', choices=['sim', 'bridge'], default='sim',
+                    help='simulated plant node, or vehicle_bridge + the vehicle emulator')
+    ap.add_argument('--no-figures', action='store_true')
+    args = ap.parse_args(argv)
+    try:
+        sc = load_scenario(args.scenario)
+        print(f'auv-mission: {sc.name} ({sc.duration_s:.0f} s simulated) -> {args.out}',
+              flush=True)
+        res = run_mission(sc, args.out, realtime=args.realtime, storage=args.storage,
+                          plant=args.plant, figures=not args.no_figures)
+    except BringupError as err:
+        print(f'auv-mission: error: {err}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print('auv-mission: interrupted', file=sys.stderr)
+        return 130
+    print(f'bag:     {res.bag}')
+    print(f'metrics: {res.out_dir / "metrics.json"}')
+    for f in res.figures:
+        print(f'figure:  {f}')
+    print(json.dumps({k: res.metrics[k] for k in ('position_error_max_m', 'min_mine_range_path_m',
+                                                  'min_mine_range_vehicle_m', 'goal_reached',
+                                                  'real_time_factor') if k in res.metrics}))
+    return 0

@@ -1,0 +1,17 @@
+# Thesis figure IV-6: mine localization. A multi-waypoint search track (section IV-D)
+# through twenty uniformly distributed random mines; the sonar detects, the localizer
+# estimates each mine with a covariance and counts its detections.
+name: IV-6_localization
+figure: IV-6
+description: "mine localization, multi-waypoint search track, 20 random mines"
+duration_s: 580.0
+guidance:
+  mode: track
+  start: {x_m: -30.48, y_m: -30.48, theta_rad: 0.0}
+  speed_m_s: 0.6096
+  track:
+    waypoints: [[-30.48, -30.48], [30.48, -30.48], [30.48, -12.192], [-30.48, -12.192], [-30.48, 6.096], [30.48, 6.096], [30.48, 24.384], [-30.48, 24.384]]
+    reached_radius_m: 2.4384
+minefield:
+  random_uniform: {n: 20, x_range: [-33.528, 33.528], y_range: [-33.528, 33.528], seed: 6,
+                   keep_clear: [[-30.48, -30.48], [-30.48, 24.384]], clearance: 7.62}

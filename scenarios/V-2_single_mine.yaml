@@ -1,0 +1,16 @@
+# Thesis figure V-2: AUV simulation: obstacle avoidance, single mine on the track.
+# Track (-50,-50) -> (50,50) ft as Appendix B; R_sensor 50 ft, R_avoid 20 ft, K_scale 0.05.
+# Chapter V figures show the vehicle tracking it (figure layout of FINPLOT.M).
+name: V-2_single_mine
+figure: V-2
+description: "AUV simulation: obstacle avoidance, single mine on the track"
+duration_s: 75.0
+guidance:
+  mode: track
+  start: {x_m: -15.24, y_m: -15.24, theta_rad: 0.7853981633974483}   # (-50, -50) ft, 45 deg
+  speed_m_s: 0.6096                     # 2 ft/s (Appendix B: U = 2)
+  track:
+    waypoints: [[-15.24, -15.24], [15.24, 15.24]]   # (-50,-50) -> (50,50) ft
+    reached_radius_m: 1.524
+minefield:
+  mines: [{x: 0.0, y: 0.0}]
