@@ -49,3 +49,12 @@ def rclpy_context() -> Iterator[None]:
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     """Remove shared-memory files left behind by killed node processes."""
     clean_shared_memory(_SHM_BEFORE)
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus: int, config) -> None:  # type: ignore[no-untyped-def]
+    """Print how many fuzzed / bad inputs each fuzz test tried."""
+    from fuzz_report import COUNTS
+    if COUNTS:
+        terminalreporter.section('fuzzed and bad inputs tried')
+        for kind, n in sorted(COUNTS.items()):
+            terminalreporter.write_line(f'{kind}: {n}')

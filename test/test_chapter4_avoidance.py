@@ -18,6 +18,7 @@ from auv_dynamics.units import FT_TO_M, ft, to_ft
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams
+from auv_guidance.steering import SteeringMode
 from auv_guidance.waypoints import Track, Waypoint
 from auv_sonar_sim.minefield import Minefield
 
@@ -40,6 +41,7 @@ def _run(mines_ft: np.ndarray, *, cottle: bool = False, n: int = 2000) -> Run:
     p = PathGeneratorParams()
     if cottle:
         p = PathGeneratorParams(kinematics=KinematicsMode.COTTLE1993,
+                                steering=SteeringMode.LINEAR,
                                 avoidance=AvoidanceParams(mode=AvoidanceMode.COTTLE1993))
     gen = PathGenerator(tr, p, start=PathState(ft(-50), ft(-50), math.pi / 4))
     mines = np.asarray(mines_ft, dtype=np.float64) * FT_TO_M
@@ -82,7 +84,7 @@ def test_iv2_single_mine_on_track() -> None:
 
 
 def test_iv2_cottle1993_variant() -> None:
-    """Appendix B formula + kinematics on IV-2 (single mine: same sign logic): also clear."""
+    """Appendix B formula, kinematics and linear IV-13 on IV-2: also clear of R_avoid."""
     r = _run(np.array([[0.0, 0.0]]), cottle=True)
     _report('IV-2 cottle1993', r)
     assert r.min_range_m > R_AVOID

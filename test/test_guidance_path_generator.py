@@ -9,6 +9,7 @@ import pytest
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams
+from auv_guidance.steering import SteeringMode
 from auv_guidance.waypoints import Track, Waypoint
 
 U = 0.6096
@@ -22,20 +23,25 @@ def _finite(out) -> bool:  # type: ignore[no-untyped-def]
 
 
 def test_total_dkds_is_clipped_sum_of_terms() -> None:
-    """Reference dk/ds = clip(delKp + delKa, +-dkds_max); the terms are carried (IV-22)."""
-    p = PathGeneratorParams()
-    gen = PathGenerator(TRACK, p, start=PathState(0.0, 3.0, 0.2))
+    """Reference dk/ds = clip(delKp + delKa) as limited by kappa_max; terms carried (IV-22)."""
+    p = PathGeneratorParams(steering=SteeringMode.LINEAR)  # drives kappa into its clip
+    gen = PathGenerator(TRACK, p, start=PathState(0.0, 3.0, 2.0))  # 115 deg off
     mines = np.array([[20.0, 1.0]])
-    seen_avoid = False
+    seen_avoid = kappa_hit = False
     for _ in range(400):
         out = gen.step(mines)
         r = out.reference
-        total = r.dkds_path_per_m2 + r.dkds_avoid_per_m2
-        assert r.dkds_per_m2 == pytest.approx(np.clip(total, -p.dkds_max_per_m2,
-                                                      p.dkds_max_per_m2), abs=1e-15)
+        total = np.clip(r.dkds_path_per_m2 + r.dkds_avoid_per_m2, -p.dkds_max_per_m2,
+                        p.dkds_max_per_m2)
+        ds = r.speed_m_s * p.dt_s
+        k_next = np.clip(r.curvature_per_m + total * ds, -p.kappa_max_per_m, p.kappa_max_per_m)
+        # the kappa clip binds: the reference carries the dk/ds left in effect
+        assert r.dkds_per_m2 == pytest.approx((k_next - r.curvature_per_m) / ds, abs=1e-12)
+        assert abs(r.dkds_per_m2) <= p.dkds_max_per_m2 + 1e-15
+        kappa_hit |= abs(k_next) == p.kappa_max_per_m
         seen_avoid |= out.mode is GuidanceMode.AVOIDING
         assert (out.mode is GuidanceMode.AVOIDING) == (out.mines_considered > 0)
-    assert seen_avoid
+    assert seen_avoid and kappa_hit
 
 
 def test_all_stop_on_unavoidable_mine() -> None:
@@ -110,3 +116,13 @@ def test_params_validation() -> None:
         PathGeneratorParams(dt_s=0.0)
     with pytest.raises(GuidanceError, match='all_stop_range_m'):
         PathGeneratorParams(all_stop_range_m=100.0)
+
+
+def test_stall_watchdog_all_stop() -> None:
+    """No along-track progress for stall_timeout_s latches ALL_STOP with a clear message."""
+    p = PathGeneratorParams(stall_timeout_s=5.0, stall_progress_m=5.0)
+    gen = PathGenerator(TRACK, p, start=PathState(0.0, 0.0, math.pi))  # facing away
+    outs = [gen.step(None) for _ in range(100)]
+    stop = next(o for o in outs if o.mode is GuidanceMode.ALL_STOP)
+    assert 'no progress' in stop.message
+    assert 5.0 < stop.reference.t_s <= 5.0 + 2 * p.dt_s  # fires right after the timeout

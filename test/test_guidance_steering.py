@@ -9,7 +9,8 @@ import pytest
 from auv_dynamics.units import FT_TO_M
 from auv_guidance.kinematics import KinematicsMode, PathState, advance
 from auv_guidance.path_generator import PathGenerator, PathGeneratorParams
-from auv_guidance.steering import Leg, along_track, signed_cross_track, steering_dkds
+from auv_guidance.steering import (Leg, SteeringMode, along_track, signed_cross_track,
+                                   steering_dkds, steering_dkds_saturated)
 from auv_guidance.waypoints import Track, Waypoint
 
 TOL_GEOM_M = 1e-9  # pure float geometry
@@ -126,3 +127,27 @@ def test_thesis_units_give_same_path_in_metres() -> None:
         assert a.x_m == pytest.approx(b.x_m * FT_TO_M, abs=1e-9)  # float rounding only
         assert a.y_m == pytest.approx(b.y_m * FT_TO_M, abs=1e-9)
         assert a.curvature_per_m == pytest.approx(b.curvature_per_m / FT_TO_M, abs=1e-9)
+
+
+def test_saturated_equals_linear_for_small_errors() -> None:
+    """The cascade form is IV-13 exactly while no intermediate command saturates."""
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        kw = dict(kappa=rng.uniform(-0.02, 0.02), kappa_track=0.0,
+                  dtheta=rng.uniform(-0.2, 0.2), cross_track=rng.uniform(-2.0, 2.0), k=0.33)
+        sat = steering_dkds_saturated(**kw, approach_angle_max_rad=1.0, kappa_max=0.16)
+        assert sat == pytest.approx(steering_dkds(**kw), rel=1e-12, abs=1e-15)
+
+
+def test_saturated_bounds_approach_far_from_track() -> None:
+    """100 m off the track the path closes it at <= the approach angle (+ settling)."""
+    p = PathGeneratorParams(steering=SteeringMode.SATURATED)
+    track = Track([Waypoint(0.0, 0.0), Waypoint(5000.0, 0.0)], speed_m_s=0.6096,
+                  reached_radius_m=1.0)
+    gen = PathGenerator(track, p, start=PathState(0.0, 100.0, 0.0))
+    outs = [gen.step(None) for _ in range(4000)]
+    mid = [o.heading_error_rad for o in outs if 20.0 < o.cross_track_m < 80.0]
+    # while far off, the heading error settles at the approach angle (no overshoot beyond
+    # 5 deg: the curvature command is rate limited and enters the cascade smoothly)
+    assert max(abs(a) for a in mid) < p.approach_angle_max_rad + math.radians(5.0)
+    assert abs(outs[-1].cross_track_m) < 1e-3

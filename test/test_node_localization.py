@@ -6,6 +6,7 @@ SingleThreadedExecutor; own topic names per test). Expected estimates come from
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import uuid
@@ -235,3 +236,10 @@ def test_real_time_pairs_scan_with_latest_pose(make_harness) -> None:
     assert h.spin_until(lambda: len(h.outputs) >= 1)
     assert h.outputs[0] == expected(core, odom, dets)
     assert stamp_to_ns(h.outputs[0].header.stamp) == now + seconds_to_ns(0.05)
+
+
+def test_every_localizer_parameter_is_a_node_parameter(make_harness) -> None:
+    h = make_harness()
+    missing = [f.name for f in dataclasses.fields(LocalizationParams)
+               if not h.node.has_parameter(f'localization.{f.name}')]
+    assert not missing, missing

@@ -7,6 +7,7 @@ same inputs, converted with the node's own ``reference_to_msg`` (exact equality)
 """
 from __future__ import annotations
 
+import dataclasses
 import copy
 import math
 import time
@@ -289,3 +290,17 @@ def test_real_time_timer_steps_with_latest_estimates(make_harness) -> None:
     assert all(o.nearest_mine_range_m < math.inf for o in received[n_free:])
     stamps = [stamp_to_ns(o.header.stamp) for o in h.outputs]
     assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
+
+
+def test_every_core_parameter_is_a_node_parameter(make_harness) -> None:
+    """The parameter list follows the cores: a new core field must get a node parameter."""
+    h = make_harness()
+    core_fields = (
+        [f.name for f in dataclasses.fields(PathGeneratorParams)
+         if f.name not in ('dt_s', 'avoidance')] + ['dt_s']
+        + [f'avoidance.{f.name}' for f in dataclasses.fields(AvoidanceParams)]
+        + [f'track.{f.name}' for f in dataclasses.fields(Track)
+           if f.name not in ('waypoints', '_')]
+        + [f'profile.{f.name}' for f in dataclasses.fields(CurvatureProfile)])
+    missing = [name for name in core_fields if not h.node.has_parameter(name)]
+    assert not missing, missing

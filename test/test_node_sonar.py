@@ -8,6 +8,7 @@ the node must add no arithmetic of its own).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import uuid
@@ -212,3 +213,10 @@ def test_invalid_configuration_raises_value_error() -> None:
                                        Parameter('mines.y_m', value=[1.0])])
     with pytest.raises(ValueError, match='range_max_m'):
         SonarNode(parameter_overrides=[Parameter('sonar.range_max_m', value=-1.0)])
+
+
+def test_every_sonar_parameter_is_a_node_parameter(make_harness) -> None:
+    h = make_harness()
+    missing = [f.name for f in dataclasses.fields(SonarParams)
+               if not h.node.has_parameter(f'sonar.{f.name}')]
+    assert not missing, missing

@@ -33,11 +33,12 @@ def _plain(value: Any) -> Any:
     raise TypeError(f'cannot flatten a {type(value).__name__}')
 
 
-def to_flat(obj: Any, prefix: str) -> dict[str, Any]:
-    """``{prefix.field: value}`` for every init field of dataclass ``obj`` (recursively)."""
+def to_flat(obj: Any, prefix: str, *, skip: set[str] | None = None) -> dict[str, Any]:
+    """``{prefix.field: value}`` for every init field of dataclass ``obj`` (recursively),
+    except the names in ``skip``."""
     out: dict[str, Any] = {}
     for f in dataclasses.fields(obj):
-        if not f.init or f.name == '_':
+        if not f.init or f.name == '_' or f.name in (skip or ()):
             continue
         value = getattr(obj, f.name)
         name = f'{prefix}.{f.name}' if prefix else f.name

@@ -1,15 +1,25 @@
 """ROS 2 node ``plant``: the simulated AUV II on the vehicle contract (see README).
 
 Subscribes the actuator command, publishes ``nav_msgs/Odometry`` (``map_ned`` /
-``base_link_frd``) and, in lockstep, owns ``/clock``:
+``base_link_frd``) and diagnostics and, in lockstep, owns ``/clock``:
 
 - lockstep (default): publishes odometry stamped t_k, waits for the command stamped t_k,
   integrates [t_k, t_k+1] and publishes t_k+1. Message-driven, so a run is repeatable and as
   fast as the graph allows. Odometry k is re-sent when no command k arrives within
-  ``lockstep.resend_timeout_s`` (recovers messages sent before discovery matched).
-- real time: integrates on a wall timer of ``dt_s`` with the latest command; a command
-  watchdog (``watchdog.timeout_s``) puts the rudders to zero and the rpm to
-  ``watchdog.safe_rpm`` when commands stop.
+  ``lockstep.resend_timeout_s`` (recovers messages sent before discovery matched). A command
+  stamped before step k is an answer to a re-send and is ignored; one stamped after step k
+  (or negative) is rejected with a diagnostic. There is no watchdog: simulated time waits.
+- real time: integrates ``dt_s`` on a wall timer of period ``dt_s`` with the latest command
+  and stamps odometry with the node clock (no ``/clock``). Command watchdog: a tick that finds
+  the last command older than ``watchdog.timeout_s`` (arrival time, monotonic clock; stamps
+  are not compared with this computer's clock) integrates the safe command (rudders 0, rpm
+  ``watchdog.safe_rpm``) and publishes one WARN diagnostic per trip, so the plant is safe at
+  most ``timeout + dt_s`` (plus scheduling delay) after the last command. Before the first
+  command it integrates the safe command.
+
+In both modes a command with a NaN/inf field is never integrated: it is replaced by the safe
+command and diagnosed (WARN, value ``field`` naming the fields). Finite commands are clipped
+to the limits by :func:`auv_dynamics.plant.validate_command`.
 """
 from __future__ import annotations
 
@@ -24,7 +34,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from auv_dynamics.errors import CommandError, StateError
+from auv_dynamics.errors import DynamicsError, ParameterError
 from auv_dynamics.integrator import IntegratorMode
 from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
@@ -32,7 +42,23 @@ from auv_dynamics.ros_common import (
     QOS_CLOCK, QOS_STREAM, TOPICS, declare, diagnostic, ns_to_stamp, odometry_from_state,
     seconds_to_ns, stamp_to_ns)
 
-__all__ = ['PlantNode', 'main']
+__all__ = ['PlantNode', 'main', 'COMMAND_FIELDS']
+
+#: ActuatorCommand fields that must be finite (in the order diagnostics name them).
+COMMAND_FIELDS = ('propeller_rpm', 'bow_rudder_rad', 'stern_rudder_rad')
+
+
+def _check_parameters(p: dict[str, float | str | bool]) -> None:
+    """Raise ParameterError naming a node parameter out of its range."""
+    for name in ('dt_s', 'watchdog.timeout_s', 'lockstep.resend_timeout_s'):
+        if not (math.isfinite(p[name]) and p[name] > 0.0):  # type: ignore[arg-type,operator]
+            raise ParameterError(f'parameter {name} must be finite and > 0, got {p[name]!r}')
+    for name in ('duration_s', 'lockstep.start_delay_s', 'lockstep.min_subscribers'):
+        if not (math.isfinite(p[name]) and p[name] >= 0.0):  # type: ignore[arg-type,operator]
+            raise ParameterError(f'parameter {name} must be finite and >= 0, got {p[name]!r}')
+    if not 0.0 <= p['watchdog.safe_rpm'] <= p['limits.rpm_max']:  # type: ignore[operator]
+        raise ParameterError(f"parameter watchdog.safe_rpm must be in [0, limits.rpm_max], "
+                             f"got {p['watchdog.safe_rpm']!r}")
 
 
 class PlantNode(Node):
@@ -41,6 +67,7 @@ class PlantNode(Node):
     def __init__(self, **kwargs: object) -> None:
         super().__init__('plant', **kwargs)  # type: ignore[arg-type]
         p = self._declare_parameters()
+        _check_parameters(p)
         self._dt_ns = seconds_to_ns(p['dt_s'])
         self._dt_s = self._dt_ns * 1e-9
         self._max_steps = int(round(p['duration_s'] / self._dt_s)) if p['duration_s'] > 0 else 0
@@ -60,7 +87,8 @@ class PlantNode(Node):
                                 y_m=p['initial.y_m']))
         self._lockstep = bool(p['lockstep'])
         self._odom_pub = self.create_publisher(Odometry, p['topic.odometry'], QOS_STREAM)
-        self._clock_pub = self.create_publisher(Clock, TOPICS['clock'], QOS_CLOCK)
+        self._clock_pub = self.create_publisher(Clock, p['topic.clock'], QOS_CLOCK) \
+            if self._lockstep else None
         self._diag_pub = self.create_publisher(DiagnosticArray, p['topic.diagnostics'],
                                                QOS_STREAM)
         self.create_subscription(ActuatorCommandMsg, p['topic.command'], self._on_command,
@@ -102,13 +130,14 @@ class PlantNode(Node):
             'limits.rudder_time_constant_s': (0.0, 'rudder first-order lag [s]; 0 = none'),
             'limits.rpm_time_constant_s': (0.0, 'propeller first-order lag [s]; 0 = none'),
             'watchdog.timeout_s': (0.5, 'real time: command age that trips the watchdog [s]'),
-            'watchdog.safe_rpm': (0.0, 'rpm commanded by the watchdog [rev/min]'),
+            'watchdog.safe_rpm': (0.0, 'rpm of the safe command [rev/min], [0, rpm_max]'),
             'lockstep.resend_timeout_s': (1.0, 're-send odometry k after this wall time [s]'),
             'lockstep.min_subscribers': (1, 'odometry subscribers to wait for before step 0'),
             'lockstep.start_delay_s': (0.0, 'wall time to wait before step 0 [s]'),
             'topic.odometry': (TOPICS['odometry'], 'odometry topic (out)'),
             'topic.command': (TOPICS['command'], 'actuator command topic (in)'),
             'topic.diagnostics': (TOPICS['diagnostics'], 'diagnostics topic (out)'),
+            'topic.clock': (TOPICS['clock'], 'simulated clock topic (out, lockstep only)'),
         }
         return {name: declare(self, name, d, desc)  # type: ignore[misc]
                 for name, (d, desc) in defaults.items()}
@@ -128,20 +157,23 @@ class PlantNode(Node):
 
     def _on_command(self, msg: ActuatorCommandMsg) -> None:
         stamp = stamp_to_ns(msg.header.stamp)
-        cmd = ActuatorCommand(rpm=msg.propeller_rpm, bow_rudder_rad=msg.bow_rudder_rad,
-                              stern_rudder_rad=msg.stern_rudder_rad)
-        if not all(math.isfinite(v) for v in (cmd.rpm, cmd.bow_rudder_rad,
-                                                cmd.stern_rudder_rad)):
-            self._reject(f'command stamp {stamp} has a non-finite field (rpm/bow/stern); '
-                         'using the safe command')
+        bad = [f for f in COMMAND_FIELDS if not math.isfinite(getattr(msg, f))]
+        if bad:
+            self._reject(','.join(bad), 'not finite ('
+                         + ', '.join(f'{f}={getattr(msg, f)}' for f in bad)
+                         + f') in the command stamped {stamp} ns; using the safe command')
             cmd = self._safe
+        else:
+            cmd = ActuatorCommand(rpm=msg.propeller_rpm, bow_rudder_rad=msg.bow_rudder_rad,
+                                  stern_rudder_rad=msg.stern_rudder_rad)
         if not self._lockstep:
             self._latest, self._latest_wall = cmd, time.monotonic()
             return
         expected = self._step * self._dt_ns
         if not self._started or self._finished or stamp != expected:
-            if stamp > expected:
-                self._reject(f'command stamp {stamp} ns is ahead of step {expected} ns')
+            if stamp > expected or stamp < 0:
+                self._reject('header.stamp', f'command stamp {stamp} ns is '
+                             + ('negative' if stamp < 0 else f'ahead of step {expected} ns'))
             return  # an answer to an older step (a re-send): already applied
         self._advance(cmd)
         self._step += 1
@@ -154,38 +186,47 @@ class PlantNode(Node):
     def _realtime_tick(self) -> None:
         if self._max_steps and self._step >= self._max_steps:
             return
-        fresh = time.monotonic() - self._latest_wall <= self._watchdog_timeout_s
-        if self._latest is not None and not fresh and self._latest is not self._safe:
+        age = time.monotonic() - self._latest_wall
+        cmd = self._latest if self._latest is not None and age <= self._watchdog_timeout_s \
+            else self._safe
+        if cmd is self._safe and self._latest is not None and self._latest is not self._safe:
             self._watchdog_trips += 1
             self._diag_pub.publish(diagnostic(
                 self, DiagnosticStatus.WARN, 'command watchdog: no fresh command, safing',
-                {'timeout_s': self._watchdog_timeout_s, 'trips': self._watchdog_trips}))
-            self._latest = self._safe
-        self._advance(self._latest if fresh and self._latest else self._safe)
+                {'timeout_s': self._watchdog_timeout_s, 'command_age_s': f'{age:.3f}',
+                 'trips': self._watchdog_trips}))
+            self._latest = self._safe  # one diagnostic per trip
+        self._advance(cmd)
         self._step += 1
         self._publish_state()
 
     # --- shared ---------------------------------------------------------------------------
     def _advance(self, cmd: ActuatorCommand) -> None:
-        try:
-            self._plant.step(cmd, self._dt_s)
-        except (CommandError, StateError) as err:
-            self._reject(f'plant step failed ({err}); applying the safe command')
-            self._plant.step(self._safe, self._dt_s)
+        """Integrate dt_s under ``cmd``; the safe command if that fails; else hold the state."""
+        for attempt in (cmd, self._safe):
+            try:
+                self._plant.step(attempt, self._dt_s)
+                return
+            except DynamicsError as err:  # the state is left unchanged by Plant.step
+                self._reject('state', f'plant step under {attempt} failed ({err})')
+        self.get_logger().error('plant step failed under the safe command; state held')
 
     def _publish_state(self) -> None:
-        stamp_ns = self._step * self._dt_ns if self._lockstep else \
-            self.get_clock().now().nanoseconds
-        self._clock_pub.publish(Clock(clock=ns_to_stamp(stamp_ns)))
+        if self._clock_pub is not None:
+            stamp_ns = self._step * self._dt_ns
+            self._clock_pub.publish(Clock(clock=ns_to_stamp(stamp_ns)))
+        else:
+            stamp_ns = self.get_clock().now().nanoseconds
         self._odom_pub.publish(odometry_from_state(self._plant.state, stamp_ns))
         self._last_sent = time.monotonic()
 
-    def _reject(self, message: str) -> None:
+    def _reject(self, field: str, detail: str) -> None:
         self._rejected += 1
-        self.get_logger().warning(message, throttle_duration_sec=1.0)
+        self.get_logger().warning(f'rejected input: {field}: {detail}',
+                                  throttle_duration_sec=1.0)
         self._diag_pub.publish(diagnostic(self, DiagnosticStatus.WARN,
-                                          'plant: rejected input: ' + message,
-                                          {'rejected': self._rejected}))
+                                          f'plant: rejected input: {field}: {detail}',
+                                          {'field': field, 'rejected': self._rejected}))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -10,12 +10,13 @@ from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference
 from auv_guidance.path_generator import (GuidanceMode, GuidanceOutput, PathGenerator,
                                          PathGeneratorParams)
-from auv_guidance.steering import Leg, signed_cross_track, steering_dkds
-from auv_guidance.waypoints import ReachedCriterion, Track, Waypoint
+from auv_guidance.steering import (Leg, SteeringMode, signed_cross_track, steering_dkds,
+                                   steering_dkds_saturated)
+from auv_guidance.waypoints import ReachedCriterion, Track, TrackFollower, Waypoint
 
 __all__ = [
     'AvoidanceMode', 'AvoidanceParams', 'GuidanceError', 'GuidanceMode', 'GuidanceOutput',
     'KinematicsMode', 'Leg', 'PathGenerator', 'PathGeneratorParams', 'PathState',
-    'ReachedCriterion', 'Reference', 'Track', 'Waypoint', 'avoidance_dkds',
-    'signed_cross_track', 'steering_dkds',
+    'ReachedCriterion', 'Reference', 'SteeringMode', 'Track', 'TrackFollower', 'Waypoint',
+    'avoidance_dkds', 'signed_cross_track', 'steering_dkds', 'steering_dkds_saturated',
 ]

@@ -10,7 +10,9 @@ Frame ``map_ned``: x north, y east, heading clockwise from north. Per ``step`` (
    previous step (SENSOR_M.M; memory keyed per mine index of ``mines_xy``) (IV-23, IV-24);
 4. dkappa/ds = delKp + delKa clipped to +-dkds_max (IV-22, Appendix B);
 5. the reference at the current state (IV-20, IV-21), then ``advance`` with the clipped
-   dkappa/ds (IV-17 .. IV-19) and kappa clipped to +-kappa_max after the advance.
+   dkappa/ds (IV-17 .. IV-19) and kappa clipped to +-kappa_max after the advance. When that
+   kappa clip binds, the dkappa/ds it leaves in effect is used for both the reference and the
+   advance (same path; the feed-forward heading acceleration then matches it).
 
 Safe behaviour (``GuidanceMode.ALL_STOP``, latched until ``resume()``): a mine used for avoidance
 (within sensor range and closing) is at or inside ``all_stop_range_m`` (default R_avoid / 2) —
@@ -19,8 +21,8 @@ reference is the current point and heading with zero speed, rates and curvature,
 all-stop. A start inside R_avoid is reported in the message and avoided normally (the saturated
 range factor turns away at the full dkappa/ds). After the final waypoint the path holds its pose
 the same way in ``GuidanceMode.FINISHED``. ALL_STOP also latches when the along-track progress
-on a leg stalls for ``stall_timeout_s`` (avoidance livelock around a mine on the track). Non-finite mine rows are ignored (reported); the
-output never holds NaN.
+on a leg stalls for ``stall_timeout_s`` (avoidance livelock around a mine on the track).
+Non-finite mine rows are ignored (reported); the output never holds NaN.
 """
 from __future__ import annotations
 
@@ -250,13 +252,16 @@ class PathGenerator:
             return self._hold(GuidanceMode.ALL_STOP, nearest, self._stop_message)
         dka = avoidance_dkds(ranges[use], bearings[use], av)
         total = min(max(dkp + dka, -p.dkds_max_per_m2), p.dkds_max_per_m2)
+        kmax, ds = p.kappa_max_per_m, status.speed_m_s * p.dt_s
+        k_next = st.kappa_per_m + total * ds
+        if ds > 0.0 and abs(k_next) > kmax:  # the dk/ds that the kappa clip leaves in effect
+            total = (math.copysign(kmax, k_next) - st.kappa_per_m) / ds
         ref = reference(st, speed_m_s=status.speed_m_s, speed_rate_m_s2=status.speed_rate_m_s2,
                         dkds_per_m2=total, dt_s=p.dt_s, mode=p.kinematics,
                         previous=self._prev_ref)
         ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
         new = advance(st, speed_m_s=status.speed_m_s, dkds_per_m2=total, dt_s=p.dt_s,
                       mode=p.kinematics)
-        kmax = p.kappa_max_per_m
         self._state = replace(new, kappa_per_m=min(max(new.kappa_per_m, -kmax), kmax))
         self._prev_ref = ref
         n_used = int(np.count_nonzero(use))

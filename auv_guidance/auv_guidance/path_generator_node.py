@@ -296,7 +296,13 @@ class PathGeneratorNode(Node):
                 'dkds_max_per_m2': 'dkappa/ds limit [1/m^2]',
                 'kinematics': "'exact' or 'cottle1993' (Appendix B / IV-19 as printed)",
                 'all_stop_range_m': 'a closing mine this close latches ALL_STOP [m] (0: never; '
-                                    '<= avoidance.avoid_range_m)'}))
+                                    '<= avoidance.avoid_range_m)',
+                'steering': "'saturated' (nested saturation) or 'linear' (IV-13 as printed)",
+                'approach_angle_max_rad': 'saturated steering: largest approach angle to the '
+                                          'track [rad]',
+                'stall_timeout_s': 'ALL_STOP when the along-track progress stalls this long [s] '
+                                   '(0: never)',
+                'stall_progress_m': 'along-track progress that resets the stall timer [m]'}))
 
     def _declare_track(self) -> Track:
         xs = _declare_float_array(self, 'track.waypoints_x_m', _THESIS_TRACK_M,

@@ -8,6 +8,10 @@ path_generator:
     dt_s: 0.1                              # path step (10 Hz)
     kinematics: exact                      # exact | cottle1993
     all_stop_range_m: 3.048                # closing mine this close latches ALL_STOP (10 ft)
+    steering: saturated                    # saturated | linear (IV-13 as printed)
+    approach_angle_max_rad: 1.0471975511965976  # 60 deg, saturated steering only
+    stall_timeout_s: 300.0                 # no along-track progress this long -> ALL_STOP
+    stall_progress_m: 1.524                # progress that resets the stall timer (5 ft)
     avoidance:
       sensor_range_m: 15.24                # Rh_sensor, 50 ft
       avoid_range_m: 6.096                 # Rh_avoid, 20 ft

@@ -49,7 +49,7 @@ def node_parameters(sc: Scenario, *, minefield_file: Path,
         'lockstep': lockstep, 'dt_s': sc.dt_s,
         'start.x_m': sc.start.x_m, 'start.y_m': sc.start.y_m,
         'start.heading_rad': sc.start.theta_rad, 'start.kappa_per_m': sc.start.kappa_per_m,
-        **to_flat(sc.path_params, 'generator'),
+        **to_flat(sc.path_params, ''),
     }
     if sc.guidance_kind is GuidanceKind.TRACK:
         assert sc.track is not None
@@ -59,7 +59,7 @@ def node_parameters(sc: Scenario, *, minefield_file: Path,
             'track.waypoints_x_m': [w.x_m for w in wps],
             'track.waypoints_y_m': [w.y_m for w in wps],
             'track.times_s': [w.time_s if w.time_s is not None else -1.0 for w in wps],
-            **{k: v for k, v in to_flat(sc.track, 'track').items()},
+            **to_flat(sc.track, 'track', skip={'waypoints'}),
         })
     else:
         assert sc.profile is not None

@@ -151,6 +151,8 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
         raise MissionError(f'{bag} exists: choose a fresh --out directory (bags are never '
                            'overwritten)')
     env = ros_environment()
+    os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID',
+                                           'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH')})
     minefield_file = write_minefield(sc, out_dir / 'params' / 'minefield.yaml')
     params = node_parameters(sc, minefield_file=minefield_file, lockstep=not realtime)
     n_subs = len(ODOMETRY_SUBSCRIBERS) + 2 + (1 if params['path_generator']['step_on']
