@@ -4,7 +4,7 @@
 name: IV-2_single_mine
 figure: IV-2
 description: "path generation: obstacle avoidance, single mine on the track"
-duration_s: 75.0
+duration_s: 100.0
 guidance:
   mode: track
   start: {x_m: -15.24, y_m: -15.24, theta_rad: 0.7853981633974483}   # (-50, -50) ft, 45 deg

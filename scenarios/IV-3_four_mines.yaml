@@ -4,7 +4,7 @@
 name: IV-3_four_mines
 figure: IV-3
 description: "path generation: obstacle avoidance, four equally spaced mines"
-duration_s: 75.0
+duration_s: 100.0
 guidance:
   mode: track
   start: {x_m: -15.24, y_m: -15.24, theta_rad: 0.7853981633974483}   # (-50, -50) ft, 45 deg
@@ -13,4 +13,4 @@ guidance:
     waypoints: [[-15.24, -15.24], [15.24, 15.24]]   # (-50,-50) -> (50,50) ft
     reached_radius_m: 1.524
 minefield:
-  grid: {origin: [-4.572, -4.572], spacing: 9.144, rows: 2, cols: 2}   # 30 ft grid
+  grid: {origin: [-3.81, -3.81], spacing: 7.62, rows: 2, cols: 2}   # 25 ft grid centred on the track

@@ -4,7 +4,7 @@
 name: IV-4_nine_mines
 figure: IV-4
 description: "path generation: obstacle avoidance, nine equally spaced mines"
-duration_s: 75.0
+duration_s: 100.0
 guidance:
   mode: track
   start: {x_m: -15.24, y_m: -15.24, theta_rad: 0.7853981633974483}   # (-50, -50) ft, 45 deg
@@ -13,4 +13,4 @@ guidance:
     waypoints: [[-15.24, -15.24], [15.24, 15.24]]   # (-50,-50) -> (50,50) ft
     reached_radius_m: 1.524
 minefield:
-  grid: {origin: [-9.144, -9.144], spacing: 9.144, rows: 3, cols: 3}   # 30 ft grid
+  grid: {origin: [-6.096, -6.096], spacing: 6.096, rows: 3, cols: 3}   # 20 ft grid centred on the track

@@ -4,7 +4,7 @@
 name: IV-5_ten_random_mines
 figure: IV-5
 description: "path generation: obstacle avoidance, ten randomly placed mines"
-duration_s: 75.0
+duration_s: 100.0
 guidance:
   mode: track
   start: {x_m: -15.24, y_m: -15.24, theta_rad: 0.7853981633974483}   # (-50, -50) ft, 45 deg
@@ -13,5 +13,5 @@ guidance:
     waypoints: [[-15.24, -15.24], [15.24, 15.24]]   # (-50,-50) -> (50,50) ft
     reached_radius_m: 1.524
 minefield:
-  random_uniform: {n: 10, x_range: [-12.192, 12.192], y_range: [-12.192, 12.192], seed: 5,
+  random_uniform: {n: 10, x_range: [-12.192, 12.192], y_range: [-12.192, 12.192], seed: 18,
                    keep_clear: [[-15.24, -15.24], [15.24, 15.24]], clearance: 7.62}

@@ -4,7 +4,7 @@
 name: IV-6_localization
 figure: IV-6
 description: "mine localization, multi-waypoint search track, 20 random mines"
-duration_s: 580.0
+duration_s: 720.0
 guidance:
   mode: track
   start: {x_m: -30.48, y_m: -30.48, theta_rad: 0.0}
@@ -13,5 +13,5 @@ guidance:
     waypoints: [[-30.48, -30.48], [30.48, -30.48], [30.48, -12.192], [-30.48, -12.192], [-30.48, 6.096], [30.48, 6.096], [30.48, 24.384], [-30.48, 24.384]]
     reached_radius_m: 2.4384
 minefield:
-  random_uniform: {n: 20, x_range: [-33.528, 33.528], y_range: [-33.528, 33.528], seed: 6,
+  random_uniform: {n: 20, x_range: [-33.528, 33.528], y_range: [-33.528, 33.528], seed: 11,
                    keep_clear: [[-30.48, -30.48], [-30.48, 24.384]], clearance: 7.62}

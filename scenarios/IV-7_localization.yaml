@@ -4,7 +4,7 @@
 name: IV-7_localization
 figure: IV-7
 description: "mine localization, multi-waypoint search track, 20 random mines"
-duration_s: 620.0
+duration_s: 740.0
 guidance:
   mode: track
   start: {x_m: -30.48, y_m: -30.48, theta_rad: 0.0}
@@ -13,5 +13,5 @@ guidance:
     waypoints: [[-30.48, -30.48], [30.48, -30.48], [30.48, 30.48], [-30.48, 30.48], [-30.48, -12.192], [12.192, -12.192], [12.192, 12.192], [-12.192, 12.192]]
     reached_radius_m: 2.4384
 minefield:
-  random_uniform: {n: 20, x_range: [-33.528, 33.528], y_range: [-33.528, 33.528], seed: 7,
+  random_uniform: {n: 20, x_range: [-33.528, 33.528], y_range: [-33.528, 33.528], seed: 8,
                    keep_clear: [[-30.48, -30.48], [-12.192, 12.192]], clearance: 7.62}

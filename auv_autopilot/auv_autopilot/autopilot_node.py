@@ -1,53 +1,94 @@
 """ROS 2 node ``autopilot``: the MIMO sliding-mode law (III-24 .. III-29) on the graph.
 
-Subscribes odometry and the guidance reference; publishes the actuator command and the
-sliding-mode status.
+Subscribes odometry and the guidance reference; publishes the actuator command, the
+sliding-mode status and diagnostics.
 
 - lockstep (default): answers step k only from odometry k and reference k (joined by stamp);
-  a repeated input stamp re-publishes the cached answer. An invalid input at step k is
-  answered with the safe command (state SAFE) so the loop goes on and the bag shows it.
-- real time: answers each odometry with the latest reference. A reference older than
-  ``stale.hold_after_s`` holds the last command (state HOLD); older than ``stale.safe_after_s``
-  (or no odometry for that long) commands the safe output (state SAFE).
+  a repeated input stamp re-publishes the cached answer. An invalid input at step k (see
+  :mod:`auv_autopilot.input_checks`) or a law overflow is answered with the safe command
+  (state SAFE) so the loop goes on and the bag shows it. A joined pair stamped negative,
+  before the last step answered, or more than ``input.max_future_s`` after it is rejected and
+  not answered.
+- real time: answers each odometry with the latest reference. Ages are arrival ages on the
+  monotonic clock (stamps are copied, never compared with this computer's clock). A reference
+  older than ``stale.hold_after_s`` holds the last command of the law (state HOLD); older
+  than ``stale.safe_after_s`` (or none yet) commands the safe output (state SAFE). Without
+  valid odometry for ``stale.safe_after_s`` a timer (``stale.check_period_s``) publishes SAFE
+  stamped with the node clock. Invalid odometry is answered SAFE; an invalid reference is
+  rejected and does not refresh the reference age.
+
+The safe output is rudders 0 and ``safe.rpm``. Every rejected input publishes a WARN
+diagnostic whose value ``field`` names the bad fields; every change of state publishes one
+(OK on entering ACTIVE, WARN on entering HOLD or SAFE).
 """
 from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
-import numpy as np
-import rclpy
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from auv_msgs.msg import GuidanceReference, SlidingModeStatus
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from auv_autopilot.errors import AutopilotInputError
 from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS
+from auv_autopilot.input_checks import (
+    Problem, odometry_problems, reference_arrays, reference_problems)
 from auv_autopilot.sliding_mode import SlidingModeController, SlidingModeOutput
 from auv_dynamics.params import ActuatorLimits, VehicleParams
 from auv_dynamics.plant import ActuatorCommand
 from auv_dynamics.ros_common import (
     FRAME_BODY, QOS_STREAM, TOPICS, StampCache, declare, diagnostic, ns_to_stamp,
-    stamp_to_ns, state_from_odometry)
+    run_node, seconds_to_ns, stamp_to_ns, state_from_odometry)
 
-__all__ = ['AutopilotNode', 'main', 'reference_arrays']
+__all__ = ['AutopilotNode', 'main', 'reference_arrays', 'STATE_NAMES']
 
 _GAIN_SETS = {'text': TEXT_GAINS, 'appendix_a': APPENDIX_A_GAINS}
+STATE_NAMES = {SlidingModeStatus.STATE_ACTIVE: 'ACTIVE', SlidingModeStatus.STATE_HOLD: 'HOLD',
+               SlidingModeStatus.STATE_SAFE: 'SAFE'}
+_PARAMETERS: dict[str, tuple[object, str]] = {
+    'lockstep': (True, 'answer step k from inputs stamped k (simulation)'),
+    'gains': ('text', "'text' (III-30..32) or 'appendix_a'"),
+    'gains.lambda': ([0.0] * 3, 'override lambda diagonal [s] (heading, x, y); '
+                     'all zero = the gain set'),
+    'gains.eta': ([0.0] * 3, 'override eta (rad/s, m/s, m/s); all zero = the gain set'),
+    'gains.phi': ([0.0] * 3, 'override phi (rad, m, m); all zero = the gain set'),
+    'min_speed_m_s': (0.1, 'below this surge speed the law degrades safely [m/s]'),
+    'open_loop.enabled': (False, 'publish the fixed open_loop.* command (thesis V-1)'),
+    'open_loop.rpm': (500.0, 'open-loop propeller rpm [rev/min]'),
+    'open_loop.bow_rudder_rad': (0.0, 'open-loop bow rudder [rad]'),
+    'open_loop.stern_rudder_rad': (0.0, 'open-loop stern rudder [rad]'),
+    'limits.rudder_limit_rad': (math.radians(25.0), 'rudder limit [rad]'),
+    'limits.rpm_max': (500.0, 'propeller rpm limit [rev/min]'),
+    'safe.rpm': (0.0, 'rpm of the safe command [rev/min], [0, limits.rpm_max]'),
+    'stale.hold_after_s': (0.3, 'real time: reference age that holds the command [s]'),
+    'stale.safe_after_s': (1.0, 'real time: input age that safes the command [s]'),
+    'stale.check_period_s': (0.1, 'real time: period of the odometry-age timer [s]'),
+    'input.max_future_s': (1.0, 'lockstep: reject a stamp this far after the last step [s]'),
+    'topic.odometry': (TOPICS['odometry'], 'odometry topic (in)'),
+    'topic.reference': (TOPICS['reference'], 'guidance reference topic (in)'),
+    'topic.command': (TOPICS['command'], 'actuator command topic (out)'),
+    'topic.status': (TOPICS['status'], 'sliding-mode status topic (out)'),
+    'topic.diagnostics': (TOPICS['diagnostics'], 'diagnostics topic (out)'),
+}
 
 
-def reference_arrays(msg: GuidanceReference) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(Yd, Yd_dot, Yd_ddot) of a reference message; raises ValueError naming a bad field."""
-    names = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s', 'y_rate_m_s',
-             'heading_accel_rad_s2', 'x_accel_m_s2', 'y_accel_m_s2')
-    values = [float(getattr(msg, n)) for n in names]
-    for n, v in zip(names, values):
-        if not math.isfinite(v):
-            raise ValueError(f'reference.{n} is not finite ({v})')
-    a = np.array(values)
-    return a[0:3], a[3:6], a[6:9]
+def _check_parameters(p: dict[str, Any]) -> None:
+    """Raise ValueError naming a node parameter out of its range."""
+    for name in ('stale.hold_after_s', 'stale.check_period_s', 'input.max_future_s'):
+        if not (math.isfinite(p[name]) and p[name] > 0.0):
+            raise ValueError(f'parameter {name} must be finite and > 0, got {p[name]!r}')
+    if not p['stale.hold_after_s'] <= p['stale.safe_after_s'] < math.inf:
+        raise ValueError('parameter stale.safe_after_s must be finite and >= '
+                         f"stale.hold_after_s, got {p['stale.safe_after_s']!r}")
+    if not 0.0 <= p['safe.rpm'] <= p['limits.rpm_max']:
+        raise ValueError('parameter safe.rpm must be in [0, limits.rpm_max], '
+                         f"got {p['safe.rpm']!r}")
+    if str(p['gains']) not in _GAIN_SETS:
+        raise ValueError(f'parameter gains must be one of {sorted(_GAIN_SETS)}, got '
+                         f"{p['gains']!r}")
 
 
 class AutopilotNode(Node):
@@ -55,33 +96,10 @@ class AutopilotNode(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__('autopilot', **kwargs)  # type: ignore[arg-type]
-        p = {name: declare(self, name, d, desc) for name, (d, desc) in {
-            'lockstep': (True, 'answer step k from inputs stamped k (simulation)'),
-            'gains': ('text', "'text' (III-30..32) or 'appendix_a'"),
-            'gains.lambda': ([0.0] * 3, 'override lambda diagonal [s] (heading, x, y); '
-                             'all zero = the gain set'),
-            'gains.eta': ([0.0] * 3, 'override eta (rad/s, m/s, m/s); all zero = the gain set'),
-            'gains.phi': ([0.0] * 3, 'override phi (rad, m, m); all zero = the gain set'),
-            'min_speed_m_s': (0.1, 'below this surge speed the law degrades safely [m/s]'),
-            'open_loop.enabled': (False, 'publish the fixed open_loop.* command (thesis V-1)'),
-            'open_loop.rpm': (500.0, 'open-loop propeller rpm [rev/min]'),
-            'open_loop.bow_rudder_rad': (0.0, 'open-loop bow rudder [rad]'),
-            'open_loop.stern_rudder_rad': (0.0, 'open-loop stern rudder [rad]'),
-            'limits.rudder_limit_rad': (math.radians(25.0), 'rudder limit [rad]'),
-            'limits.rpm_max': (500.0, 'propeller rpm limit [rev/min]'),
-            'safe.rpm': (0.0, 'rpm of the safe command [rev/min]'),
-            'stale.hold_after_s': (0.3, 'real time: reference age that holds the command [s]'),
-            'stale.safe_after_s': (1.0, 'real time: input age that safes the command [s]'),
-            'topic.odometry': (TOPICS['odometry'], 'odometry topic (in)'),
-            'topic.reference': (TOPICS['reference'], 'guidance reference topic (in)'),
-            'topic.command': (TOPICS['command'], 'actuator command topic (out)'),
-            'topic.status': (TOPICS['status'], 'sliding-mode status topic (out)'),
-            'topic.diagnostics': (TOPICS['diagnostics'], 'diagnostics topic (out)'),
-        }.items()}
-        gains = _GAIN_SETS.get(str(p['gains']))
-        if gains is None:
-            raise ValueError(f"parameter gains must be one of {sorted(_GAIN_SETS)}, got "
-                             f"{p['gains']!r}")
+        p: dict[str, Any] = {name: declare(self, name, d, desc)
+                             for name, (d, desc) in _PARAMETERS.items()}
+        _check_parameters(p)
+        gains = _GAIN_SETS[str(p['gains'])]
         overrides = {k: tuple(p[f'gains.{k}']) for k in ('lambda', 'eta', 'phi')
                      if any(p[f'gains.{k}'])}
         if overrides:
@@ -101,6 +119,7 @@ class AutopilotNode(Node):
         self._lockstep = bool(p['lockstep'])
         self._hold_after_s = float(p['stale.hold_after_s'])
         self._safe_after_s = float(p['stale.safe_after_s'])
+        self._max_future_ns = seconds_to_ns(p['input.max_future_s'])
         self._cmd_pub = self.create_publisher(ActuatorCommandMsg, p['topic.command'], QOS_STREAM)
         self._status_pub = self.create_publisher(SlidingModeStatus, p['topic.status'],
                                                  QOS_STREAM)
@@ -112,14 +131,15 @@ class AutopilotNode(Node):
         self._odometry: StampCache[Odometry] = StampCache()
         self._references: StampCache[GuidanceReference] = StampCache()
         self._answers: StampCache[tuple[ActuatorCommandMsg, SlidingModeStatus]] = StampCache()
-        self._last_answered = -1
+        self._last_answered: int | None = None
         self._rejected = 0
+        self._state: int | None = None
         self._last_cmd: ActuatorCommand = self._safe
         self._last_ref: GuidanceReference | None = None
         self._last_ref_wall = -math.inf
         self._last_odom_wall = time.monotonic()
         if not self._lockstep:
-            self.create_timer(0.1, self._stale_check)
+            self.create_timer(float(p['stale.check_period_s']), self._stale_check)
 
     # --- inputs ---------------------------------------------------------------------------
     def _on_odometry(self, msg: Odometry) -> None:
@@ -128,12 +148,21 @@ class AutopilotNode(Node):
             self._odometry.put(stamp, msg)
             self._try_answer(stamp)
             return
-        self._last_odom_wall = time.monotonic()
-        age = time.monotonic() - self._last_ref_wall
+        problems = odometry_problems(msg)
+        if problems:
+            self._reject(problems, 'commanding the safe output')
+            self._publish(stamp, self._safe, None, SlidingModeStatus.STATE_SAFE,
+                          'invalid odometry')
+            return
+        now = time.monotonic()
+        self._last_odom_wall = now
+        age = now - self._last_ref_wall  # inf before the first valid reference
         if self._last_ref is None or age > self._safe_after_s:
-            self._publish(stamp, self._safe, None, SlidingModeStatus.STATE_SAFE)
+            self._publish(stamp, self._safe, None, SlidingModeStatus.STATE_SAFE,
+                          f'reference age {age:.3f} s > stale.safe_after_s')
         elif age > self._hold_after_s:
-            self._publish(stamp, self._last_cmd, None, SlidingModeStatus.STATE_HOLD)
+            self._publish(stamp, self._last_cmd, None, SlidingModeStatus.STATE_HOLD,
+                          f'reference age {age:.3f} s > stale.hold_after_s')
         else:
             self._answer(stamp, msg, self._last_ref)
 
@@ -143,10 +172,9 @@ class AutopilotNode(Node):
             self._references.put(stamp, msg)
             self._try_answer(stamp)
             return
-        try:
-            reference_arrays(msg)
-        except ValueError as err:
-            self._reject(str(err))
+        problems = reference_problems(msg)
+        if problems:
+            self._reject(problems, 'reference ignored')
             return
         self._last_ref, self._last_ref_wall = msg, time.monotonic()
 
@@ -159,8 +187,16 @@ class AutopilotNode(Node):
         odom, ref = self._odometry.get(stamp), self._references.get(stamp)
         if odom is None or ref is None:
             return
-        if stamp < self._last_answered:
-            self._reject(f'input stamp {stamp} ns is older than the last step answered')
+        last = self._last_answered
+        why = None
+        if stamp < 0:
+            why = 'negative'
+        elif last is not None and stamp < last:
+            why = f'older than the last step answered ({last} ns)'
+        elif last is not None and stamp - last > self._max_future_ns:
+            why = f'more than input.max_future_s after the last step answered ({last} ns)'
+        if why is not None:
+            self._reject([('header.stamp', f'input stamp {stamp} ns is {why}')], 'not answered')
             return
         self._last_answered = stamp
         self._answer(stamp, odom, ref)
@@ -168,27 +204,32 @@ class AutopilotNode(Node):
     # --- law ------------------------------------------------------------------------------
     def _answer(self, stamp: int, odom: Odometry, ref: GuidanceReference) -> None:
         if self._open_loop is not None:
-            self._publish(stamp, self._open_loop, None, SlidingModeStatus.STATE_ACTIVE)
+            self._publish(stamp, self._open_loop, None, SlidingModeStatus.STATE_ACTIVE,
+                          'open loop')
             return
-        try:
-            state = state_from_odometry(odom)
-            yd, yd_dot, yd_ddot = reference_arrays(ref)
-            out = self._controller.compute(state.as_array(), yd, yd_dot, yd_ddot)
-        except (ValueError, AutopilotInputError) as err:
-            self._reject(f'{err}; commanding the safe output')
-            self._publish(stamp, self._safe, None, SlidingModeStatus.STATE_SAFE)
+        problems = odometry_problems(odom) + reference_problems(ref)
+        if not problems:
+            try:
+                state = state_from_odometry(odom)
+                out = self._controller.compute(state.as_array(), *reference_arrays(ref))
+            except ValueError as err:  # AutopilotInputError: the law overflowed
+                problems = [('sliding_mode', str(err))]
+        if problems:
+            self._reject(problems, 'commanding the safe output')
+            self._publish(stamp, self._safe, None, SlidingModeStatus.STATE_SAFE, 'invalid input')
             return
         self._last_cmd = out.command
-        self._publish(stamp, out.command, out, SlidingModeStatus.STATE_ACTIVE)
+        self._publish(stamp, out.command, out, SlidingModeStatus.STATE_ACTIVE, 'inputs valid')
 
     def _stale_check(self) -> None:
-        if time.monotonic() - self._last_odom_wall > self._safe_after_s:
+        age = time.monotonic() - self._last_odom_wall
+        if age > self._safe_after_s:
             self._publish(self.get_clock().now().nanoseconds, self._safe, None,
-                          SlidingModeStatus.STATE_SAFE)
+                          SlidingModeStatus.STATE_SAFE, f'no valid odometry for {age:.3f} s')
 
     # --- outputs --------------------------------------------------------------------------
     def _publish(self, stamp: int, cmd: ActuatorCommand, out: SlidingModeOutput | None,
-                 state: int) -> None:
+                 state: int, reason: str) -> None:
         msg = ActuatorCommandMsg()
         msg.header.stamp = ns_to_stamp(stamp)
         msg.header.frame_id = FRAME_BODY
@@ -206,26 +247,26 @@ class AutopilotNode(Node):
             status.low_speed = bool(out.low_speed)
         if self._lockstep:
             self._answers.put(stamp, (msg, status))
+        if state != self._state:
+            level = DiagnosticStatus.OK if state == SlidingModeStatus.STATE_ACTIVE \
+                else DiagnosticStatus.WARN
+            self._diag_pub.publish(diagnostic(
+                self, level, f'autopilot: state {STATE_NAMES[state]}: {reason}',
+                {'state': STATE_NAMES[state],
+                 'previous': STATE_NAMES.get(self._state, 'NONE')}))
+            self._state = state
         self._cmd_pub.publish(msg)
         self._status_pub.publish(status)
 
-    def _reject(self, message: str) -> None:
+    def _reject(self, problems: list[Problem], consequence: str) -> None:
         self._rejected += 1
-        self.get_logger().warning(message, throttle_duration_sec=1.0)
-        self._diag_pub.publish(diagnostic(self, DiagnosticStatus.WARN,
-                                          'autopilot: rejected input: ' + message,
-                                          {'rejected': self._rejected}))
+        text = '; '.join(f'{f}: {d}' for f, d in problems) + f'; {consequence}'
+        self.get_logger().warning(f'rejected input: {text}', throttle_duration_sec=1.0)
+        self._diag_pub.publish(diagnostic(
+            self, DiagnosticStatus.WARN, f'autopilot: rejected input: {text}',
+            {'field': ','.join(f for f, _ in problems), 'rejected': self._rejected}))
 
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run auv_autopilot autopilot``."""
-    rclpy.init(args=args)
-    node = AutopilotNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(AutopilotNode, 'autopilot', args)

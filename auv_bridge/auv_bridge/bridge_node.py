@@ -1,11 +1,14 @@
-"""ROS node ``vehicle_bridge``: the vehicle contract over the AUV1 UDP link (drop-in for the plant).
+"""ROS node ``vehicle_bridge``: the vehicle contract over the AUV1 UDP link (plant drop-in).
 
 Publishes ``topic.odometry`` (and ``topic.clock`` in lockstep) from accepted STATE datagrams,
 stamped with their t_ns; forwards ``topic.command`` as CMD datagrams after validation (a NaN,
 inf or out-of-range command is never sent: the safe command goes instead). In real time a
 command watchdog sends the safe command while no valid ROS command came for
-``watchdog.timeout_s``. ``topic.diagnostics`` carries the link counters. A receive thread
-hands datagrams to the executor through a guard condition (no polling latency).
+``watchdog.timeout_s``. ``topic.diagnostics`` carries the link counters.
+
+A receive thread blocks on the UDP socket and handles each datagram at once (verify, publish
+odometry) under a lock shared with the executor's callbacks: no polling and no hand-off to the
+executor, so a STATE becomes odometry in ~0.2 ms (docs/bridge.md).
 """
 from __future__ import annotations
 
@@ -74,18 +77,18 @@ class VehicleBridge(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('vehicle_bridge', **kwargs)
-        def d(name: str, default: object, text: str) -> object:
+        def d(name: str, default: object, text: str) -> Any:
             return declare(self, name, default, text)
 
         self.lockstep = bool(d('lockstep', True, 'lockstep (CONTRACT.md) or real time'))
-        self.start_delay_s = float(d('lockstep.start_delay_s', 0.5, 'wait before step 0 [s]'))
+        self.start_delay_s = float(d('lockstep.start_delay_s', 0.0, 'wait before step 0 [s]'))
         self.min_subscribers = int(d('lockstep.min_subscribers', 1,
                                      'odometry subscriptions needed before step 0'))
-        self.resend_timeout_s = float(d('lockstep.resend_timeout_s', 0.5,
+        self.resend_timeout_s = float(d('lockstep.resend_timeout_s', 1.0,
                                         'republish odometry k without command k [s]'))
         topics = {key: str(d(f'topic.{key}', TOPICS[key], f'{key} topic'))
                   for key in ('odometry', 'command', 'clock', 'diagnostics')}
-        key_file = str(d('link.key_file', '', 'shared key file (mode 0600, >= 16 bytes)'))
+        key_file = str(d('key_file', '', 'shared key file (mode 0600, >= 16 bytes)'))
         allow_remote = bool(d('link.allow_non_loopback', False, 'allow non-127/8 endpoints'))
         bind = parse_endpoint(str(d('link.bind', '127.0.0.1:47002', 'local IPV4:PORT')),
                               allow_non_loopback=allow_remote)
@@ -96,18 +99,18 @@ class VehicleBridge(Node):
         self.state_timeout_s = float(d('link.state_timeout_s', 1.0, 'vehicle silent -> ERROR'))
         wd_timeout = float(d('watchdog.timeout_s', 0.5, 'no ROS command -> safe command [s]'))
         self.period_s = float(d('watchdog.period_s', 0.05, 'watchdog / housekeeping period'))
-        self.rpm_max = float(d('command.rpm_max', 500.0, 'rpm limit'))
-        self.rudder_limit_rad = float(d('command.rudder_limit_rad', math.radians(25.0),
+        self.rpm_max = float(d('limits.rpm_max', 500.0, 'rpm limit [rev/min]'))
+        self.rudder_limit_rad = float(d('limits.rudder_limit_rad', math.radians(25.0),
                                         'rudder limit [rad]'))
-        self.allow_reverse = bool(d('command.allow_reverse', False, 'allow rpm < 0'))
-        safe_rpm = float(d('command.safe_rpm', 0.0, 'rpm of the safe command'))
+        self.allow_reverse = bool(d('limits.allow_reverse', False, 'allow rpm < 0'))
+        safe_rpm = float(d('watchdog.safe_rpm', 0.0, 'rpm of the safe command'))
         diag_period_s = float(d('diagnostics.period_s', 1.0, 'diagnostics period [s]'))
         if command_is_valid(safe_rpm, 0.0, 0.0, rpm_max=self.rpm_max,
                             rudder_limit_rad=self.rudder_limit_rad,
                             allow_reverse=self.allow_reverse):
-            raise ConfigError(f'command.safe_rpm {safe_rpm!r} is outside the rpm limits')
+            raise ConfigError(f'watchdog.safe_rpm {safe_rpm!r} is outside the rpm limits')
         if not key_file:
-            raise ConfigError('parameter link.key_file is required (a file, mode 0600)')
+            raise ConfigError('parameter key_file is required (a file, mode 0600)')
         key = load_key(key_file, allow_world_readable=allow_wr)
         self.safe = (safe_rpm, 0.0, 0.0)
         self._sender = Sender(key)
@@ -139,8 +142,7 @@ class VehicleBridge(Node):
                                                QOS_STREAM)
         self.create_subscription(ActuatorCommandMsg, topics['command'], self._on_command,
                                  QOS_STREAM)
-        self._queue: deque[tuple[bytes, Any, int]] = deque()
-        self._guard = self.create_guard_condition(self._drain)
+        self._lock = threading.RLock()  # receive thread vs executor callbacks
         self._sock = open_udp_socket(bind)
         self._sock.settimeout(0.1)
         self._stop = threading.Event()
@@ -164,19 +166,16 @@ class VehicleBridge(Node):
                     return
                 time.sleep(0.01)
                 continue
-            self._queue.append((data, source, time.monotonic_ns()))
-            self._guard.trigger()
-
-    def _drain(self) -> None:
-        while self._queue:
-            data, source, t_rx_ns = self._queue.popleft()
-            try:
-                msg = self.receiver.accept(data, source)
-            except BridgeError as exc:
-                self.get_logger().debug(f'dropped datagram from {source}: {exc}')
-                continue
-            assert isinstance(msg, StateMessage)
-            self._on_state(msg, t_rx_ns)
+            t_rx_ns = time.monotonic_ns()
+            with self._lock:
+                try:
+                    msg = self.receiver.accept(data, source)
+                except BridgeError as exc:
+                    self.get_logger().warning(f'dropped datagram from {source}: {exc}',
+                                              throttle_duration_sec=5.0)
+                    continue
+                assert isinstance(msg, StateMessage)
+                self._on_state(msg, t_rx_ns)
 
     def _on_state(self, msg: StateMessage, t_rx_ns: int) -> None:
         self.counters['states'] += 1
@@ -220,6 +219,10 @@ class VehicleBridge(Node):
 
     # ---- ROS side -------------------------------------------------------------------------
     def _on_command(self, msg: ActuatorCommandMsg) -> None:
+        with self._lock:
+            self._on_command_locked(msg)
+
+    def _on_command_locked(self, msg: ActuatorCommandMsg) -> None:
         t0 = time.monotonic_ns()
         self.counters['commands'] += 1
         stamp = stamp_to_ns(msg.header.stamp)
@@ -264,6 +267,10 @@ class VehicleBridge(Node):
         self.publish_diagnostics()
 
     def _on_timer(self) -> None:
+        with self._lock:
+            self._on_timer_locked()
+
+    def _on_timer_locked(self) -> None:
         now = time.monotonic()
         if not self.lockstep:
             tripped_before = self.watchdog.tripped
@@ -303,6 +310,10 @@ class VehicleBridge(Node):
 
     def publish_diagnostics(self) -> None:
         """One DiagnosticStatus 'vehicle_bridge: link' with every counter."""
+        with self._lock:
+            self._publish_diagnostics_locked()
+
+    def _publish_diagnostics_locked(self) -> None:
         now = time.monotonic()
         level, text = _OK, 'link ok'
         rejected = self.receiver.rejected

@@ -27,6 +27,7 @@ import sys
 import time
 from dataclasses import dataclass
 from enum import Enum
+from collections.abc import Callable
 from types import FrameType
 from typing import Any
 
@@ -62,13 +63,14 @@ class EmulatorConfig:
 
     mode: TimingMode = TimingMode.LOCKSTEP
     step_s: float = 0.1
-    resend_timeout_s: float = 0.5
+    resend_timeout_s: float = 1.0
     tick_s: float = 0.01
     state_period_s: float = 0.1
     watchdog_timeout_s: float = 0.5
     safe_rpm: float = 0.0
     t0_ns: int = 0
     max_backstep_ns: int = 0
+    duration_s: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.mode, TimingMode):
@@ -83,6 +85,9 @@ class EmulatorConfig:
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ConfigError('EmulatorConfig.state_period_s must be a whole multiple of '
                               f'tick_s, got {self.state_period_s!r} / {self.tick_s!r}')
+        if not (math.isfinite(self.duration_s) and self.duration_s >= 0.0):
+            raise ConfigError('EmulatorConfig.duration_s must be finite and >= 0 (0: never '
+                              f'stop), got {self.duration_s!r}')
         if not math.isfinite(self.safe_rpm):
             raise ConfigError(f'EmulatorConfig.safe_rpm must be finite, got {self.safe_rpm!r}')
         if not 0 <= self.t0_ns < 2**62 or self.max_backstep_ns < 0:
@@ -113,6 +118,8 @@ class VehicleEmulator:
         self._step_ns = _seconds_to_ns(config.step_s)
         self._tick_ns = _seconds_to_ns(config.tick_s)
         self._ticks_per_state = round(config.state_period_s / config.tick_s)
+        self._end_ns = config.t0_ns + _seconds_to_ns(config.duration_s) \
+            if config.duration_s > 0.0 else None
         self._ticks = 0
         self._command = self.safe_command
         self._last_sent_s = -math.inf
@@ -120,7 +127,13 @@ class VehicleEmulator:
         self._safe = True
         self.counters: dict[str, int] = {
             'steps': 0, 'states_sent': 0, 'resends': 0, 'duplicate_commands': 0,
-            'future_commands': 0, 'watchdog_trips': 0, 'safe_ticks': 0, 'plant_errors': 0}
+            'future_commands': 0, 'after_end': 0, 'watchdog_trips': 0, 'safe_ticks': 0,
+            'plant_errors': 0}
+
+    @property
+    def finished(self) -> bool:
+        """Whether ``duration_s`` of simulated time has been run (then nothing moves)."""
+        return self._end_ns is not None and self.t_ns >= self._end_ns
 
     @property
     def applied_command(self) -> ActuatorCommand:
@@ -156,7 +169,9 @@ class VehicleEmulator:
         try:
             msg = self.receiver.accept(data, source)
         except BridgeError as exc:
-            _LOG.debug('dropped datagram from %s: %s', source, exc)
+            rejected = self.receiver.rejected
+            level = logging.WARNING if rejected == 1 or rejected % 100 == 0 else logging.DEBUG
+            _LOG.log(level, 'dropped datagram from %s: %s (%d dropped)', source, exc, rejected)
             return []
         assert isinstance(msg, CommandMessage)
         cmd = ActuatorCommand(msg.rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
@@ -173,6 +188,9 @@ class VehicleEmulator:
             return self._state_datagram(now_s)
         if msg.t_ns > self.t_ns:
             self.counters['future_commands'] += 1
+            return []
+        if self.finished:
+            self.counters['after_end'] += 1
             return []
         if not self._step(cmd, self.config.step_s):
             return []
@@ -193,12 +211,14 @@ class VehicleEmulator:
     def poll(self, now_s: float) -> list[bytes]:
         """Timers: lockstep re-send, or realtime ticks (watchdog, integration, STATE)."""
         if self.config.mode is TimingMode.LOCKSTEP:
+            if self.finished:
+                return []
             if now_s - self._last_sent_s >= self.config.resend_timeout_s:
                 self.counters['resends'] += 1
                 return self._state_datagram(now_s)
             return []
         out: list[bytes] = []
-        while self._next_tick_s <= now_s:
+        while self._next_tick_s <= now_s and not self.finished:
             tick_s = self._next_tick_s
             self._next_tick_s += self.config.tick_s
             if self.watchdog.expired(tick_s) and not self._safe:
@@ -222,6 +242,20 @@ class VehicleEmulator:
         return self._next_tick_s
 
 
+def _csv(n: int) -> Callable[[str], list[float]]:
+    def parse(text: str) -> list[float]:
+        try:
+            values = [float(v) for v in text.split(',')]
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f'{n} comma-separated numbers expected, got '
+                                             f'{text!r}') from exc
+        if len(values) != n or not all(math.isfinite(v) for v in values):
+            raise argparse.ArgumentTypeError(f'{n} finite comma-separated numbers expected, '
+                                             f'got {text!r}')
+        return values
+    return parse
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='auv-vehicle-emulator', description=__doc__.split('\n')[0])
     p.add_argument('--key-file', required=True, help='shared key file (mode 0600, >= 16 bytes)')
@@ -234,7 +268,7 @@ def _parser() -> argparse.ArgumentParser:
                       const=TimingMode.REALTIME, help='integrate on the wall clock')
     p.set_defaults(mode=TimingMode.LOCKSTEP)
     p.add_argument('--step-s', type=float, default=0.1, help='lockstep step per command [s]')
-    p.add_argument('--resend-timeout-s', type=float, default=0.5)
+    p.add_argument('--resend-timeout-s', type=float, default=1.0)
     p.add_argument('--tick-s', type=float, default=0.01, help='realtime integration tick [s]')
     p.add_argument('--state-period-s', type=float, default=0.1, help='realtime STATE period')
     p.add_argument('--watchdog-timeout-s', type=float, default=0.5)
@@ -242,13 +276,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--t0-ns', type=int, default=None,
                    help='first stamp (default: 0 in lockstep, the wall clock in realtime)')
     p.add_argument('--max-backstep-ns', type=int, default=0)
-    p.add_argument('--state0', type=float, nargs=6, default=[0.0] * 6,
-                   metavar=('U', 'V', 'R', 'PSI', 'X', 'Y'), help='initial state, SI')
-    p.add_argument('--current', type=float, nargs=2, default=[0.0, 0.0],
-                   metavar=('X', 'Y'), help='water current in map_ned [m/s]')
+    p.add_argument('--initial', type=_csv(6), default=[0.6096, 0.0, 0.0, 0.0, 0.0, 0.0],
+                   metavar='U,V,R,PSI,X,Y',
+                   help='initial state, SI (default: as the plant node, 2 ft/s surge)')
+    p.add_argument('--current', type=_csv(2), default=[0.0, 0.0], metavar='X,Y',
+                   help='water current in map_ned [m/s]')
     p.add_argument('--dt', type=float, default=0.01, help='plant RK4 substep [s]')
     p.add_argument('--integrator', choices=[m.value for m in IntegratorMode], default='rk4')
-    p.add_argument('--duration-s', type=float, default=0.0, help='exit after (0: never)')
+    p.add_argument('--duration', type=float, default=0.0,
+                   help='stop stepping after this simulated time [s] (0: never)')
     p.add_argument('--allow-non-loopback', action='store_true',
                    help='allow --bind/--peer outside 127.0.0.0/8 (a real network)')
     p.add_argument('--allow-world-readable-key', action='store_true')
@@ -256,8 +292,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _serve(emu: VehicleEmulator, sock: socket.socket, peer: tuple[str, int],
-           duration_s: float) -> None:
+def _serve(emu: VehicleEmulator, sock: socket.socket, peer: tuple[str, int]) -> None:
     stop: list[int] = []
 
     def on_signal(signum: int, _frame: FrameType | None) -> None:
@@ -265,7 +300,6 @@ def _serve(emu: VehicleEmulator, sock: socket.socket, peer: tuple[str, int],
 
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
-    t_end = time.monotonic() + duration_s if duration_s > 0 else math.inf
 
     def send(datagrams: list[bytes]) -> None:
         for data in datagrams:
@@ -275,7 +309,7 @@ def _serve(emu: VehicleEmulator, sock: socket.socket, peer: tuple[str, int],
                 _LOG.debug('send failed: %s', exc)
 
     send(emu.start(time.monotonic()))
-    while not stop and time.monotonic() < t_end:
+    while not stop:
         wait = emu.next_deadline_s() - time.monotonic()
         sock.settimeout(min(max(wait, 0.0), 0.2))
         try:
@@ -291,7 +325,12 @@ def _serve(emu: VehicleEmulator, sock: socket.socket, peer: tuple[str, int],
 
 def main(argv: list[str] | None = None) -> int:
     """Run the emulator; prints ``READY IP:PORT`` when bound and its stats (JSON) at exit."""
-    args = _parser().parse_args(argv)
+    joined: list[str] = []
+    words = iter(sys.argv[1:] if argv is None else argv)
+    for word in words:  # '--current -0.1,0' must not be read as an option
+        value = next(words, None) if word in ('--initial', '--current') else None
+        joined.append(word if value is None else f'{word}={value}')
+    args = _parser().parse_args(joined)
     logging.basicConfig(level=args.log_level, stream=sys.stderr,
                         format='[%(name)s] %(levelname)s %(message)s')
     try:
@@ -304,8 +343,8 @@ def main(argv: list[str] | None = None) -> int:
             mode=args.mode, step_s=args.step_s, resend_timeout_s=args.resend_timeout_s,
             tick_s=args.tick_s, state_period_s=args.state_period_s,
             watchdog_timeout_s=args.watchdog_timeout_s, safe_rpm=args.safe_rpm, t0_ns=t0_ns,
-            max_backstep_ns=args.max_backstep_ns)
-        u, v, r, psi, x, y = args.state0
+            max_backstep_ns=args.max_backstep_ns, duration_s=args.duration)
+        u, v, r, psi, x, y = args.initial
         plant = Plant(VehicleParams.from_thesis(), limits=ActuatorLimits(),
                       current=Current(*args.current),
                       integrator=IntegratorMode(args.integrator), dt_s=args.dt,
@@ -320,7 +359,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f'READY {host}:{port}', flush=True)
     _LOG.info('%s mode, bound %s:%d, peer %s:%d', config.mode.value, host, port, *peer)
     try:
-        _serve(emu, sock, peer, args.duration_s)
+        _serve(emu, sock, peer)
     finally:
         sock.close()
         print(json.dumps(emu.stats()), flush=True)

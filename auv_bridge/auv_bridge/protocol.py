@@ -114,7 +114,7 @@ class StateMessage:
         _check_int('t_ns', self.t_ns)
         bounds = (limits.speed_max_m_s, limits.speed_max_m_s, limits.yaw_rate_max_rad_s,
                   limits.heading_max_rad, limits.position_max_m, limits.position_max_m)
-        for name, bound in zip(self.VALUES, bounds):
+        for name, bound in zip(self.VALUES, bounds, strict=True):
             _check_float(name, getattr(self, name), bound)
 
 
@@ -137,7 +137,7 @@ class CommandMessage:
         _check_int('seq', self.seq)
         _check_int('t_ns', self.t_ns)
         bounds = (limits.rpm_max, limits.rudder_limit_rad, limits.rudder_limit_rad)
-        for name, bound in zip(self.VALUES, bounds):
+        for name, bound in zip(self.VALUES, bounds, strict=True):
             _check_float(name, getattr(self, name), bound)
 
 
@@ -219,8 +219,16 @@ def parse_datagram(data: bytes, limits: WireLimits = WIRE_LIMITS) -> Message:
         raise ProtocolError(f'mac must be {MAC_HEX_LEN} lowercase hex digits, got {mac[:70]!r}')
     seq = _int_token('seq', tokens[2])
     t_ns = _int_token('t_ns', tokens[3])
-    values = [_float_token(name, tok) for name, tok in zip(cls.VALUES, tokens[4:-1])]
-    msg = cls(seq, t_ns, *values, mac_hex=mac.decode('ascii'))  # type: ignore[arg-type]
+    values = [_float_token(name, tok) for name, tok in zip(cls.VALUES, tokens[4:-1],
+                                                           strict=True)]
+    text = mac.decode('ascii')
+    msg: Message
+    if cls is StateMessage:
+        u, v, r, psi, x, y = values
+        msg = StateMessage(seq, t_ns, u, v, r, psi, x, y, mac_hex=text)
+    else:
+        rpm, bow, stern = values
+        msg = CommandMessage(seq, t_ns, rpm, bow, stern, mac_hex=text)
     msg.check(limits)
     return msg
 

@@ -246,3 +246,7 @@ def keygen_main(argv: list[str] | None = None) -> int:
     except (OSError, ConfigError) as exc:
         parser.exit(2, f'bridge_keygen: {exc}\n')
     return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(keygen_main())

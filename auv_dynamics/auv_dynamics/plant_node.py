@@ -26,11 +26,9 @@ from __future__ import annotations
 import math
 import time
 
-import rclpy
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
@@ -40,7 +38,7 @@ from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.ros_common import (
     QOS_CLOCK, QOS_STREAM, TOPICS, declare, diagnostic, ns_to_stamp, odometry_from_state,
-    seconds_to_ns, stamp_to_ns)
+    run_node, seconds_to_ns, stamp_to_ns)
 
 __all__ = ['PlantNode', 'main', 'COMMAND_FIELDS']
 
@@ -57,7 +55,7 @@ def _check_parameters(p: dict[str, float | str | bool]) -> None:
         if not (math.isfinite(p[name]) and p[name] >= 0.0):  # type: ignore[arg-type,operator]
             raise ParameterError(f'parameter {name} must be finite and >= 0, got {p[name]!r}')
     if not 0.0 <= p['watchdog.safe_rpm'] <= p['limits.rpm_max']:  # type: ignore[operator]
-        raise ParameterError(f"parameter watchdog.safe_rpm must be in [0, limits.rpm_max], "
+        raise ParameterError('parameter watchdog.safe_rpm must be in [0, limits.rpm_max], '
                              f"got {p['watchdog.safe_rpm']!r}")
 
 
@@ -231,13 +229,4 @@ class PlantNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run auv_dynamics plant``."""
-    rclpy.init(args=args)
-    node = PlantNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PlantNode, 'plant', args)

@@ -7,12 +7,19 @@ See the README section "Vehicle contract".
 from __future__ import annotations
 
 import math
+import os
 from collections import OrderedDict
+from collections.abc import Callable
 from typing import Generic, TypeVar
+
+import rclpy
+import rclpy.logging
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
+from rclpy.exceptions import ParameterException
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -23,7 +30,7 @@ from auv_dynamics.plant import VehicleState
 __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
     'stamp_to_ns', 'ns_to_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
-    'declare', 'declare_flat', 'StampCache', 'is_finite', 'diagnostic',
+    'declare', 'declare_flat', 'make_executor', 'run_node', 'StampCache', 'is_finite', 'diagnostic',
 ]
 
 # Default topic names (each node takes them as parameters named topic.<key>).
@@ -164,3 +171,41 @@ def declare_flat(node: Node, defaults: dict[str, object]) -> dict[str, object]:
     """Declare every ``name: default`` (see :mod:`auv_dynamics.flat_params`); return values."""
     return {name: declare(node, name, default, f'{name} (README: node parameters)')
             for name, default in defaults.items()}
+
+
+def make_executor() -> Executor:
+    """The executor nodes spin in: the SingleThreadedExecutor, or the experimental
+    ``EventsExecutor`` with ``AUV_EXECUTOR=events`` (faster, but seen to stall a lockstep run
+    about once in three here: README "Decisions"). Every callback of this project takes one
+    argument, as the EventsExecutor of Jazzy requires."""
+    if os.environ.get('AUV_EXECUTOR', 'single') != 'events':
+        return SingleThreadedExecutor()
+    from rclpy.experimental.events_executor import EventsExecutor
+    return EventsExecutor()
+
+
+def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
+    """``main()`` of every node: init, build, spin, destroy, shut down (STYLE.md skeleton).
+
+    Returns 0 after a shutdown (Ctrl-C, SIGTERM via rclpy's handler) and 2 when the node
+    cannot be built from its parameters (the error names the parameter).
+    """
+    rclpy.init(args=args)
+    try:
+        node = factory()
+    except (ValueError, ParameterException) as exc:
+        rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
+        rclpy.try_shutdown()
+        return 2
+    executor = make_executor()
+    executor.add_node(node)
+    try:
+        # spin_once in a loop: EventsExecutor.spin() of these wheels does not dispatch.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -19,17 +19,14 @@ from collections.abc import Iterable
 from enum import Enum
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
-from rclpy.executors import ExternalShutdownException
-from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp,
+from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp, run_node,
                                      seconds_to_ns, stamp_to_ns)
 from auv_dynamics.units import ft
 from auv_guidance.avoidance import AvoidanceParams
@@ -434,21 +431,7 @@ class PathGeneratorNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the path generator node until shutdown."""
-    rclpy.init(args=args)
-    try:
-        node = PathGeneratorNode()
-    except (ValueError, ParameterException) as exc:  # invalid parameters
-        get_logger('path_generator').fatal(f'invalid configuration: {exc}')
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PathGeneratorNode, 'path_generator', args)
 
 
 if __name__ == '__main__':

@@ -15,15 +15,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import rclpy
 from nav_msgs.msg import Odometry
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.logging import get_logger
 from rclpy.node import Node
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, StampCache,
+from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, StampCache, run_node,
                                      declare, ns_to_stamp, seconds_to_ns, stamp_to_ns,
                                      state_from_odometry)
 from auv_msgs.msg import MineEstimate as MineEstimateMsg
@@ -205,21 +201,7 @@ class LocalizationNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the localization node until shutdown."""
-    rclpy.init(args=args)
-    try:
-        node = LocalizationNode()
-    except (ValueError, ParameterException) as exc:  # invalid parameters
-        get_logger('localization').fatal(f'invalid configuration: {exc}')
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(LocalizationNode, 'localization', args)
 
 
 if __name__ == '__main__':

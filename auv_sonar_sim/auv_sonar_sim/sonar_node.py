@@ -16,17 +16,14 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException, ParameterUninitializedException
-from rclpy.executors import ExternalShutdownException
-from rclpy.logging import get_logger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, declare,
+from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, declare, run_node,
                                      ns_to_stamp, seconds_to_ns, stamp_to_ns,
                                      state_from_odometry)
 from auv_msgs.msg import SonarDetection, SonarDetections
@@ -267,21 +264,7 @@ class SonarNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the sonar node until shutdown."""
-    rclpy.init(args=args)
-    try:
-        node = SonarNode()
-    except (ValueError, ParameterException) as exc:  # invalid parameters or minefield
-        get_logger('sonar').fatal(f'invalid configuration: {exc}')
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SonarNode, 'sonar', args)
 
 
 if __name__ == '__main__':

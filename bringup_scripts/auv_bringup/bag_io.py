@@ -111,10 +111,8 @@ def _repair_sqlite(src: Path, dst: Path) -> None:
 
 
 def _storage_file(path: Path) -> Path:
-    if path.is_file():
-        return path
-    files = sorted(path.glob('*.mcap')) + sorted(path.glob('*.db3'))
-    if len(files) != 1:
+    files = [path] if path.is_file() else [*path.glob('*.mcap'), *path.glob('*.db3')]
+    if len(files) != 1 or files[0].suffix not in ('.mcap', '.db3'):
         raise BagError(f'{path}: expected one .mcap or .db3 file, found {[f.name for f in files]}')
     return files[0]
 
@@ -131,20 +129,19 @@ def open_bag(bag_path: str | Path) -> Iterator[tuple[AnyReader, str | None]]:
         raise BagError(f'bag not found: {path}')
     note: str | None = None
     with tempfile.TemporaryDirectory(prefix='auv_bag_') as tmp:
-        target = path
         try:
             reader = AnyReader([path])
             reader.open()
         except Exception as err:  # noqa: BLE001 - any reader failure triggers the repair
-            src = _storage_file(path)
-            target = Path(tmp) / src.name
-            (_repair_mcap if src.suffix == '.mcap' else _repair_sqlite)(src, target)
-            note = f'repaired unfinished bag ({type(err).__name__}: {err})'
             try:
+                src = _storage_file(path)
+                target = Path(tmp) / src.name
+                (_repair_mcap if src.suffix == '.mcap' else _repair_sqlite)(src, target)
                 reader = AnyReader([target])
                 reader.open()
             except Exception as err2:  # noqa: BLE001
                 raise BagError(f'cannot read bag {path}: {err2} (first error: {err})') from None
+            note = f'repaired unfinished bag ({type(err).__name__}: {err})'
         try:
             yield reader, note
         finally:

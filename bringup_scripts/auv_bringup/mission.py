@@ -155,8 +155,9 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
                                            'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH')})
     minefield_file = write_minefield(sc, out_dir / 'params' / 'minefield.yaml')
     params = node_parameters(sc, minefield_file=minefield_file, lockstep=not realtime)
-    n_subs = len(ODOMETRY_SUBSCRIBERS) + 2 + (1 if params['path_generator']['step_on']
-                                              == 'odometry' else 0)  # + recorder + runner
+    # sonar, localization, autopilot (+ path generator when it steps on odometry), the
+    # recorder and this runner: the plant starts step 0 once all of them are matched.
+    n_subs = len(ODOMETRY_SUBSCRIBERS) + 2 + (params['path_generator']['step_on'] == 'odometry')
     params['plant']['lockstep.min_subscribers'] = n_subs
     files = write_parameter_files(params, out_dir / 'params')
     graph = Graph(out_dir, env)

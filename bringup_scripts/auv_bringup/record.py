@@ -34,14 +34,14 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
 
 from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
                                 auv_typestore)
 from auv_bringup.errors import BringupError
 from auv_bringup.record_types import MissionMeta
 
-__all__ = ['Recorder', 'contract_topics', 'main']
+__all__ = ['Recorder', 'contract_topics', 'message_class', 'main']
 
 Storage = Literal['mcap', 'sqlite3']
 
@@ -52,7 +52,7 @@ def contract_topics(names: Mapping[str, str] | None = None) -> dict[str, str]:
     return {merged[k]: TOPIC_TYPES[k] for k in DEFAULT_TOPICS}
 
 
-def _msg_class(type_name: str) -> Any:
+def message_class(type_name: str) -> Any:
     pkg, _, name = type_name.split('/')
     return getattr(importlib.import_module(f'{pkg}.msg'), name)
 
@@ -88,14 +88,16 @@ class Recorder:
         meta: Mission meta stored in the bag (custom_data and ``auv_meta.json``).
         latched: Topics subscribed transient-local (late joiners get the last sample);
             default the truth topic.
-        depth: Reader queue depth of each subscription.
+        depth: Reader queue depth of each subscription: DDS keeps receiving into it while
+            Python is busy (a chunk flush, a GC pause), so it bounds the stall that loses
+            nothing (1000 samples = 1.4 s at 700 lockstep steps/s).
         flush_period_s: Chunk close / commit period (crash safety); 0 disables the timer.
     """
 
     def __init__(self, node: Node, out_dir: str | Path, *, storage: Storage = 'mcap',
                  topics: Mapping[str, str] | None = None,
                  meta: MissionMeta | Mapping[str, Any] | None = None,
-                 latched: Sequence[str] = (DEFAULT_TOPICS['truth'],), depth: int = 100,
+                 latched: Sequence[str] = (DEFAULT_TOPICS['truth'],), depth: int = 1000,
                  flush_period_s: float = 0.5) -> None:
         if storage not in ('mcap', 'sqlite3'):
             raise BringupError(f"Recorder.storage must be 'mcap' or 'sqlite3', got {storage!r}")
@@ -126,7 +128,7 @@ class Recorder:
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if durable
                              else DurabilityPolicy.VOLATILE)
-            node.create_subscription(_msg_class(type_name), topic,
+            node.create_subscription(message_class(type_name), topic,
                                      partial(self._on_message, topic), qos, raw=True)
         self._timer = (node.create_timer(flush_period_s, self.flush)
                        if flush_period_s > 0.0 else None)
@@ -197,7 +199,10 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument('--meta-json', type=Path, help='JSON file with the mission meta')
     ap.add_argument('--flush-period', type=float, default=0.5, metavar='S',
                     help='crash-safety flush period [s] (default 0.5)')
-    ap.add_argument('--executor', choices=('events', 'single'), default='events')
+    ap.add_argument('--depth', type=int, default=1000,
+                    help='reader queue depth per topic (default 1000)')
+    ap.add_argument('--executor', choices=('events', 'single'), default='events',
+                    help='events (default, ~10x faster) or single-threaded')
     return ap.parse_args(argv)
 
 
@@ -235,8 +240,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         executor = rclpy.executors.SingleThreadedExecutor()
     try:
         recorder = Recorder(node, args.out, storage=args.storage, topics=topics, meta=meta,
-                            flush_period_s=args.flush_period)
-    except (OSError, ValueError) as err:
+                            flush_period_s=args.flush_period, depth=args.depth)
+    except (OSError, ValueError, WriterError) as err:
         print(f'auv-record: {err}', file=sys.stderr)
         node.destroy_node()
         rclpy.try_shutdown()

@@ -274,6 +274,10 @@ class MissionRecord:
             raise RecordError(f'MissionRecord.from_arrays: missing fields {missing}')
         return cls(**arrays, meta=meta)  # type: ignore[arg-type]
 
+    def with_meta(self, meta: MissionMeta | Mapping[str, Any]) -> MissionRecord:
+        """The same rows with another ``meta``."""
+        return replace(self, meta=meta)
+
     @property
     def n_steps(self) -> int:
         """Number of rows (complete lockstep steps)."""

@@ -1,0 +1,175 @@
+"""Mission metrics from a :class:`MissionRecord` (pure core; SI; every key in docs/bags_analysis.md).
+
+Positions are in ``map_ned`` (x north, y east). "Path" is the generated reference path: the
+polyline through the desired points (``ref_x_m``, ``ref_y_m``) of every row; distances to it
+are to its nearest point (segments included), not to the sample of the same stamp.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auv_bringup.record_types import FloatArray, MissionRecord, ReferenceMode
+
+__all__ = ['METRIC_KEYS', 'compute_metrics', 'write_metrics', 'point_polyline_distance',
+           'match_mines']
+
+METRIC_KEYS = (
+    'position_error_max_m', 'position_error_rms_m', 'cross_track_error_max_m',
+    'cross_track_error_rms_m', 'heading_error_max_rad', 'path_curvature_max_per_m',
+    'path_dkds_max_per_m2', 'min_mine_range_path_m', 'min_mine_range_vehicle_m',
+    'avoid_range_m', 'avoid_range_violated', 'avoid_range_violated_vehicle',
+    'rudder_saturation_fraction', 'rpm_saturation_fraction', 'goal_reached',
+    'waypoints_reached', 'mines_total', 'mines_detected', 'localization_error_max_m',
+    'localization_error_rms_m', 'sim_time_s', 'wall_time_s', 'real_time_factor',
+)
+_CHUNK = 1 << 18  # point-segment pairs per block (a few MB of temporaries)
+
+
+def point_polyline_distance(points: FloatArray, polyline: FloatArray) -> FloatArray:
+    """Distance of each point (P, 2) to the polyline (V >= 1, 2), segments included."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    poly = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
+    if len(poly) == 1:
+        return np.hypot(*(pts - poly[0]).T)
+    ax, ay = poly[:-1, 0], poly[:-1, 1]
+    dx, dy = np.diff(poly[:, 0]), np.diff(poly[:, 1])
+    len2 = dx * dx + dy * dy
+    inv = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0.0)  # 0: a point
+    out = np.empty(len(pts))
+    step = max(1, _CHUNK // len(ax))
+    for i in range(0, len(pts), step):
+        px = pts[i:i + step, 0:1] - ax  # (p, s)
+        py = pts[i:i + step, 1:2] - ay
+        t = np.clip((px * dx + py * dy) * inv, 0.0, 1.0)
+        px -= t * dx
+        py -= t * dy
+        out[i:i + step] = np.sqrt((px * px + py * py).min(axis=1))
+    return out
+
+
+def match_mines(truth_xy_m: FloatArray, estimates_xy_m: FloatArray, *,
+                gate_m: float) -> list[tuple[int, int, float]]:
+    """One-to-one matches (truth index, estimate index, distance) within ``gate_m``.
+
+    Greedy by increasing distance: the closest pair is matched first, then both are removed.
+    """
+    truth = np.asarray(truth_xy_m, dtype=np.float64).reshape(-1, 2)
+    est = np.asarray(estimates_xy_m, dtype=np.float64).reshape(-1, 2)
+    if not len(truth) or not len(est):
+        return []
+    dist = np.hypot(*(truth[:, None, :] - est[None, :, :]).transpose(2, 0, 1))
+    pairs: list[tuple[int, int, float]] = []
+    used_t: set[int] = set()
+    used_e: set[int] = set()
+    for flat in np.argsort(dist, axis=None, kind='stable'):
+        i, j = divmod(int(flat), len(est))
+        if dist[i, j] > gate_m:
+            break
+        if i not in used_t and j not in used_e:
+            pairs.append((i, j, float(dist[i, j])))
+            used_t.add(i)
+            used_e.add(j)
+    return pairs
+
+
+def _f(value: float | None) -> float | None:
+    """Finite float or None (JSON null)."""
+    return float(value) if value is not None and math.isfinite(value) else None
+
+
+def _rms(values: FloatArray) -> float:
+    return float(np.sqrt(np.mean(np.square(values))))
+
+
+def _at_limit(values: FloatArray, limit: float) -> Any:
+    return np.abs(values) >= limit * (1.0 - 1e-9)
+
+
+def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
+                    match_gate_m: float = 2.0) -> dict[str, Any]:
+    """Metrics of one mission, keys :data:`METRIC_KEYS` in that order (SI; None if undefined).
+
+    Args:
+        record: The mission.
+        wall_time_s: Wall-clock duration; default ``record.meta.wall_time_s``.
+        match_gate_m: Largest estimate-to-true-mine distance that counts as detected
+            (default 2 m, about one AUV II length of 2.23 m).
+
+    Returns:
+        A dict free of NaN/inf (undefined values are None), ready for JSON.
+    """
+    r, meta = record, record.mission_meta
+    vehicle = np.column_stack([r.x_m, r.y_m])
+    path = np.column_stack([r.ref_x_m, r.ref_y_m])
+    pos_err = np.hypot(r.x_m - r.ref_x_m, r.y_m - r.ref_y_m)
+    xte = point_polyline_distance(vehicle, path)
+    heading_err = (r.psi_rad - r.ref_heading_rad + math.pi) % (2.0 * math.pi) - math.pi
+    m: dict[str, Any] = {
+        'position_error_max_m': float(pos_err.max()),
+        'position_error_rms_m': _rms(pos_err),
+        'cross_track_error_max_m': float(xte.max()),
+        'cross_track_error_rms_m': _rms(xte),
+        'heading_error_max_rad': float(np.abs(heading_err).max()),
+        'path_curvature_max_per_m': float(np.abs(r.curvature_per_m).max()),
+        'path_dkds_max_per_m2': float(np.abs(r.dkds_per_m2).max()),
+    }
+    truth = r.truth_mines_xy_m
+    has_mines = truth is not None and len(truth) > 0
+    rng_path = float(point_polyline_distance(truth, path).min()) if has_mines else None
+    rng_veh = float(point_polyline_distance(truth, vehicle).min()) if has_mines else None
+    avoid = meta.avoid_range_m
+    m.update({
+        'min_mine_range_path_m': rng_path,
+        'min_mine_range_vehicle_m': rng_veh,
+        'avoid_range_m': avoid,
+        'avoid_range_violated': None if rng_path is None or avoid is None else rng_path < avoid,
+        'avoid_range_violated_vehicle': None if rng_veh is None or avoid is None
+        else rng_veh < avoid,
+    })
+    if meta.rudder_limit_rad is not None:
+        lim = meta.rudder_limit_rad
+        rudder_sat = _at_limit(r.bow_rudder_rad, lim) | _at_limit(r.stern_rudder_rad, lim)
+    else:
+        rudder_sat = r.saturated[:, 1] | r.saturated[:, 2]
+    if meta.rpm_max is not None:
+        rpm_sat = _at_limit(r.rpm, meta.rpm_max) | (np.abs(r.rpm) <= 1e-9 * meta.rpm_max)
+    else:
+        rpm_sat = r.saturated[:, 0]
+    if meta.waypoints_xy_m is not None and meta.goal_radius_m is not None:
+        goal = meta.waypoints_xy_m[-1]
+        goal_reached = bool((np.hypot(r.x_m - goal[0], r.y_m - goal[1])
+                             <= meta.goal_radius_m).any())
+    else:
+        goal_reached = bool((r.mode == ReferenceMode.FINISHED).any())
+    pairs = match_mines(truth, r.mine_estimates_xy_m, gate_m=match_gate_m) if has_mines else []
+    loc = np.array([d for _, _, d in pairs])
+    sim_time = float(r.t_s[-1] - r.t_s[0])
+    wall = _f(wall_time_s if wall_time_s is not None else meta.wall_time_s)
+    m.update({
+        'rudder_saturation_fraction': float(np.mean(rudder_sat)),
+        'rpm_saturation_fraction': float(np.mean(rpm_sat)),
+        'goal_reached': goal_reached,
+        'waypoints_reached': int(r.waypoints_reached.max()),
+        'mines_total': None if truth is None else int(len(truth)),
+        'mines_detected': None if truth is None else len(pairs),
+        'localization_error_max_m': float(loc.max()) if len(loc) else None,
+        'localization_error_rms_m': _rms(loc) if len(loc) else None,
+        'sim_time_s': sim_time,
+        'wall_time_s': wall,
+        'real_time_factor': sim_time / wall if wall else None,
+    })
+    assert tuple(m) == METRIC_KEYS
+    return {k: _f(v) if isinstance(v, float) else v for k, v in m.items()}
+
+
+def write_metrics(path: str | Path, metrics: dict[str, Any]) -> Path:
+    """Write ``metrics`` as JSON (no NaN allowed: undefined values must already be None)."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(metrics, indent=2, allow_nan=False) + '\n')
+    return out

@@ -1,0 +1,173 @@
+"""Thesis-style figures of a mission (matplotlib Agg; no ROS import).
+
+The layout follows Cottle (1993) Appendix A (subplots 221..224: curvature and dK/dS vs S,
+POSITION as Y vs X, SIGMA, DEL orders) and Appendix B (PATH, Rhmin & Rhavoid vs S). The
+position plot has y (east) on the horizontal axis and x (north) vertical, as the thesis plots
+``plot(Y, X)``: desired path dashed, vehicle solid, true mines '*', avoidance circles dotted.
+Lengths in metres (``units='m'``) or the thesis' feet (``units='ft'``), angles in degrees.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Literal
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from auv_bringup.errors import BringupError  # noqa: E402
+from auv_bringup.metrics import point_polyline_distance  # noqa: E402
+from auv_bringup.record_types import MissionRecord  # noqa: E402
+from auv_dynamics.units import M_TO_FT  # noqa: E402
+
+__all__ = ['FIGURES', 'write_figures']
+
+Units = Literal['m', 'ft']
+_DEG = 180.0 / np.pi
+
+
+def _scale(units: Units) -> tuple[float, str]:
+    if units == 'm':
+        return 1.0, 'm'
+    if units == 'ft':
+        return M_TO_FT, 'ft'
+    raise BringupError(f"write_figures: units must be 'm' or 'ft', got {units!r}")
+
+
+def _position(ax: Any, r: MissionRecord, k: float, u: str) -> None:
+    meta = r.mission_meta
+    ax.plot(r.ref_y_m * k, r.ref_x_m * k, 'b--', lw=1.2, label='desired path')
+    ax.plot(r.y_m * k, r.x_m * k, 'k-', lw=1.0, label='vehicle')
+    if meta.waypoints_xy_m is not None:
+        w = meta.waypoints_xy_m * k
+        ax.plot(w[:, 1], w[:, 0], 'o:', color='0.5', ms=4, lw=0.8, label='track')
+    truth = r.truth_mines_xy_m
+    if truth is not None and len(truth):
+        ax.plot(truth[:, 1] * k, truth[:, 0] * k, 'r*', ms=9, label='mine (true)')
+        if meta.avoid_range_m is not None:
+            a = np.linspace(0.0, 2.0 * np.pi, 73)
+            for mx, my in truth * k:
+                ax.plot(my + meta.avoid_range_m * k * np.sin(a),
+                        mx + meta.avoid_range_m * k * np.cos(a), 'r:', lw=0.8)
+    est = r.mine_estimates_xy_m
+    if len(est):
+        ax.plot(est[:, 1] * k, est[:, 0] * k, 'g+', ms=8, mew=1.5, label='mine (estimated)')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.set(title=f'POSITION ({u})', xlabel=f'Y east ({u})', ylabel=f'X north ({u})')
+    ax.legend(fontsize=7, loc='best')
+
+
+def _curvature(axes: Any, r: MissionRecord, k: float, u: str) -> None:
+    s = r.arc_length_m * k
+    top, bottom = axes
+    top.plot(s, r.curvature_per_m / k, 'k-')
+    top.set(title='Curvature and dK/dS', ylabel=f'K (1/{u})')
+    bottom.plot(s, r.dkds_per_m2 / k**2, 'k-', label='dK/dS (total)')
+    bottom.plot(s, r.dkds_path_per_m2 / k**2, 'b--', label='path term')
+    bottom.plot(s, r.dkds_avoid_per_m2 / k**2, 'r:', label='avoidance term')
+    bottom.set(xlabel=f'S ({u})', ylabel=f'dK/dS (1/{u}$^2$)')
+    bottom.legend(fontsize=7)
+
+
+def _sigma(ax: Any, r: MissionRecord, k: float, u: str) -> None:
+    s = r.arc_length_m * k
+    ax.plot(s, r.sigma[:, 0] * _DEG, 'r-', label='$\\sigma_\\psi$ heading (deg)')
+    ax.plot(s, r.sigma[:, 1] * k, 'g--', label=f'$\\sigma_x$ ({u})')
+    ax.plot(s, r.sigma[:, 2] * k, 'b-', label=f'$\\sigma_y$ ({u})')
+    ax.set(title='SIGMA', xlabel=f'S ({u})', ylabel=f'sigma (deg, {u})')
+    ax.legend(fontsize=7)
+
+
+def _orders(ax: Any, r: MissionRecord, k: float, u: str) -> None:
+    s = r.arc_length_m * k
+    ax.plot(s, r.bow_rudder_rad * _DEG, 'g--', label='bow rudder DRb (deg)')
+    ax.plot(s, r.stern_rudder_rad * _DEG, 'b-', label='stern rudder DRs (deg)')
+    if r.mission_meta.rudder_limit_rad is not None:
+        lim = r.mission_meta.rudder_limit_rad * _DEG
+        ax.axhline(lim, color='0.6', lw=0.6, ls=':')
+        ax.axhline(-lim, color='0.6', lw=0.6, ls=':')
+    ax.set(title='DEL (orders)', xlabel=f'S ({u})', ylabel='rudder order (deg)')
+    ax.legend(fontsize=7, loc='upper left')
+    right = ax.twinx()
+    right.plot(s, r.rpm * r.mission_meta.speed_per_rpm_m_s * k, 'r-', lw=1.0,
+               label=f'speed order ({u}/s)')
+    right.plot(s, r.ref_speed_m_s * k, 'r:', lw=1.0, label=f'path speed U ({u}/s)')
+    right.set_ylabel(f'speed order ({u}/s)')
+    right.legend(fontsize=7, loc='upper right')
+
+
+def _range(ax: Any, r: MissionRecord, k: float, u: str) -> None:
+    s = r.arc_length_m * k
+    known = np.where(np.isfinite(r.nearest_mine_range_m), r.nearest_mine_range_m, np.nan)
+    ax.plot(s, known * k, 'b-', label='path to nearest known mine (Rhmin)')
+    truth = r.truth_mines_xy_m
+    if truth is not None and len(truth):
+        veh = np.column_stack([r.x_m, r.y_m])
+        near = np.min([point_polyline_distance(veh, m) for m in truth], axis=0)
+        ax.plot(s, near * k, 'k--', lw=0.8, label='vehicle to nearest true mine')
+    if r.mission_meta.avoid_range_m is not None:
+        ax.axhline(r.mission_meta.avoid_range_m * k, color='r', ls=':', label='Rhavoid')
+    ax.set(title='Rhmin & Rhavoid', xlabel=f'S ({u})', ylabel=f'range ({u})')
+    ax.legend(fontsize=7)
+
+
+def _single(draw: Callable[..., None], *, rows: int = 1) -> Callable[..., Any]:
+    def make(r: MissionRecord, k: float, u: str) -> Any:
+        fig, axes = plt.subplots(rows, 1, figsize=(7.0, 5.5 if rows == 1 else 6.5),
+                                 sharex=rows > 1, squeeze=True)
+        draw(axes, r, k, u)
+        return fig
+    return make
+
+
+def _summary(r: MissionRecord, k: float, u: str) -> Any:
+    fig = plt.figure(figsize=(12.0, 9.0))
+    grid = fig.add_gridspec(2, 2)
+    left = grid[0, 0].subgridspec(2, 1, hspace=0.05)
+    top = fig.add_subplot(left[0])
+    _curvature((top, fig.add_subplot(left[1], sharex=top)), r, k, u)
+    top.tick_params(labelbottom=False)
+    _position(fig.add_subplot(grid[0, 1]), r, k, u)
+    _sigma(fig.add_subplot(grid[1, 0]), r, k, u)
+    _orders(fig.add_subplot(grid[1, 1]), r, k, u)
+    return fig
+
+
+#: File stem -> figure factory (record, length scale, unit label).
+FIGURES: dict[str, Callable[..., Any]] = {
+    'position': _single(_position),
+    'curvature': _single(_curvature, rows=2),
+    'sigma': _single(_sigma),
+    'orders': _single(_orders),
+    'mine_range': _single(_range),
+    'summary': _summary,
+}
+
+
+def write_figures(record: MissionRecord, out_dir: str | Path, *, units: Units = 'm',
+                  names: tuple[str, ...] = tuple(FIGURES), dpi: int = 110) -> list[Path]:
+    """Write the figures ``names`` (default all of :data:`FIGURES`) as PNG; return the paths.
+
+    Raises:
+        BringupError: unknown units or figure name.
+    """
+    k, u = _scale(units)
+    if unknown := sorted(set(names) - set(FIGURES)):
+        raise BringupError(f'write_figures: unknown figures {unknown}; known {list(FIGURES)}')
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    title = record.mission_meta.scenario_name
+    paths = []
+    for name in names:
+        fig = FIGURES[name](record, k, u)
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
+        path = out / f'{name}.png'
+        fig.savefig(path, dpi=dpi)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -1,0 +1,97 @@
+"""Figures: non-blank PNGs, thesis axes (Y east horizontal), units, and no ROS import."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+from auv_bringup.errors import BringupError
+from auv_bringup.plots import FIGURES, write_figures
+from auv_bringup.record_types import MissionRecord
+from auv_dynamics.units import M_TO_FT
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def avoidance_record() -> MissionRecord:
+    """A path bending 6 m east around a mine at (50, 1) and a vehicle lagging it."""
+    n = 800
+    t = np.arange(n) * 0.1
+    xd = 0.7 * t * 1.8
+    yd = 6.0 * np.exp(-((xd - 50.0) / 12.0) ** 2)
+    heading = np.arctan(np.gradient(yd, xd))
+    kappa = np.gradient(heading, xd)
+    arrays = dict(
+        t_s=t, x_m=xd - 0.3, y_m=yd + 0.2 * np.sin(t / 5), psi_rad=heading, u_m_s=np.full(n, 0.7),
+        v_m_s=np.zeros(n), r_rad_s=np.zeros(n), ref_heading_rad=heading, ref_x_m=xd, ref_y_m=yd,
+        ref_speed_m_s=np.full(n, 0.7), curvature_per_m=kappa, dkds_per_m2=np.gradient(kappa, xd),
+        dkds_path_per_m2=np.zeros(n), dkds_avoid_per_m2=np.gradient(kappa, xd),
+        arc_length_m=xd, nearest_mine_range_m=np.hypot(xd - 50.0, yd - 1.0),
+        leg_index=np.zeros(n, int), waypoints_reached=np.zeros(n, int), mode=np.zeros(n, int),
+        rpm=np.full(n, 480.0), bow_rudder_rad=np.clip(kappa * 8, -0.43, 0.43),
+        stern_rudder_rad=np.clip(-kappa * 5, -0.43, 0.43),
+        sigma=np.column_stack([np.sin(t), np.cos(t), np.sin(t / 2)]) * 0.1,
+        mine_estimates_xy_m=[[50.2, 1.1]], mine_estimate_counts=[7], truth_mines_xy_m=[[50, 1]])
+    meta = dict(scenario_name='figure test', avoid_range_m=5.0, rudder_limit_rad=0.4363,
+                waypoints_xy_m=[[0.0, 0.0], [100.0, 0.0]])
+    return MissionRecord.from_arrays(arrays, meta=meta)
+
+
+def test_every_figure_is_a_non_blank_png(tmp_path):
+    paths = write_figures(avoidance_record(), tmp_path, units='ft')
+    assert [p.stem for p in paths] == list(FIGURES)
+    for path in paths:
+        img = mpimg.imread(path)
+        assert img.ndim == 3 and min(img.shape[:2]) >= 300
+        # a blank (all-white) canvas has zero spread; drawn lines and text give plenty
+        ink = (img[..., :3] < 0.9).any(axis=2).mean()
+        assert ink > 0.01, f'{path.name} is almost blank ({ink:.4f} inked)'
+
+
+@pytest.mark.parametrize('units, scale', [('m', 1.0), ('ft', M_TO_FT)])
+def test_position_plot_has_east_horizontal_and_north_vertical(units, scale):
+    record = avoidance_record()
+    fig = FIGURES['position'](record, scale, units)
+    ax = fig.axes[0]
+    desired = next(ln for ln in ax.lines if ln.get_label() == 'desired path')
+    vehicle = next(ln for ln in ax.lines if ln.get_label() == 'vehicle')
+    assert desired.get_linestyle() == '--' and vehicle.get_linestyle() == '-'
+    np.testing.assert_array_equal(desired.get_xdata(), record.ref_y_m * scale)
+    np.testing.assert_array_equal(desired.get_ydata(), record.ref_x_m * scale)
+    mine = next(ln for ln in ax.lines if ln.get_label() == 'mine (true)')
+    assert mine.get_marker() == '*'
+    np.testing.assert_array_equal(mine.get_xydata(), [[1.0 * scale, 50.0 * scale]])
+    circles = [ln for ln in ax.lines if ln.get_linestyle() == ':' and ln.get_color() == 'r']
+    radius = np.hypot(circles[0].get_xdata() - scale, circles[0].get_ydata() - 50 * scale)
+    np.testing.assert_allclose(radius, 5.0 * scale, rtol=1e-12)  # the R_avoid circle
+    assert ax.get_xlabel() == f'Y east ({units})' and ax.get_ylabel() == f'X north ({units})'
+
+
+def test_orders_plot_is_in_degrees():
+    record = avoidance_record()
+    ax = FIGURES['orders'](record, 1.0, 'm').axes[0]
+    bow = next(ln for ln in ax.lines if ln.get_label().startswith('bow'))
+    np.testing.assert_allclose(bow.get_ydata(), np.degrees(record.bow_rudder_rad), rtol=1e-12)
+
+
+def test_bad_units_and_names_are_rejected(tmp_path):
+    with pytest.raises(BringupError, match='units'):
+        write_figures(avoidance_record(), tmp_path, units='yd')  # type: ignore[arg-type]
+    with pytest.raises(BringupError, match='unknown figures'):
+        write_figures(avoidance_record(), tmp_path, names=('nope',))
+
+
+def test_analysis_modules_import_no_ros():
+    code = ('import sys, auv_bringup.plots, auv_bringup.metrics, auv_bringup.bag_io, '
+            'auv_bringup.analyze, auv_bringup.record_types; '
+            'bad = [m for m in sys.modules if m.startswith(("rclpy", "rosidl", "rmw"))]; '
+            'assert not bad, bad')
+    env = {**os.environ, 'PYTHONPATH': f'{ROOT / "auv_dynamics"}:{ROOT / "bringup_scripts"}'}
+    proc = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
