@@ -15,7 +15,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -52,7 +52,6 @@ class MissionResult:
     steps: int
     startup_s: float
     run_wall_s: float
-    failed: list[str] = field(default_factory=list)
 
 
 def ros_environment(env: dict[str, str] | None = None) -> dict[str, str]:
@@ -135,126 +134,177 @@ def _wait_line(child: Child, text: str, timeout_s: float) -> None:
 def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage: str = 'mcap',
                 plant: str = 'sim', figures: bool = True, stall_timeout_s: float = 20.0,
                 quiet: bool = False) -> MissionResult:
-    """Run ``sc`` through the node graph; see the module docstring."""
-    import rclpy
-    from auv_msgs.msg import MineEstimate, MineEstimates
-    from nav_msgs.msg import Odometry
-    from rclpy.executors import SingleThreadedExecutor
+    """Run ``sc`` through the node graph; see the module docstring.
 
-    from auv_dynamics.ros_common import (
-        FRAME_MAP, QOS_LATCHED, QOS_STREAM, TOPICS, stamp_to_ns)
-
-    t_start = time.monotonic()
+    Raises:
+        MissionError: a node died, the graph did not come up, the run stalled, or it was
+            interrupted (``.interrupted``). The bag holds everything up to that point and
+            ``metrics.json`` is written from it when it has a complete step.
+    """
     out_dir.mkdir(parents=True, exist_ok=True)
     bag = out_dir / 'bag'
     if bag.exists():
         raise MissionError(f'{bag} exists: choose a fresh --out directory (bags are never '
                            'overwritten)')
-    env = ros_environment()
-    os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID',
-                                           'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH')})
-    minefield_file = write_minefield(sc, out_dir / 'params' / 'minefield.yaml')
-    params = node_parameters(sc, minefield_file=minefield_file, lockstep=not realtime)
-    # sonar, localization, autopilot (+ path generator when it steps on odometry), the
-    # recorder and this runner: the plant starts step 0 once all of them are matched.
-    n_subs = len(ODOMETRY_SUBSCRIBERS) + 2 + (params['path_generator']['step_on'] == 'odometry')
-    params['plant']['lockstep.min_subscribers'] = n_subs
-    files = write_parameter_files(params, out_dir / 'params')
-    graph = Graph(out_dir, env)
-    rclpy.init()
-    node = rclpy.create_node('auv_mission')
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    truth_pub = node.create_publisher(MineEstimates, TOPICS['truth'], QOS_LATCHED)
-    truth = MineEstimates()
-    truth.header.frame_id = FRAME_MAP
-    truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]), detection_count=0)
-                   for i, p in zip(sc.minefield.ids, sc.minefield.positions_m)]
-    truth_pub.publish(truth)
-    progress = {'stamp': -1, 'wall': time.monotonic()}
-    failed: list[str] = []
-    t_run = None
+    run = _Run(sc, out_dir, realtime=realtime, quiet=quiet, stall_timeout_s=stall_timeout_s)
+    failure: MissionError | None = None
     try:
-        recorder = graph.start('recorder', [str(Path(sys.prefix) / 'bin' / 'auv-record'),
-                                            '--out', str(bag), '--storage', storage])
-        _wait_line(recorder, 'recorder ready', 30.0)
-        order = ['sonar', 'localization', 'path_generator', 'autopilot']
-        for name in order:
-            graph.start(name, executable(name) + ['--ros-args', '--params-file',
-                                                  str(files[name])])
+        run.start(bag, storage, plant)
+        run.fly()
+    except MissionError as err:
+        failure = err
+    except KeyboardInterrupt:
+        failure = MissionError('interrupted (Ctrl-C)')
+        failure.interrupted = True  # type: ignore[attr-defined]
+    finally:
+        run.shutdown()
+    try:
+        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures)
+    except BringupError as err:
+        if failure is None:
+            raise
+        raise MissionError(f'{failure}; no complete step was recorded ({err})') from failure
+    result.startup_s = run.startup_s
+    if failure is not None:
+        failure.args = (f'{failure}; the bag up to that point is in {bag}, its metrics in '
+                        f'{out_dir / "metrics.json"}',)
+        raise failure
+    if not quiet:
+        print(f'  {result.steps} steps in {run.run_wall_s:.2f} s wall (real-time factor '
+              f'{result.metrics.get("real_time_factor"):.1f}x), start-up to the first step '
+              f'{run.startup_s:.2f} s', flush=True)
+    return result
+
+
+class _Run:
+    """One mission's processes and the runner's own node (progress, truth, end of run)."""
+
+    def __init__(self, sc: Scenario, out_dir: Path, *, realtime: bool, quiet: bool,
+                 stall_timeout_s: float) -> None:
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        self.sc, self.out_dir, self.realtime, self.quiet = sc, out_dir, realtime, quiet
+        self.stall_timeout_s = stall_timeout_s
+        self.t0 = time.monotonic()
+        self.startup_s = 0.0
+        self.run_wall_s = 0.0
+        env = ros_environment()
+        os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID',
+                                               'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH')})
+        minefield_file = write_minefield(sc, out_dir / 'params' / 'minefield.yaml')
+        self.params = node_parameters(sc, minefield_file=minefield_file, lockstep=not realtime)
+        # sonar, localization, autopilot (+ path generator when it steps on odometry), the
+        # recorder and this runner: the plant starts step 0 once all of them are matched.
+        self.n_subs = len(ODOMETRY_SUBSCRIBERS) + 2 + \
+            (self.params['path_generator']['step_on'] == 'odometry')
+        self.params['plant']['lockstep.min_subscribers'] = self.n_subs
+        self.files = write_parameter_files(self.params, out_dir / 'params')
+        self.graph = Graph(out_dir, env)
+        rclpy.init()
+        self.node = rclpy.create_node('auv_mission')
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.stamp = -1
+        self.stamp_wall = time.monotonic()
+        self.first_wall: float | None = None
+        self.finished_ns: int | None = None  # stamp of the first FINISHED reference
+
+    def start(self, bag: Path, storage: str, plant: str) -> None:
+        """Start the recorder, then the nodes; wait until the graph is discovered."""
+        from auv_msgs.msg import MineEstimate, MineEstimates
+
+        from auv_dynamics.ros_common import FRAME_MAP, QOS_LATCHED, TOPICS
+        truth = MineEstimates()
+        truth.header.frame_id = FRAME_MAP
+        truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
+                       for i, p in zip(self.sc.minefield.ids, self.sc.minefield.positions_m)]
+        self.node.create_publisher(MineEstimates, TOPICS['truth'], QOS_LATCHED).publish(truth)
+        recorder = self.graph.start('recorder', [str(Path(sys.prefix) / 'bin' / 'auv-record'),
+                                                 '--out', str(bag), '--storage', storage])
+        for name in ('sonar', 'localization', 'path_generator', 'autopilot'):
+            self.graph.start(name, executable(name) + ['--ros-args', '--params-file',
+                                                       str(self.files[name])])
         if plant == 'sim':
-            graph.start('plant', executable('plant') + ['--ros-args', '--params-file',
-                                                        str(files['plant'])])
+            self.graph.start('plant', executable('plant') + ['--ros-args', '--params-file',
+                                                             str(self.files['plant'])])
         else:
-            _start_bridge(graph, sc, params['plant'], out_dir)
-        # Wait until every topic has its endpoints in this process' view of the graph.
-        expect = {TOPICS['odometry']: (1, n_subs - 1), TOPICS['command']: (1, 2),
+            _start_bridge(self.graph, self.sc, self.params['plant'], self.out_dir)
+        _wait_line(recorder, 'recorder ready', 30.0)
+        expect = {TOPICS['odometry']: (1, self.n_subs - 1), TOPICS['command']: (1, 2),
                   TOPICS['reference']: (1, 2), TOPICS['detections']: (1, 2),
                   TOPICS['estimates']: (1, 2)}
-
-        def graph_ready() -> bool:
-            return all(node.count_publishers(t) >= p and node.count_subscribers(t) >= s
-                       for t, (p, s) in expect.items())
         end = time.monotonic() + 30.0
-        while not graph_ready():
-            executor.spin_once(timeout_sec=0.05)
-            if graph.dead() or time.monotonic() > end:
-                raise MissionError('the graph did not come up: '
-                                   + _dead_report(graph.dead() or graph.children))
-        settle = time.monotonic() + 0.3
+        while not all(self.node.count_publishers(t) >= p and self.node.count_subscribers(t) >= s
+                      for t, (p, s) in expect.items()):
+            self.executor.spin_once(timeout_sec=0.05)
+            self._check_alive()
+            if time.monotonic() > end:
+                raise MissionError('the graph did not come up within 30 s: '
+                                   + _dead_report(self.graph.children))
+        settle = time.monotonic() + 0.3  # let every participant match what it discovered
         while time.monotonic() < settle:
-            executor.spin_once(timeout_sec=0.05)
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def fly(self) -> None:
+        """Complete the plant's subscriber count (step 0 starts) and run to the end."""
+        from auv_msgs.msg import GuidanceReference
+        from nav_msgs.msg import Odometry
+
+        from auv_dynamics.ros_common import QOS_STREAM, TOPICS, stamp_to_ns
 
         def on_odometry(msg: Odometry) -> None:
             stamp = stamp_to_ns(msg.header.stamp)
-            if stamp > progress['stamp']:
-                progress['stamp'], progress['wall'] = stamp, time.monotonic()
-        # Creating this subscription completes the plant's subscriber count: step 0 starts.
-        node.create_subscription(Odometry, TOPICS['odometry'], on_odometry, QOS_STREAM)
-        startup_s = time.monotonic() - t_start
-        t_run = time.monotonic()
-        last_print = t_run
-        end_stamp = int(round(sc.duration_s * 1e9))
-        while progress['stamp'] < end_stamp:
-            executor.spin_once(timeout_sec=0.05)
+            if self.first_wall is None:
+                self.first_wall = time.monotonic()
+                self.startup_s = self.first_wall - self.t0
+            if stamp > self.stamp:
+                self.stamp, self.stamp_wall = stamp, time.monotonic()
+
+        def on_reference(msg: GuidanceReference) -> None:
+            if msg.mode == GuidanceReference.MODE_FINISHED and self.finished_ns is None:
+                self.finished_ns = stamp_to_ns(msg.header.stamp)
+        self.node.create_subscription(GuidanceReference, TOPICS['reference'], on_reference,
+                                      QOS_STREAM)
+        self.node.create_subscription(Odometry, TOPICS['odometry'], on_odometry, QOS_STREAM)
+        self.stamp_wall = last_print = time.monotonic()
+        end_ns = int(round(self.sc.duration_s * 1e9))
+        if self.realtime:
+            end_wall = time.monotonic() + self.sc.duration_s
+        while ((time.monotonic() < end_wall) if self.realtime else (self.stamp < end_ns)) and \
+                not (self.finished_ns is not None and self.stamp > self.finished_ns):
+            self.executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
-            dead = graph.dead()
-            if dead:
-                failed = [c.name for c in dead]
-                raise MissionError('node process exited during the run: ' + _dead_report(dead))
-            if now - progress['wall'] > stall_timeout_s:
-                raise MissionError(f'the run stalled at t={progress["stamp"] * 1e-9:.1f} s '
-                                   f'(no odometry for {stall_timeout_s} s)')
-            if not quiet and now - last_print > 2.0:
+            self._check_alive()
+            if now - self.stamp_wall > self.stall_timeout_s:
+                raise MissionError(f'the run stalled at t = {max(self.stamp, 0) * 1e-9:.1f} s '
+                                   f'(no odometry for {self.stall_timeout_s:.0f} s)')
+            if not self.quiet and now - last_print > 2.0 and self.first_wall is not None:
                 last_print = now
-                sim_t = max(progress['stamp'], 0) * 1e-9
-                print(f'  t = {sim_t:6.1f} / {sc.duration_s:.1f} s sim, real-time factor '
-                      f'{sim_t / max(now - t_run, 1e-9):5.1f}x', flush=True)
-        run_wall_s = time.monotonic() - t_run
-    except KeyboardInterrupt:
-        failed.append('interrupted')
-        run_wall_s = time.monotonic() - (t_run or t_start)
-        startup_s = 0.0
-    finally:
-        nodes = [c for c in graph.children if c.name != 'recorder']
-        killed = graph.stop(nodes, deadline_s=5.0)
-        if killed and not quiet:
-            print(f'  killed past the deadline: {", ".join(killed)}', flush=True)
-        rec = [c for c in graph.children if c.name == 'recorder']
-        graph.stop(rec, deadline_s=20.0)
-        executor.remove_node(node)
-        node.destroy_node()
+                sim_t = max(self.stamp, 0) * 1e-9
+                print(f'  t = {sim_t:6.1f} / {self.sc.duration_s:.1f} s simulated, real-time '
+                      f'factor {sim_t / max(now - self.first_wall, 1e-9):5.1f}x', flush=True)
+        self.run_wall_s = time.monotonic() - (self.first_wall or self.t0)
+
+    def _check_alive(self) -> None:
+        dead = self.graph.dead()
+        if dead:
+            raise MissionError(f'node {", ".join(c.name for c in dead)} exited: '
+                               + _dead_report(dead))
+
+    def shutdown(self) -> None:
+        """Stop the nodes (deadline 5 s), then the recorder (it closes the bag), then rclpy."""
+        import rclpy
+        if self.first_wall is not None and not self.run_wall_s:
+            self.run_wall_s = time.monotonic() - self.first_wall
+        nodes = [c for c in self.graph.children if c.name != 'recorder']
+        killed = self.graph.stop(nodes, deadline_s=5.0)
+        if killed and not self.quiet:
+            print(f'  killed past the 5 s deadline: {", ".join(killed)}', flush=True)
+        self.graph.stop([c for c in self.graph.children if c.name == 'recorder'],
+                        deadline_s=20.0)
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
         rclpy.try_shutdown()
-    result = _analyse(sc, out_dir, bag, run_wall_s, figures)
-    result.startup_s, result.failed = startup_s, failed
-    if failed:
-        raise MissionError(f'mission interrupted ({", ".join(failed)}); the bag up to that '
-                           f'point is in {bag}')
-    if not quiet:
-        print(f'  {result.steps} steps in {run_wall_s:.2f} s wall '
-              f'(real-time factor {result.metrics.get("real_time_factor")}x), start-up '
-              f'{startup_s:.2f} s', flush=True)
-    return result
 
 
 def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path) -> None:
@@ -322,7 +372,7 @@ def main(argv: list[str] | None = None) -> int:
                           plant=args.plant, figures=not args.no_figures)
     except BringupError as err:
         print(f'auv-mission: error: {err}', file=sys.stderr)
-        return 1
+        return 130 if getattr(err, 'interrupted', False) else 1
     except KeyboardInterrupt:
         print('auv-mission: interrupted', file=sys.stderr)
         return 130

@@ -1,6 +1,7 @@
 """Offline mission: the graph's core objects called in the graph's order, in one process.
 
-Per control step k (the lockstep order of the README):
+Per control step k (the lockstep order of the README), until the scenario's duration or the
+first step whose reference reports the track FINISHED:
 state k -> sonar scan -> localizer update -> path generator step (or curvature profile) ->
 sliding-mode law -> plant integrates [t_k, t_k+1].
 Nodes read the heading from the odometry quaternion; so does this loop, so that an offline
@@ -142,6 +143,8 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
                'detections_per_step': len(detections)}
         for key, value in row.items():
             cols[key].append(value)
+        if g.mode is ReferenceMode.FINISHED:
+            break  # the track is done: the graph's runner ends the mission here too
         plant.step(out.command, sc.dt_s)
         if progress is not None:
             progress(k + 1, n)

@@ -21,7 +21,7 @@ from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
 from auv_dynamics.integrator import IntegratorMode
 from auv_dynamics.params import ActuatorLimits, Current
 from auv_guidance.avoidance import AvoidanceParams
-from auv_guidance.kinematics import KinematicsMode, PathState
+from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import PathGeneratorParams
 from auv_guidance.profiles import CurvatureProfile
 from auv_guidance.waypoints import Track, Waypoint
