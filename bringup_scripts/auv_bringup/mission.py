@@ -12,6 +12,7 @@ import json
 import os
 import secrets
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -307,20 +308,38 @@ class _Run:
         rclpy.try_shutdown()
 
 
+def _free_udp_ports(n: int) -> list[int]:
+    """``n`` distinct free UDP ports on 127.0.0.1 (so parallel missions do not collide)."""
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind(('127.0.0.1', 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
 def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path) -> None:
+    """The vehicle emulator behind the UDP link, and the bridge node in place of the plant."""
     key = out_dir / 'params' / 'bridge.key'
     key.write_bytes(secrets.token_hex(32).encode())
     key.chmod(0o600)
+    vehicle_port, bridge_port = _free_udp_ports(2)
+    vehicle, bridge = f'127.0.0.1:{vehicle_port}', f'127.0.0.1:{bridge_port}'
     p = plant_params
     graph.start('vehicle_emulator', [
         str(Path(sys.prefix) / 'bin' / 'auv-vehicle-emulator'), '--key-file', str(key),
-        '--lockstep', '--initial', ','.join(repr(float(v)) for v in (
-            p['initial.u_m_s'], p['initial.v_m_s'], p['initial.r_rad_s'],
-            p['initial.heading_rad'], p['initial.x_m'], p['initial.y_m'])),
+        '--bind', vehicle, '--peer', bridge, '--lockstep', '--initial', ','.join(
+            repr(float(v)) for v in (p['initial.u_m_s'], p['initial.v_m_s'],
+                                     p['initial.r_rad_s'], p['initial.heading_rad'],
+                                     p['initial.x_m'], p['initial.y_m'])),
         '--current', f"{p['current.x_m_s']!r},{p['current.y_m_s']!r}",
-        '--integrator', p['integrator'], '--duration', repr(sc.duration_s)])
+        '--integrator', p['integrator'], '--dt', repr(p['integration_step_s']),
+        '--duration', repr(sc.duration_s)])
     graph.start('vehicle_bridge', executable('vehicle_bridge') + [
         '--ros-args', '-p', f'key_file:={key}', '-p', 'lockstep:=true',
+        '-p', f'link.bind:={bridge}', '-p', f'link.peer:={vehicle}',
         '-p', f"lockstep.min_subscribers:={p['lockstep.min_subscribers']}"])
 
 
