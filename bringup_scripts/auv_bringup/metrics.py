@@ -1,4 +1,4 @@
-"""Mission metrics from a :class:`MissionRecord` (pure core; SI; every key in docs/bags_analysis.md).
+"""Mission metrics of a :class:`MissionRecord` (pure core, SI; keys in docs/bags_analysis.md).
 
 Positions are in ``map_ned`` (x north, y east). "Path" is the generated reference path: the
 polyline through the desired points (``ref_x_m``, ``ref_y_m``) of every row; distances to it

@@ -209,6 +209,7 @@ class _Run:
         self.stamp_wall = time.monotonic()
         self.first_wall: float | None = None
         self.finished_ns: int | None = None  # stamp of the first FINISHED reference
+        self.command_ns = -1  # latest command stamp seen
 
     def start(self, bag: Path, storage: str, plant: str) -> None:
         """Start the recorder, then the nodes; wait until the graph is discovered."""
@@ -248,7 +249,7 @@ class _Run:
 
     def fly(self) -> None:
         """Complete the plant's subscriber count (step 0 starts) and run to the end."""
-        from auv_msgs.msg import GuidanceReference
+        from auv_msgs.msg import ActuatorCommand, GuidanceReference
         from nav_msgs.msg import Odometry
 
         from auv_dynamics.ros_common import QOS_STREAM, TOPICS, stamp_to_ns
@@ -264,15 +265,22 @@ class _Run:
         def on_reference(msg: GuidanceReference) -> None:
             if msg.mode == GuidanceReference.MODE_FINISHED and self.finished_ns is None:
                 self.finished_ns = stamp_to_ns(msg.header.stamp)
+
+        def on_command(msg: ActuatorCommand) -> None:
+            self.command_ns = max(self.command_ns, stamp_to_ns(msg.header.stamp))
         self.node.create_subscription(GuidanceReference, TOPICS['reference'], on_reference,
+                                      QOS_STREAM)
+        self.node.create_subscription(ActuatorCommand, TOPICS['command'], on_command,
                                       QOS_STREAM)
         self.node.create_subscription(Odometry, TOPICS['odometry'], on_odometry, QOS_STREAM)
         self.stamp_wall = last_print = time.monotonic()
         end_ns = int(round(self.sc.duration_s * 1e9))
         if self.realtime:
             end_wall = time.monotonic() + self.sc.duration_s
-        while ((time.monotonic() < end_wall) if self.realtime else (self.stamp < end_ns)) and \
-                not (self.finished_ns is not None and self.stamp > self.finished_ns):
+        # Lockstep ends once the last step (the duration, or the first FINISHED reference) is
+        # answered by a command, so the bag holds that step complete.
+        while (time.monotonic() < end_wall) if self.realtime else \
+                self.command_ns < min(end_ns, self.finished_ns or end_ns):
             self.executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
             self._check_alive()
@@ -356,13 +364,9 @@ def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
              figures: bool) -> MissionResult:
     from auv_bringup.bag_io import read_mission
     from auv_bringup.metrics import compute_metrics, write_metrics
-    from auv_bringup.offline import mission_meta
+    from auv_bringup.offline import mission_meta, mission_rows
 
-    record = read_mission(bag)
-    meta = mission_meta(sc, run_wall_s)
-    record = type(record).from_arrays(
-        {f: getattr(record, f) for f in record.__dataclass_fields__ if f not in ('_', 'meta')},
-        meta=meta)
+    record = mission_rows(read_mission(bag).with_meta(mission_meta(sc, run_wall_s)), sc)
     metrics = compute_metrics(record, wall_time_s=run_wall_s)
     write_metrics(out_dir / 'metrics.json', metrics)
     figs: list[Path] = []

@@ -9,6 +9,7 @@ run and a lockstep graph run see bit-identical inputs and give the same trajecto
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,7 +30,7 @@ from auv_bringup.record_types import MissionMeta, MissionRecord, ReferenceMode
 from auv_bringup.scenario import GuidanceKind, Scenario
 
 __all__ = ['GuidanceStep', 'build_plant', 'build_controller', 'build_guidance', 'run_offline',
-           'mission_meta']
+           'mission_meta', 'mission_rows']
 
 MODE_CODES = {GuidanceMode.TRACKING: ReferenceMode.TRACKING,
               GuidanceMode.AVOIDING: ReferenceMode.AVOIDING,
@@ -93,6 +94,29 @@ def _open_loop_output(sc: Scenario) -> SlidingModeOutput:
                              saturated=(False, False, False), low_speed=False)
 
 
+def mission_rows(record: MissionRecord, sc: Scenario) -> MissionRecord:
+    """``record`` cut to the mission: steps 0..N (N = duration / dt) and not past the first
+    FINISHED reference. A graph run's bag may hold a step or two more (the nodes answer the
+    last odometry before they are stopped); cut, it equals the offline run row for row."""
+    keep = record.t_s <= sc.duration_s + 0.5 * sc.dt_s
+    done = np.flatnonzero(record.mode == int(ReferenceMode.FINISHED))
+    if done.size:
+        keep[done[0] + 1:] = False
+    if keep.all():
+        return record
+    arrays = {}
+    for f in dataclasses.fields(record):
+        if f.name in ('_', 'meta'):
+            continue
+        value = getattr(record, f.name)
+        per_step = isinstance(value, np.ndarray) and value.shape[:1] == keep.shape
+        arrays[f.name] = value[keep] if per_step and f.name not in _FINAL_FIELDS else value
+    return MissionRecord.from_arrays(arrays, meta=record.meta)
+
+
+_FINAL_FIELDS = {'mine_estimates_xy_m', 'mine_estimate_counts', 'truth_mines_xy_m'}
+
+
 def mission_meta(sc: Scenario, wall_time_s: float | None = None) -> MissionMeta:
     """Metadata of a scenario's run (limits, track, ranges)."""
     wps = None if sc.track is None else np.array([[w.x_m, w.y_m] for w in sc.track.waypoints])
@@ -118,7 +142,7 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
         'leg_index', 'waypoints_reached', 'mode', 'rpm', 'bow_rudder_rad', 'stern_rudder_rad',
         'sigma', 'command_unsaturated', 'saturated', 'detections_per_step')}
     estimates: list = []  # type: ignore[type-arg]
-    for k in range(n):
+    for k in range(n + 1):  # rows 0..n: the last row is the state at the end, answered
         s = plant.state
         psi = heading_through_quaternion(s.psi_rad)  # what a node reads from odometry
         detections = sonar.scan(s.x_m, s.y_m, psi)
@@ -143,8 +167,8 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
                'detections_per_step': len(detections)}
         for key, value in row.items():
             cols[key].append(value)
-        if g.mode is ReferenceMode.FINISHED:
-            break  # the track is done: the graph's runner ends the mission here too
+        if g.mode is ReferenceMode.FINISHED or k == n:
+            break  # the end (or the track is done): the graph's record is cut here too
         plant.step(out.command, sc.dt_s)
         if progress is not None:
             progress(k + 1, n)

@@ -146,6 +146,9 @@ _STEP_FIELDS: dict[str, tuple[str, tuple[int, ...]]] = {
 
 def _convert(name: str, value: ArrayLike, kind: str, shape: tuple[int, ...]) -> NDArray[Any]:
     raw = np.asarray(value)
+    if raw.ndim != 1 + len(shape) or raw.shape[1:] != shape:
+        want = '(N,)' if not shape else f'(N, {", ".join(map(str, shape))})'
+        raise RecordError(f'MissionRecord.{name} must have shape {want}, got {raw.shape}')
     if kind == 'b':
         if raw.dtype != np.bool_ and not (raw.size == 0 or np.isin(raw, (0, 1)).all()):
             raise RecordError(f'MissionRecord.{name} must be boolean')
@@ -162,11 +165,8 @@ def _convert(name: str, value: ArrayLike, kind: str, shape: tuple[int, ...]) -> 
         if bad.any():
             allowed = {'f': 'finite', 'n': 'finite or NaN (no status)',
                        'r': '>= 0 or +inf (no known mine)'}[kind]
-            raise RecordError(f'MissionRecord.{name} must be {allowed}; '
-                              f'bad value at row {int(np.argmax(bad.reshape(len(arr), -1).any(1)))}')
-    if arr.shape[1:] != shape:
-        raise RecordError(f'MissionRecord.{name} must have shape (N, {", ".join(map(str, shape))})'
-                          f', got {arr.shape}')
+            row = int(np.argmax(bad.reshape(len(arr), -1).any(axis=1)))
+            raise RecordError(f'MissionRecord.{name} must be {allowed}; bad value at row {row}')
     arr.setflags(write=False)
     return arr
 
@@ -225,7 +225,8 @@ class MissionRecord:
         if n < 1:
             raise RecordError(f'MissionRecord.t_s must have shape (N>=1,), '
                               f'got {np.shape(self.t_s)}')
-        defaults = {'sigma': np.full((n, 3), np.nan), 'command_unsaturated': np.full((n, 3), np.nan),
+        defaults = {'sigma': np.full((n, 3), np.nan),
+                    'command_unsaturated': np.full((n, 3), np.nan),
                     'saturated': np.zeros((n, 3), bool), 'detections_per_step': np.zeros(n, int)}
         for name, (kind, shape) in _STEP_FIELDS.items():
             value = getattr(self, name)

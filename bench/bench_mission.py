@@ -1,0 +1,221 @@
+"""Benchmark of ``auv-mission`` on the V-5 scenario (prints figures; no asserts on time).
+
+Figures (each printed with the 1/5/15-minute load average, as other work may share the cores):
+
+- lockstep, ``--runs`` times (default 3): real-time factor excluding start-up (simulated time /
+  wall time from the first odometry to the end of the run; target >= 20x) and start-up (start
+  of the run to the first odometry; target < 3 s); each run and the median. Then once with
+  ``--plant bridge`` (vehicle bridge + emulator).
+- real time (``realtime=True``, a temporary copy of V-5 with ``duration_s`` = ``--rt-duration``):
+  odometry-to-command latency, median and p99. Both log times come from the bag (the recorder's
+  receive time of each message, read with rosbags' ``AnyReader``): for each odometry the log
+  time of the first command carrying the same header stamp (in real time the autopilot answers
+  each odometry with a command stamped with the odometry's stamp).
+- offline: ``auv_bringup.offline.run_offline(load_scenario(V-5))`` wall time and real-time
+  factor (no ROS; the same cores in one process), ``--offline-runs`` times.
+
+Run (ROS environment as in the Makefile; loopback discovery only)::
+
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=163 AMENT_PREFIX_PATH=.venv \\
+        PATH=.venv/bin:$PATH .venv/bin/python bench/bench_mission.py [--runs 3] [--json OUT]
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+V5 = ROOT / 'scenarios' / 'V-5_ten_random_mines.yaml'
+TARGET_RTF = 20.0
+TARGET_STARTUP_S = 3.0
+
+
+def load() -> list[float]:
+    """1/5/15-minute load average."""
+    return [round(v, 2) for v in os.getloadavg()]
+
+
+def fmt_load(la: list[float]) -> str:
+    return f'load {la[0]:.2f} {la[1]:.2f} {la[2]:.2f}'
+
+
+def lockstep_run(scenario: Path, out: Path, *, plant: str = 'sim',
+                 storage: str = 'mcap') -> dict[str, Any]:
+    """One lockstep mission; its timing figures."""
+    from auv_bringup.mission import run_mission
+    from auv_bringup.scenario import load_scenario
+    sc = load_scenario(scenario)
+    la0 = load()
+    t0 = time.monotonic()
+    res = run_mission(sc, out, realtime=False, storage=storage, plant=plant, figures=False,
+                      quiet=True)
+    total = time.monotonic() - t0
+    sim_s = float(res.metrics['sim_time_s'])
+    return {'plant': plant, 'steps': res.steps, 'sim_time_s': sim_s,
+            'startup_s': res.startup_s, 'run_wall_s': res.run_wall_s,
+            'real_time_factor': sim_s / res.run_wall_s if res.run_wall_s else None,
+            'steps_per_s': res.steps / res.run_wall_s if res.run_wall_s else None,
+            'total_wall_s': total,
+            'shutdown_and_analysis_s': total - res.startup_s - res.run_wall_s,
+            'load_before': la0, 'load_after': load()}
+
+
+def print_run(label: str, r: dict[str, Any]) -> None:
+    print(f'  {label}: {r["steps"]} steps, RTF {r["real_time_factor"]:6.1f}x '
+          f'({r["steps_per_s"]:.0f} steps/s, {r["run_wall_s"]:.2f} s), start-up '
+          f'{r["startup_s"]:.2f} s, total {r["total_wall_s"]:.2f} s; '
+          f'{fmt_load(r["load_after"])}', flush=True)
+
+
+def median_of(runs: list[dict[str, Any]], key: str) -> float:
+    return float(statistics.median(r[key] for r in runs))
+
+
+def command_latency(bag: Path) -> dict[str, Any]:
+    """Odometry -> command latency from the recorder's log times (see the module docstring)."""
+    from rosbags.highlevel import AnyReader
+    odom_log: dict[int, int] = {}
+    cmd_log: dict[int, int] = {}
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections
+                 if c.topic in ('/auv/odometry', '/auv/actuator_command')]
+        for conn, t_log, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            table = odom_log if conn.topic == '/auv/odometry' else cmd_log
+            table.setdefault(stamp, t_log)  # first reception of each stamp
+    pairs = [(cmd_log[s] - t) * 1e-9 for s, t in sorted(odom_log.items()) if s in cmd_log]
+    lat = np.array(pairs)
+    out: dict[str, Any] = {'odometry': len(odom_log), 'commands': len(cmd_log),
+                           'matched': len(pairs), 'unmatched_odometry': len(odom_log) - len(pairs),
+                           'unmatched_commands': len(set(cmd_log) - set(odom_log))}
+    if len(lat):
+        out.update(median_ms=float(np.median(lat) * 1e3),
+                   p99_ms=float(np.percentile(lat, 99) * 1e3),
+                   max_ms=float(lat.max() * 1e3), min_ms=float(lat.min() * 1e3))
+    if len(odom_log) > 1:
+        times = np.array(sorted(odom_log.values())) * 1e-9
+        period = np.diff(times)
+        out.update(odometry_period_median_ms=float(np.median(period) * 1e3),
+                   odometry_period_max_ms=float(period.max() * 1e3))
+    return out
+
+
+def realtime_run(out: Path, duration_s: float) -> dict[str, Any]:
+    """A short real-time mission (temporary copy of V-5) and its command latency."""
+    from auv_bringup.mission import run_mission
+    from auv_bringup.scenario import load_scenario
+    data = yaml.safe_load(V5.read_text())
+    data['duration_s'] = float(duration_s)
+    copy = out / 'V-5_realtime.yaml'
+    out.mkdir(parents=True, exist_ok=True)
+    copy.write_text(yaml.safe_dump(data, sort_keys=False))
+    sc = load_scenario(copy)
+    t0 = time.monotonic()
+    res = run_mission(sc, out / 'run', realtime=True, figures=False, quiet=True)
+    total = time.monotonic() - t0
+    lat = command_latency(res.bag)
+    return {'duration_s': duration_s, 'startup_s': res.startup_s, 'run_wall_s': res.run_wall_s,
+            'total_wall_s': total, 'steps': res.steps, **lat, 'load': load()}
+
+
+def offline_runs(n: int) -> list[dict[str, Any]]:
+    from auv_bringup.offline import run_offline
+    from auv_bringup.scenario import load_scenario
+    sc = load_scenario(V5)
+    runs = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        rec = run_offline(sc)
+        wall = time.perf_counter() - t0
+        sim_s = rec.n_steps * sc.dt_s
+        runs.append({'steps': rec.n_steps, 'sim_time_s': sim_s, 'wall_s': wall,
+                     'real_time_factor': sim_s / wall, 'steps_per_s': rec.n_steps / wall,
+                     'load': load()})
+    return runs
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--runs', type=int, default=3, help='lockstep runs (default 3)')
+    ap.add_argument('--rt-duration', type=float, default=20.0,
+                    help='simulated (= wall) seconds of the real-time run (default 20)')
+    ap.add_argument('--offline-runs', type=int, default=3)
+    ap.add_argument('--skip', nargs='*', default=[], choices=['bridge', 'realtime', 'offline'])
+    ap.add_argument('--keep', type=Path, help='keep the mission outputs here (default: temp)')
+    ap.add_argument('--json', type=Path, metavar='OUT', help='write all figures to OUT')
+    args = ap.parse_args(argv)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')  # never off loopback
+    os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
+    tmp = tempfile.TemporaryDirectory(prefix='bench_mission_')
+    base = args.keep or Path(tmp.name)
+    fig: dict[str, Any] = {
+        'date': datetime.datetime.now().astimezone().isoformat(timespec='seconds'),
+        'scenario': V5.name, 'cpus': os.cpu_count(),
+        'ros_domain_id': os.environ.get('ROS_DOMAIN_ID'),
+        'executor': os.environ.get('AUV_EXECUTOR', 'single'), 'load_start': load(),
+        'targets': {'real_time_factor': TARGET_RTF, 'startup_s': TARGET_STARTUP_S}}
+    print(f'bench_mission: {V5.name}, {os.cpu_count()} cpus, {fmt_load(load())}', flush=True)
+
+    print(f'lockstep, plant sim, {args.runs} runs (target RTF >= {TARGET_RTF:.0f}x, '
+          f'start-up < {TARGET_STARTUP_S:.0f} s):', flush=True)
+    runs = []
+    for i in range(args.runs):
+        runs.append(lockstep_run(V5, base / f'lockstep_{i}'))
+        print_run(f'run {i + 1}', runs[-1])
+    fig['lockstep'] = {'runs': runs, 'median_real_time_factor': median_of(runs, 'real_time_factor'),
+                       'median_startup_s': median_of(runs, 'startup_s'),
+                       'median_steps_per_s': median_of(runs, 'steps_per_s'), 'load': load()}
+    lk = fig['lockstep']
+    print(f'  median: RTF {lk["median_real_time_factor"]:.1f}x, start-up '
+          f'{lk["median_startup_s"]:.2f} s; {fmt_load(lk["load"])}', flush=True)
+
+    if 'bridge' not in args.skip:
+        print('lockstep, --plant bridge, 1 run:', flush=True)
+        fig['bridge'] = lockstep_run(V5, base / 'bridge', plant='bridge')
+        print_run('bridge', fig['bridge'])
+
+    if 'realtime' not in args.skip:
+        print(f'real time, {args.rt_duration:.0f} s (odometry -> command, recorder log times):',
+              flush=True)
+        rt = fig['realtime'] = realtime_run(base / 'realtime', args.rt_duration)
+        print(f'  {rt["matched"]} of {rt["odometry"]} odometry answered by a command of the '
+              f'same stamp ({rt["unmatched_commands"]} commands without an odometry stamp)')
+        if 'median_ms' in rt:
+            print(f'  latency median {rt["median_ms"]:.2f} ms, p99 {rt["p99_ms"]:.2f} ms, max '
+                  f'{rt["max_ms"]:.2f} ms; odometry period median '
+                  f'{rt.get("odometry_period_median_ms", float("nan")):.1f} ms; start-up '
+                  f'{rt["startup_s"]:.2f} s; {fmt_load(rt["load"])}', flush=True)
+
+    if 'offline' not in args.skip:
+        off = offline_runs(args.offline_runs)
+        fig['offline'] = {'runs': off, 'median_wall_s': median_of(off, 'wall_s'),
+                          'median_real_time_factor': median_of(off, 'real_time_factor'),
+                          'load': load()}
+        o = fig['offline']
+        print(f'offline run_offline, {args.offline_runs} runs: {off[0]["steps"]} steps, median '
+              f'{o["median_wall_s"]:.3f} s wall, RTF {o["median_real_time_factor"]:.0f}x; '
+              f'{fmt_load(o["load"])}', flush=True)
+
+    fig['load_end'] = load()
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(fig, indent=2))
+        print(f'figures: {args.json}')
+    tmp.cleanup()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
