@@ -39,6 +39,7 @@ $(VENV)/.stamp-packages: $(PKG_SOURCES) $(VENV)/.stamp-msgs
 	touch $@
 
 demo: setup
+	rm -rf $(DEMO_OUT)
 	$(ROS_ENV) $(VENV)/bin/auv-mission scenarios/V-5_ten_random_mines.yaml --out $(DEMO_OUT)
 
 test: setup

@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import math
 import os
+import queue
 import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -27,12 +29,20 @@ from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 
 from auv_bringup.bag_io import DEFAULT_TOPICS, read_mission
-from auv_bringup.record import Recorder
+from auv_bringup.errors import BagError
+from auv_bringup.record import Recorder, contract_topics
 from auv_dynamics.ros_common import QOS_LATCHED, QOS_STREAM, TOPICS, ns_to_stamp
 
 DOMAIN_ID = 100 + os.getpid() % 100
+# Topics under a per-process namespace: a test sharing the domain id (pid collision, a long
+# benchmark of someone else) can then neither feed nor steal our messages.
+NS = f'/t{os.getpid()}'
+TOP = {k: NS + v for k, v in TOPICS.items()}
 ROOT = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+# UDPv4 only (loopback discovery): a SIGKILLed FastDDS process leaves shared-memory port files
+# behind that break later data delivery on the same domain; UDP leaves nothing behind.
+DDS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+ENV = {**os.environ, **DDS_ENV,
        'ROS_DOMAIN_ID': str(DOMAIN_ID), 'AMENT_PREFIX_PATH': str(ROOT / '.venv'),
        'PYTHONPATH': os.pathsep.join(str(ROOT / p) for p in (
            'auv_dynamics', 'bringup_scripts', 'auv_guidance'))}
@@ -45,9 +55,10 @@ TYPES = {'odometry': Odometry, 'reference': GuidanceReference, 'command': Actuat
 
 
 @pytest.fixture
-def ros():
+def ros(monkeypatch):
     """A fresh rclpy context on the test's own domain, loopback only."""
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    for key, value in DDS_ENV.items():
+        monkeypatch.setenv(key, value)
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN_ID)
     yield ctx
@@ -120,16 +131,25 @@ def spin_until(executor, condition, timeout_s: float = 15.0) -> None:
 
 def publish_truth(node: Node):
     """The runner's latched ground truth (keep the publisher alive)."""
-    pub = node.create_publisher(MineEstimates, TOPICS['truth'], QOS_LATCHED)
+    pub = node.create_publisher(MineEstimates, TOP['truth'], QOS_LATCHED)
     pub.publish(estimates(TRUTH, 0))
     return pub
 
 
-def publish_mission(node: Node, executor, *, n_steps: int = N_STEPS, truth: bool = True):
-    """Publish a synthetic lockstep run; returns the number of messages sent per topic."""
-    pubs = {k: node.create_publisher(TYPES[k], TOPICS[k], QOS_STREAM)
+def publish_mission(node: Node, executor, *, n_steps: int = N_STEPS, truth: bool = True,
+                    settle_s: float = 0.0):
+    """Publish a synthetic lockstep run; returns the number of messages sent per topic.
+
+    ``settle_s``: across processes a writer may match before the reader has matched it, and
+    a volatile reader drops what arrives in between; the plant's resend covers that in a
+    real run, here a pause after matching does.
+    """
+    pubs = {k: node.create_publisher(TYPES[k], TOP[k], QOS_STREAM)
             for k in TYPES if k != 'truth'}
     spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()))
+    end = time.monotonic() + settle_s
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
     sent = dict.fromkeys(TYPES, 0)
 
     def pub(key, msg):
@@ -197,11 +217,12 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
     executor.add_node(rec_node)
     executor.add_node(pub_node)
     meta = {'scenario_name': 'synthetic', 'avoid_range_m': 3.0, 'rudder_limit_rad': 0.4363}
-    recorder = Recorder(rec_node, tmp_path / 'bag', storage=storage, meta=meta)
+    recorder = Recorder(rec_node, tmp_path / 'bag', storage=storage, meta=meta,
+                        topics=contract_topics(namespace=NS))
     sent = publish_mission(pub_node, executor)
-    expected = {TOPICS[k]: n for k, n in sent.items()}
+    expected = {TOP[k]: n for k, n in sent.items()}
     spin_until(executor, lambda: recorder.counts == expected)
-    live = {TOPICS[k]: str(pub_node.get_publishers_info_by_topic(TOPICS[k])[0].topic_type_hash)
+    live = {TOP[k]: str(pub_node.get_publishers_info_by_topic(TOP[k])[0].topic_type_hash)
             for k in TYPES}
     counts = recorder.close()
     executor.shutdown()
@@ -211,10 +232,10 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
     assert recorder.hash_mismatches == {}
     with AnyReader([tmp_path / 'bag']) as reader:
         digests = {c.topic: c.digest for c in reader.connections}
-        truth_qos = next(c for c in reader.connections if c.topic == TOPICS['truth'])
+        truth_qos = next(c for c in reader.connections if c.topic == TOP['truth'])
         assert truth_qos.ext.offered_qos_profiles[0].durability.name == 'TRANSIENT_LOCAL'
     assert digests == live  # rosbags' computed RIHS01 equals the live publishers' hash
-    record = read_mission(tmp_path / 'bag')
+    record = read_mission(tmp_path / 'bag', namespace=NS)
     check_mission(record)
     assert record.mission_meta.scenario_name == 'synthetic'
     assert record.mission_meta.avoid_range_m == 3.0
@@ -225,12 +246,21 @@ def test_default_topics_match_the_contract():
     assert DEFAULT_TOPICS == TOPICS
 
 
-def _start_recorder(out: Path, *extra: str) -> subprocess.Popen:
+def _start_recorder(out: Path, *extra: str, timeout_s: float = 30.0) -> subprocess.Popen:
+    """Start auv-record and wait (with a deadline) for its 'recorder ready' line."""
     proc = subprocess.Popen([sys.executable, '-m', 'auv_bringup.record', '--out', str(out),
-                             *extra], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    line = proc.stdout.readline()  # blocks until the recorder's subscriptions exist
-    assert line.strip() == 'recorder ready', line + proc.stderr.read()
+                             '--namespace', NS, *extra], env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    lines: queue.Queue[str] = queue.Queue()
+    threading.Thread(target=lambda: lines.put(proc.stdout.readline()), daemon=True).start()
+    try:
+        line = lines.get(timeout=timeout_s)
+    except queue.Empty:
+        proc.kill()
+        pytest.fail(f'auv-record not ready in {timeout_s} s: {proc.communicate()[1]}')
+    if line.strip() != 'recorder ready':
+        proc.kill()
+        pytest.fail(f'auv-record failed: {line}{proc.communicate()[1]}')
     return proc
 
 
@@ -244,16 +274,16 @@ def test_recorder_process_sigint_closes_bag(ros, tmp_path, storage):
         executor = SingleThreadedExecutor(context=ros)
         executor.add_node(node)
         spin_until(executor, lambda: truth_pub.get_subscription_count() == 1)
-        publish_mission(node, executor, truth=False)
+        publish_mission(node, executor, truth=False, settle_s=1.0)
         executor.spin_once(timeout_sec=0.5)  # let the last messages reach the recorder
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=20)
     finally:
         proc.kill()
     assert proc.returncode == 0, err
-    assert out.startswith('recorded ') and f'{TOPICS["odometry"]}={N_STEPS + 2}' in out
+    assert out.startswith('recorded ') and f'{TOP["odometry"]}={N_STEPS + 2}' in out
     assert (tmp_path / 'bag' / 'metadata.yaml').exists()
-    record = read_mission(tmp_path / 'bag')
+    record = read_mission(tmp_path / 'bag', namespace=NS)
     check_mission(record)
     assert record.mission_meta.extra['repaired'] is None
 
@@ -265,14 +295,22 @@ def test_sigkilled_recorder_keeps_everything_before_its_last_flush(ros, tmp_path
         node = Node('publisher', context=ros)
         executor = SingleThreadedExecutor(context=ros)
         executor.add_node(node)
-        publish_mission(node, executor)
-        executor.spin_once(timeout_sec=1.0)  # several flush periods pass before the kill
+        publish_mission(node, executor, settle_s=1.0)
+        deadline = time.monotonic() + 20.0
+        while True:  # poll the live bag until a flush has made every step durable
+            try:
+                check_mission(read_mission(tmp_path / 'bag', namespace=NS))
+                break
+            except (BagError, AssertionError):
+                pass  # not all flushed yet, or a copy taken mid-write
+            assert time.monotonic() < deadline, 'the recorder never flushed the steps'
+            executor.spin_once(timeout_sec=0.1)
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=20)
     finally:
         proc.kill()
     assert not (tmp_path / 'bag' / 'metadata.yaml').exists()  # an unfinished bag
-    record = read_mission(tmp_path / 'bag')
+    record = read_mission(tmp_path / 'bag', namespace=NS)
     check_mission(record)
     assert record.mission_meta.extra['repaired'].startswith('repaired unfinished bag')
 
@@ -283,28 +321,29 @@ def test_mcap_cut_mid_record_recovers_a_prefix(ros, tmp_path):
     executor = SingleThreadedExecutor(context=ros)
     executor.add_node(rec_node)
     executor.add_node(pub_node)
-    recorder = Recorder(rec_node, tmp_path / 'bag', flush_period_s=0.0)
-    pubs = {k: pub_node.create_publisher(TYPES[k], TOPICS[k], QOS_STREAM)
+    recorder = Recorder(rec_node, tmp_path / 'bag', flush_period_s=0.0,
+                        topics=contract_topics(namespace=NS))
+    pubs = {k: pub_node.create_publisher(TYPES[k], TOP[k], QOS_STREAM)
             for k in ('odometry', 'reference', 'command')}
     spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()))
     for k in range(40):
         for key, make in (('odometry', odometry), ('reference', reference),
                           ('command', command)):
             pubs[key].publish(make(k))
-        spin_until(executor, lambda: recorder.counts[TOPICS['command']] == k + 1)
+        spin_until(executor, lambda: recorder.counts[TOP['command']] == k + 1)
         recorder.flush()  # one chunk per step
     recorder.close()
     executor.shutdown()
     rec_node.destroy_node()
     pub_node.destroy_node()
-    full = read_mission(tmp_path / 'bag')
+    full = read_mission(tmp_path / 'bag', namespace=NS)
     src = tmp_path / 'bag' / 'bag.mcap'
     data = src.read_bytes()
     for cut in (len(data) // 3, len(data) // 2 + 7, 2 * len(data) // 3):
         part = tmp_path / f'cut{cut}'
         part.mkdir()
         (part / 'cut.mcap').write_bytes(data[:cut])
-        record = read_mission(part)
+        record = read_mission(part, namespace=NS)
         assert 0 < record.n_steps < full.n_steps
         np.testing.assert_array_equal(record.t_s, full.t_s[:record.n_steps])
         np.testing.assert_array_equal(record.rpm, full.rpm[:record.n_steps])

@@ -23,13 +23,16 @@ from rosbags.interfaces import QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from auv_bringup.analyze import main as analyze_main
-from auv_bringup.bag_io import DEFAULT_TOPICS as T
+from auv_bringup.bag_io import DEFAULT_TOPICS
 from auv_bringup.bag_io import auv_typestore
 from auv_bringup.metrics import METRIC_KEYS
 
 DOMAIN_ID = 100 + os.getpid() % 100
+NS = f'/t{os.getpid()}'  # per-process topic namespace: immune to a domain-id collision
+T = {k: NS + v for k, v in DEFAULT_TOPICS.items()}
 ROOT = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+DDS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+ENV = {**os.environ, **DDS_ENV,
        'ROS_DOMAIN_ID': str(DOMAIN_ID), 'AMENT_PREFIX_PATH': str(ROOT / '.venv'),
        'PYTHONPATH': os.pathsep.join(str(ROOT / p) for p in ('auv_dynamics', 'bringup_scripts'))}
 DT_NS = 100_000_000
@@ -87,9 +90,10 @@ def write_bag(path: Path, n_steps: int, *, storage: str = 'mcap',
     return payloads
 
 
-def test_play_republishes_the_same_payloads_in_order(tmp_path):
+def test_play_republishes_the_same_payloads_in_order(tmp_path, monkeypatch):
     payloads = write_bag(tmp_path / 'bag', 15)
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    for key, value in DDS_ENV.items():  # as the test_bags_record fixture (UDP: see there)
+        monkeypatch.setenv(key, value)
     ctx = rclpy.Context()
     rclpy.init(context=ctx, domain_id=DOMAIN_ID)
     node = Node('listener', context=ctx)
@@ -127,7 +131,8 @@ def test_play_republishes_the_same_payloads_in_order(tmp_path):
 def test_analyze_writes_metrics_and_figures(tmp_path):
     write_bag(tmp_path / 'bag', 200, storage='sqlite3')
     proc = subprocess.run([sys.executable, '-m', 'auv_bringup.analyze', str(tmp_path / 'bag'),
-                           '--out', str(tmp_path / 'out')], env=ENV, capture_output=True,
+                           '--out', str(tmp_path / 'out'), '--namespace', NS],
+                          env=ENV, capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text(),
@@ -161,7 +166,8 @@ def test_analyze_fails_clearly_on_bad_bags(tmp_path, capsys, case, message):
         (bag / 'bag.mcap').write_bytes(b'not an mcap file at all')
     elif case == 'no_step':
         write_bag(bag, 5, topics=('odometry', 'truth'))
-    code = analyze_main([str(bag), '--out', str(tmp_path / 'out'), '--no-figures'])
+    code = analyze_main([str(bag), '--out', str(tmp_path / 'out'), '--no-figures',
+                         '--namespace', NS])
     assert code == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / 'out' / 'metrics.json').exists()
@@ -173,8 +179,8 @@ def test_read_mission_joins_latest_for_real_time_runs(tmp_path):
     from auv_bringup.errors import BagError
     write_bag(tmp_path / 'bag', 10, ref_delay_ns=50_000_000)
     with pytest.raises(BagError, match='no complete step'):
-        read_mission(tmp_path / 'bag')  # no stamp has all three
-    record = read_mission(tmp_path / 'bag', join='latest')
+        read_mission(tmp_path / 'bag', namespace=NS)  # no stamp has all three
+    record = read_mission(tmp_path / 'bag', namespace=NS, join='latest')
     k = np.arange(1, 10)  # odometry 0 precedes every reference: dropped
     np.testing.assert_array_equal(record.t_s, k * 0.1)
     np.testing.assert_array_equal(record.x_m, 0.07 * k)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 import time
-import uuid
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -21,8 +20,6 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from auv_autopilot.autopilot_node import AutopilotNode
@@ -39,6 +36,8 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fuzz_report import tried
 from nav_msgs.msg import Odometry
+from node_test_util import (Graph, closing_factory, recording, rejected_fields, status_value,
+                            topic_overrides, unique_topics)
 
 pytestmark = pytest.mark.usefixtures('rclpy_context')
 
@@ -56,35 +55,15 @@ REF_INFO_FIELDS = ('speed_m_s', 'curvature_per_m', 'dkds_per_m2', 'dkds_path_per
 
 
 def topics() -> dict[str, str]:
-    ns = f'/t{uuid.uuid4().hex[:8]}'
-    return {k: f'{ns}/{k}' for k in ('odometry', 'reference', 'command', 'status',
-                                     'diagnostics', 'clock')}
-
-
-def _value(status: DiagnosticStatus, key: str) -> str:
-    return next(kv.value for kv in status.values if kv.key == key)
-
-
-def rejected_fields(diags: list[DiagnosticStatus]) -> list[set[str]]:
-    return [set(_value(s, 'field').split(',')) for s in diags if 'rejected input' in s.message]
-
-
-def _recording(publish: Callable[[Any], None],
-               record: Callable[[Any], None]) -> Callable[[Any], None]:
-    def recording_publish(msg: Any) -> None:
-        record(msg)
-        publish(msg)
-    return recording_publish
+    return unique_topics('odometry', 'reference', 'command', 'status', 'diagnostics', 'clock')
 
 
 class Captured:
     """An autopilot node whose publishers are recorded (callbacks are called directly)."""
 
     def __init__(self, **params: Any) -> None:
-        overrides = [Parameter(f'topic.{k}', value=v) for k, v in topics().items()
-                     if k != 'clock']
-        overrides += [Parameter(k, value=v) for k, v in {'safe.rpm': SAFE_RPM, **params}.items()]
-        self.node = AutopilotNode(parameter_overrides=overrides)
+        self.node = AutopilotNode(parameter_overrides=topic_overrides(
+            {k: v for k, v in topics().items() if k != 'clock'}, {'safe.rpm': SAFE_RPM, **params}))
         self.commands: list[ActuatorCommandMsg] = []
         self.statuses: list[SlidingModeStatus] = []
         self.diagnostics: list[DiagnosticStatus] = []
@@ -92,20 +71,13 @@ class Captured:
         for pub, record in ((self.node._cmd_pub, self.commands.append),
                             (self.node._status_pub, self.statuses.append),
                             (self.node._diag_pub, lambda m: self.diagnostics.extend(m.status))):
-            pub.publish = _recording(pub.publish, record)
+            pub.publish = recording(pub.publish, record)
 
 
 @pytest.fixture
 def make_autopilot() -> Iterator[Callable[..., Captured]]:
-    made: list[Captured] = []
-
-    def make(**params: Any) -> Captured:
-        made.append(Captured(**params))
-        return made[-1]
-
-    yield make
-    for c in made:
-        c.node.destroy_node()
+    with closing_factory(Captured, lambda c: c.node.destroy_node()) as make:
+        yield make
 
 
 def odometry(stamp_ns: int, *, x: float = 0.0, y: float = 0.1, psi: float = 0.02) -> Odometry:
@@ -168,7 +140,7 @@ def test_lockstep_invalid_input_at_step_k_is_answered_safe(make_autopilot) -> No
     assert rejected_fields(c.diagnostics) == [
         {'odometry.pose.pose.position.x'}, {'reference.heading_accel_rad_s2'},
         {'odometry.pose.pose.orientation'}, {'odometry.header.frame_id', 'reference.x_m'}]
-    transitions = [(_value(s, 'state'), s.level) for s in c.diagnostics if 'state' in
+    transitions = [(status_value(s, 'state'), s.level) for s in c.diagnostics if 'state' in
                    [kv.key for kv in s.values]]
     assert transitions == [('ACTIVE', DiagnosticStatus.OK), ('SAFE', DiagnosticStatus.WARN),
                            ('ACTIVE', DiagnosticStatus.OK)]  # steps 0-1, 2-5, 6
@@ -223,28 +195,6 @@ def test_realtime_invalid_inputs(make_autopilot) -> None:
     assert c.statuses[-1].state == ACTIVE
 
 
-class Graph:
-    """Nodes under test and a test node on one executor."""
-
-    def __init__(self, *nodes: Node) -> None:
-        self.nodes = list(nodes)
-        self.tester = Node(f'tester_{uuid.uuid4().hex[:8]}')
-        self.executor = SingleThreadedExecutor()
-        for n in [*self.nodes, self.tester]:
-            self.executor.add_node(n)
-
-    def spin_until(self, done: Callable[[], bool], timeout_s: float) -> bool:
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end and not done():
-            self.executor.spin_once(timeout_sec=0.005)
-        return done()
-
-    def close(self) -> None:
-        self.executor.shutdown()
-        for n in [*self.nodes, self.tester]:
-            n.destroy_node()
-
-
 def test_realtime_stale_reference_holds_then_safes_and_missing_odometry_safes() -> None:
     """Odometry and reference at 20 Hz, then: no reference (HOLD, SAFE), reference again
     (ACTIVE), no odometry (SAFE from the node's timer). Ages are lower-bounded exactly: the
@@ -257,7 +207,7 @@ def test_realtime_stale_reference_holds_then_safes_and_missing_odometry_safes() 
         Parameter('stale.safe_after_s', value=safe_s),
         Parameter('stale.check_period_s', value=0.05),
         *[Parameter(f'topic.{k}', value=v) for k, v in t.items() if k != 'clock']])
-    g = Graph(node)
+    g = Graph(node, period_s=0.005)
     out: list[tuple[float, SlidingModeStatus]] = []
     diags: list[DiagnosticStatus] = []
     odom_pub = g.tester.create_publisher(Odometry, t['odometry'], QOS_STREAM)
@@ -323,7 +273,7 @@ def test_realtime_stale_reference_holds_then_safes_and_missing_odometry_safes() 
     assert all(tuple(s.command_saturated) == (SAFE_RPM, 0.0, 0.0) for _, s in safe_d)
     stamps = [stamp_to_ns(s.header.stamp) for _, s in safe_d]
     assert stamps == sorted(stamps) and stamps[0] > 10**18  # wall-clock ns, not 0
-    transitions = [(_value(s, 'state'), s.level) for s in diags]
+    transitions = [(status_value(s, 'state'), s.level) for s in diags]
     for state, level in (('HOLD', DiagnosticStatus.WARN), ('SAFE', DiagnosticStatus.WARN),
                          ('ACTIVE', DiagnosticStatus.OK)):
         assert (state, level) in transitions
@@ -344,7 +294,7 @@ def test_lockstep_loop_goes_on_through_an_invalid_reference() -> None:
     autopilot = AutopilotNode(parameter_overrides=[
         Parameter('safe.rpm', value=SAFE_RPM),
         *[Parameter(f'topic.{k}', value=v) for k, v in t.items() if k != 'clock']])
-    g = Graph(plant, autopilot)
+    g = Graph(plant, autopilot, period_s=0.005)
     odoms: dict[int, Odometry] = {}
     statuses: dict[int, SlidingModeStatus] = {}
     ref_pub = g.tester.create_publisher(GuidanceReference, t['reference'], QOS_STREAM)

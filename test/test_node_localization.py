@@ -1,26 +1,21 @@
 """In-process tests of the ``localization`` node: stamp join, idempotence, bad input.
 
 Same set-up as test_node_sonar.py (conftest: LOCALHOST discovery, per-session domain; one
-SingleThreadedExecutor; own topic names per test). Expected estimates come from
-``MineLocalizer.update`` called directly with the same scans and poses (exact equality).
+SingleThreadedExecutor, node_test_util's ``NodeHarness``; own topic names per test).
+Expected estimates come from ``MineLocalizer.update`` called directly with the same scans and
+poses (exact equality).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-import time
-import uuid
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 
 import pytest
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (QOS_STREAM, odometry_from_state, seconds_to_ns,
-                                     stamp_to_ns, state_from_odometry)
+from auv_dynamics.ros_common import (odometry_from_state, seconds_to_ns, stamp_to_ns,
+                                     state_from_odometry)
 from auv_msgs.msg import MineEstimates, SonarDetection, SonarDetections
 from auv_sonar_sim.localization import GateMode, LocalizationParams, MineLocalizer
 from auv_sonar_sim.localization_node import (LocalizationNode, detections_from_msg,
@@ -28,8 +23,9 @@ from auv_sonar_sim.localization_node import (LocalizationNode, detections_from_m
 from auv_sonar_sim.minefield import Minefield
 from auv_sonar_sim.sonar import Sonar, SonarParams
 from auv_sonar_sim.sonar_node import detections_to_msg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
+from node_test_util import NodeHarness, closing_factory
 
 pytestmark = pytest.mark.usefixtures('rclpy_context')
 
@@ -41,64 +37,15 @@ LOC = LocalizationParams(gate_m=2.0, range_noise_std_m=0.05, bearing_noise_std_r
                          min_detections_to_report=2, gate_mode=GateMode.MAHALANOBIS)
 
 
-@dataclass
-class Harness:
-    """Node under test + test node on one executor, with recorded outputs."""
-
-    node: LocalizationNode
-    executor: SingleThreadedExecutor
-    tester: Node
-    odom_pub: object = None
-    det_pub: object = None
-    outputs: list[MineEstimates] = field(default_factory=list)
-    diagnostics: list[DiagnosticStatus] = field(default_factory=list)
-
-    def spin_until(self, predicate: Callable[[], bool], timeout_s: float = 5.0) -> bool:
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            if predicate():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return predicate()
-
-    def spin_for(self, duration_s: float) -> None:
-        end = time.monotonic() + duration_s
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.01)
-
-
 @pytest.fixture
-def make_harness() -> Iterator[Callable[..., Harness]]:
-    made: list[Harness] = []
+def make_harness() -> Iterator[Callable[..., NodeHarness]]:
+    def build(**params: object) -> NodeHarness:
+        return NodeHarness(LocalizationNode,
+                           inputs={'odometry': Odometry, 'detections': SonarDetections},
+                           output=('estimates', MineEstimates), params=params)
 
-    def make(**params: object) -> Harness:
-        ns = f'/t{uuid.uuid4().hex[:8]}'
-        topics = {k: f'{ns}/{k}' for k in ('odometry', 'detections', 'estimates', 'diagnostics')}
-        overrides = [Parameter(f'topic.{k}', value=v) for k, v in topics.items()]
-        overrides += [Parameter(k, value=v) for k, v in params.items()]
-        node = LocalizationNode(parameter_overrides=overrides)
-        tester = Node(f'tester_{ns[2:]}')
-        h = Harness(node, SingleThreadedExecutor(), tester)
-        h.odom_pub = tester.create_publisher(Odometry, topics['odometry'], QOS_STREAM)
-        h.det_pub = tester.create_publisher(SonarDetections, topics['detections'], QOS_STREAM)
-        tester.create_subscription(MineEstimates, topics['estimates'], h.outputs.append,
-                                   QOS_STREAM)
-        tester.create_subscription(DiagnosticArray, topics['diagnostics'],
-                                   lambda m: h.diagnostics.extend(m.status), QOS_STREAM)
-        h.executor.add_node(node)
-        h.executor.add_node(tester)
-        assert h.spin_until(lambda: h.odom_pub.get_subscription_count() >= 1
-                            and h.det_pub.get_subscription_count() >= 1
-                            and node.count_subscribers(topics['estimates']) >= 1
-                            and node.count_subscribers(topics['diagnostics']) >= 1)
-        made.append(h)
-        return h
-
-    yield make
-    for h in made:
-        h.executor.shutdown()
-        h.node.destroy_node()
-        h.tester.destroy_node()
+    with closing_factory(build, NodeHarness.close) as make:
+        yield make
 
 
 def loc_params() -> dict[str, object]:
@@ -130,16 +77,17 @@ def expected(core: MineLocalizer, odom: Odometry, dets: SonarDetections) -> Mine
 
 def test_join_by_stamp_equals_core_and_repeat_republishes(make_harness) -> None:
     h = make_harness(**loc_params())
+    odom_pub, det_pub = h.pubs['odometry'], h.pubs['detections']
     assert h.node.params == LOC
     core = MineLocalizer(LOC)
     steps = scenario(60)
     n_empty = 0
     for k, (odom, dets) in enumerate(steps):
         first, second = (odom, dets) if k % 3 else (dets, odom)  # both arrival orders
-        (h.odom_pub if first is odom else h.det_pub).publish(first)
+        (odom_pub if first is odom else det_pub).publish(first)
         h.spin_for(0.02)  # let the first one arrive alone
         assert len(h.outputs) == k, 'estimates published before both inputs of the stamp'
-        (h.odom_pub if second is odom else h.det_pub).publish(second)
+        (odom_pub if second is odom else det_pub).publish(second)
         assert h.spin_until(lambda: len(h.outputs) >= k + 1), f'no estimates for step {k}'
         out = h.outputs[k]
         assert stamp_to_ns(out.header.stamp) == k * DT_NS and out.header.frame_id == 'map_ned'
@@ -149,8 +97,8 @@ def test_join_by_stamp_equals_core_and_repeat_republishes(make_harness) -> None:
     assert len(h.outputs[-1].mines) >= 3  # real estimates were compared
     # repeated detections stamp: cached estimates again; repeated odometry alone: nothing
     last_odom, last_dets = steps[-1]
-    h.odom_pub.publish(last_odom)
-    h.det_pub.publish(last_dets)
+    odom_pub.publish(last_odom)
+    det_pub.publish(last_dets)
     assert h.spin_until(lambda: len(h.outputs) >= 61)
     assert h.outputs[60] == h.outputs[59]
     h.spin_for(0.2)
@@ -160,12 +108,13 @@ def test_join_by_stamp_equals_core_and_repeat_republishes(make_harness) -> None:
 
 def test_bad_input_rejected_with_diagnostic_and_no_output(make_harness) -> None:
     h = make_harness(**loc_params())
+    odom_pub, det_pub = h.pubs['odometry'], h.pubs['detections']
     core = MineLocalizer(LOC)
     steps = scenario(12)
     for k in range(10):
         odom, dets = steps[k]
-        h.odom_pub.publish(odom)
-        h.det_pub.publish(dets)
+        odom_pub.publish(odom)
+        det_pub.publish(dets)
         assert h.spin_until(lambda: len(h.outputs) >= k + 1)
         assert h.outputs[k] == expected(core, odom, dets)
     odom10, dets10 = steps[10]
@@ -185,20 +134,20 @@ def test_bad_input_rejected_with_diagnostic_and_no_output(make_harness) -> None:
                                                    for r, b in pairs])
 
     bad: list[tuple[str, object, object]] = [
-        ('detections[0].range_m', h.det_pub, det_variant(contacts((math.nan, 0.0)))),
-        ('detections[0].range_m', h.det_pub, det_variant(contacts((-1.0, 0.0)))),
-        ('detections[1].bearing_rad', h.det_pub,
+        ('detections[0].range_m', det_pub, det_variant(contacts((math.nan, 0.0)))),
+        ('detections[0].range_m', det_pub, det_variant(contacts((-1.0, 0.0)))),
+        ('detections[1].bearing_rad', det_pub,
          det_variant(contacts((5.0, 0.1), (1.0, math.inf)))),
-        ('range_max_m', h.det_pub, det_variant(lambda d: setattr(d, 'range_max_m', -12.0))),
-        ('header.frame_id', h.det_pub,
+        ('range_max_m', det_pub, det_variant(lambda d: setattr(d, 'range_max_m', -12.0))),
+        ('header.frame_id', det_pub,
          det_variant(lambda d: setattr(d.header, 'frame_id', 'map_ned'))),
-        ('header.stamp', h.det_pub, steps[8][1]),  # stale: older than the processed 9
-        ('header.stamp', h.odom_pub, steps[7][0]),  # stale
-        ('header.stamp', h.det_pub,  # 99.1 s after the processed 0.9 s: future
+        ('header.stamp', det_pub, steps[8][1]),  # stale: older than the processed 9
+        ('header.stamp', odom_pub, steps[7][0]),  # stale
+        ('header.stamp', det_pub,  # 99.1 s after the processed 0.9 s: future
          det_variant(lambda d: setattr(d.header.stamp, 'sec', 100))),
-        ('pose.pose.position.y', h.odom_pub,
+        ('pose.pose.position.y', odom_pub,
          odom_variant(lambda o: setattr(o.pose.pose.position, 'y', math.inf))),
-        ('pose.pose.orientation', h.odom_pub,
+        ('pose.pose.orientation', odom_pub,
          odom_variant(lambda o: setattr(o.pose.pose.orientation, 'z', 0.9))),
     ]
     for i, (field_name, pub, msg) in enumerate(bad):
@@ -212,8 +161,8 @@ def test_bad_input_rejected_with_diagnostic_and_no_output(make_harness) -> None:
     assert h.node.rejected_count == len(bad)
     assert len(h.outputs) == 10  # nothing published for bad input
     # the good step 10 still joins and equals the core (not advanced by the bad messages)
-    h.odom_pub.publish(odom10)
-    h.det_pub.publish(dets10)
+    odom_pub.publish(odom10)
+    det_pub.publish(dets10)
     assert h.spin_until(lambda: len(h.outputs) >= 11)
     assert h.outputs[10] == expected(core, odom10, dets10)
     h.spin_for(0.2)
@@ -224,15 +173,16 @@ def test_bad_input_rejected_with_diagnostic_and_no_output(make_harness) -> None:
 def test_real_time_pairs_scan_with_latest_pose(make_harness) -> None:
     """Real time: a scan whose stamp has no odometry uses the latest pose within the age."""
     h = make_harness(**loc_params(), lockstep=False, **{'realtime.max_pose_age_s': 0.2})
+    odom_pub, det_pub = h.pubs['odometry'], h.pubs['detections']
     core = MineLocalizer(LOC)
     now = h.node.get_clock().now().nanoseconds
     odom, dets = scenario(30)[29]
     odom.header.stamp.sec, odom.header.stamp.nanosec = divmod(now, 1_000_000_000)
     dets.header.stamp.sec, dets.header.stamp.nanosec = divmod(now + seconds_to_ns(0.05),
                                                               1_000_000_000)
-    h.odom_pub.publish(odom)
+    odom_pub.publish(odom)
     h.spin_for(0.05)
-    h.det_pub.publish(dets)
+    det_pub.publish(dets)
     assert h.spin_until(lambda: len(h.outputs) >= 1)
     assert h.outputs[0] == expected(core, odom, dets)
     assert stamp_to_ns(h.outputs[0].header.stamp) == now + seconds_to_ns(0.05)

@@ -1,28 +1,23 @@
 """In-process tests of the ``path_generator`` node: lockstep, idempotence, bad input, modes.
 
 Same set-up as test_node_sonar.py (conftest: LOCALHOST discovery, per-session domain; one
-SingleThreadedExecutor; own topic names per test). Expected references come from the pure
-cores (``PathGenerator.step`` / ``ProfileReferenceGenerator.step``) called directly with the
-same inputs, converted with the node's own ``reference_to_msg`` (exact equality).
+SingleThreadedExecutor, node_test_util's ``NodeHarness``; own topic names per test).
+Expected references come from the pure cores (``PathGenerator.step`` /
+``ProfileReferenceGenerator.step``) called directly with the same inputs, converted with the
+node's own ``reference_to_msg`` (exact equality).
 """
 from __future__ import annotations
 
 import dataclasses
 import copy
 import math
-import time
-import uuid
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 
 import numpy as np
 import pytest
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import QOS_STREAM, ns_to_stamp, odometry_from_state, stamp_to_ns
+from auv_dynamics.ros_common import ns_to_stamp, odometry_from_state, stamp_to_ns
 from auv_guidance.avoidance import AvoidanceParams
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams
@@ -30,8 +25,9 @@ from auv_guidance.path_generator_node import PathGeneratorNode, reference_to_msg
 from auv_guidance.profiles import CurvatureProfile, ProfileKind, ProfileReferenceGenerator
 from auv_guidance.waypoints import Track, Waypoint
 from auv_msgs.msg import GuidanceReference, MineEstimate, MineEstimates
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
+from node_test_util import NodeHarness, closing_factory
 
 pytestmark = pytest.mark.usefixtures('rclpy_context')
 
@@ -68,71 +64,22 @@ def expected_track(core: PathGenerator, mines_xy: np.ndarray, stamp_ns: int) -> 
                             nearest_mine_range_m=out.nearest_mine_range_m)
 
 
-@dataclass
-class Harness:
-    """Node under test + test node on one executor, with recorded outputs."""
-
-    node: PathGeneratorNode
-    executor: SingleThreadedExecutor
-    tester: Node
-    est_pub: object = None
-    odom_pub: object = None
-    outputs: list[GuidanceReference] = field(default_factory=list)
-    diagnostics: list[DiagnosticStatus] = field(default_factory=list)
-
-    def spin_until(self, predicate: Callable[[], bool], timeout_s: float = 5.0) -> bool:
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            if predicate():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return predicate()
-
-    def spin_for(self, duration_s: float) -> None:
-        end = time.monotonic() + duration_s
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def send(self, pub: object, msg: object, n_out: int) -> GuidanceReference:
-        pub.publish(msg)  # type: ignore[attr-defined]
-        assert self.spin_until(lambda: len(self.outputs) >= n_out), 'no reference published'
-        return self.outputs[n_out - 1]
+def _stepping_inputs(node: PathGeneratorNode) -> list[str]:
+    """Inputs the node subscribes to: estimates, and odometry when it steps on odometry."""
+    steps_on_odometry = node._lockstep and node._step_on == 'odometry'
+    return ['estimates', 'odometry'] if steps_on_odometry else ['estimates']
 
 
 @pytest.fixture
-def make_harness() -> Iterator[Callable[..., Harness]]:
-    made: list[Harness] = []
+def make_harness() -> Iterator[Callable[..., NodeHarness]]:
+    def build(**params: object) -> NodeHarness:
+        return NodeHarness(PathGeneratorNode,
+                           inputs={'estimates': MineEstimates, 'odometry': Odometry},
+                           output=('reference', GuidanceReference), params=params,
+                           must_match=_stepping_inputs)
 
-    def make(**params: object) -> Harness:
-        ns = f'/t{uuid.uuid4().hex[:8]}'
-        topics = {k: f'{ns}/{k}' for k in ('estimates', 'odometry', 'reference', 'diagnostics')}
-        overrides = [Parameter(f'topic.{k}', value=v) for k, v in topics.items()]
-        overrides += [Parameter(k, value=v) for k, v in params.items()]
-        node = PathGeneratorNode(parameter_overrides=overrides)
-        tester = Node(f'tester_{ns[2:]}')
-        h = Harness(node, SingleThreadedExecutor(), tester)
-        h.est_pub = tester.create_publisher(MineEstimates, topics['estimates'], QOS_STREAM)
-        h.odom_pub = tester.create_publisher(Odometry, topics['odometry'], QOS_STREAM)
-        tester.create_subscription(GuidanceReference, topics['reference'], h.outputs.append,
-                                   QOS_STREAM)
-        tester.create_subscription(DiagnosticArray, topics['diagnostics'],
-                                   lambda m: h.diagnostics.extend(m.status), QOS_STREAM)
-        h.executor.add_node(node)
-        h.executor.add_node(tester)
-        stepping_pub = h.odom_pub if node._step_on == 'odometry' else h.est_pub
-        assert h.spin_until(lambda: (not node._lockstep
-                                     or stepping_pub.get_subscription_count() >= 1)
-                            and h.est_pub.get_subscription_count() >= 1
-                            and node.count_subscribers(topics['reference']) >= 1
-                            and node.count_subscribers(topics['diagnostics']) >= 1)
-        made.append(h)
-        return h
-
-    yield make
-    for h in made:
-        h.executor.shutdown()
-        h.node.destroy_node()
-        h.tester.destroy_node()
+    with closing_factory(build, NodeHarness.close) as make:
+        yield make
 
 
 def estimates(k: int, mines: list[tuple[int, float, float]]) -> MineEstimates:
@@ -166,7 +113,7 @@ def test_lockstep_track_equals_core_sequence_and_repeat_republishes(make_harness
     modes = set()
     for k in range(20):
         mines = mines_at(k)
-        out = h.send(h.est_pub, estimates(k, mines), k + 1)
+        out = h.send('estimates', estimates(k, mines), k + 1)
         assert out == expected_track(core, rows(mines), k * DT_NS), f'step {k} differs'
         assert stamp_to_ns(out.header.stamp) == k * DT_NS and out.header.frame_id == 'map_ned'
         modes.add(out.mode)
@@ -175,8 +122,8 @@ def test_lockstep_track_equals_core_sequence_and_repeat_republishes(make_harness
     assert any(o.dkds_avoid_per_m2 != 0.0 for o in h.outputs)
     assert all(o.dkds_path_per_m2 != 0.0 for o in h.outputs)
     # repeated stamp: identical output, core not advanced
-    assert h.send(h.est_pub, estimates(19, mines_at(25)), 21) == h.outputs[19]
-    out = h.send(h.est_pub, estimates(20, mines_at(20)), 22)
+    assert h.send('estimates', estimates(19, mines_at(25)), 21) == h.outputs[19]
+    out = h.send('estimates', estimates(20, mines_at(20)), 22)
     assert out == expected_track(core, rows(mines_at(20)), 20 * DT_NS)
     h.spin_for(0.2)
     assert len(h.outputs) == 22 and h.node.rejected_count == 0
@@ -204,18 +151,18 @@ def test_bad_input_rejected_with_diagnostic_and_no_output(make_harness) -> None:
     h = make_harness(**TRACK_PARAMS)
     core = track_core()
     for k in range(10):
-        assert h.send(h.est_pub, estimates(k, mines_at(k)), k + 1) == \
+        assert h.send('estimates', estimates(k, mines_at(k)), k + 1) == \
             expected_track(core, rows(mines_at(k)), k * DT_NS)
     bad = bad_estimates()
     for i, (field_name, msg) in enumerate(bad):
-        h.est_pub.publish(msg)  # type: ignore[attr-defined]
+        h.pubs['estimates'].publish(msg)
         assert h.spin_until(lambda: len(h.diagnostics) >= i + 1), f'no diagnostic: {field_name}'
         st = h.diagnostics[i]
         assert (st.level, st.name) == (DiagnosticStatus.WARN, 'path_generator: rejected input')
         assert st.message.startswith(field_name), st.message
         assert {kv.key: kv.value for kv in st.values}['rejected_count'] == str(i + 1)
     assert h.node.rejected_count == len(bad) and len(h.outputs) == 10
-    out = h.send(h.est_pub, estimates(10, mines_at(10)), 11)
+    out = h.send('estimates', estimates(10, mines_at(10)), 11)
     assert out == expected_track(core, rows(mines_at(10)), 10 * DT_NS)
     h.spin_for(0.2)
     assert len(h.outputs) == 11
@@ -230,7 +177,7 @@ def test_finished_track_keeps_publishing_hold_reference(make_harness) -> None:
     h = make_harness(**params)
     core = track_core(**params)
     for k in range(20):
-        out = h.send(h.est_pub, estimates(k, []), k + 1)
+        out = h.send('estimates', estimates(k, []), k + 1)
         assert out == expected_track(core, rows([]), k * DT_NS)
     last = h.outputs[-1]
     assert last.mode == GuidanceReference.MODE_FINISHED and last.waypoints_reached == 1
@@ -254,7 +201,7 @@ def test_profile_mode_steps_on_odometry(make_harness) -> None:
     for k in range(20):
         state = VehicleState(t_s=0.1 * k, u_m_s=0.7, v_m_s=0.0, r_rad_s=0.0, psi_rad=0.1,
                              x_m=float(k), y_m=0.0)
-        out = h.send(h.odom_pub, odometry_from_state(state, k * DT_NS), k + 1)
+        out = h.send('odometry', odometry_from_state(state, k * DT_NS), k + 1)
         exp = reference_to_msg(core.step(), k * DT_NS, mode=GuidanceMode.TRACKING)
         assert out == exp, f'step {k} differs from ProfileReferenceGenerator'
     assert len({o.curvature_per_m for o in h.outputs}) == 20  # a real curvature profile
@@ -270,10 +217,10 @@ def test_real_time_timer_steps_with_latest_estimates(make_harness) -> None:
     now = h.node.get_clock().now().nanoseconds
     msg = estimates(0, [(0, 25.0, 3.0)])
     msg.header.stamp = ns_to_stamp(now)
-    h.est_pub.publish(msg)
+    h.pubs['estimates'].publish(msg)
     msg = estimates(0, [(0, 25.0, 3.0)])
     msg.header.stamp = ns_to_stamp(now - 1_000_000_000)  # older than the previous: stale
-    h.est_pub.publish(msg)
+    h.pubs['estimates'].publish(msg)
     assert h.spin_until(lambda: len(h.diagnostics) >= 1)
     assert h.diagnostics[0].message.startswith('header.stamp: stale')
     n = len(h.outputs)

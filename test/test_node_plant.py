@@ -12,15 +12,12 @@ from __future__ import annotations
 
 import math
 import time
-import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from auv_dynamics.errors import ParameterError
@@ -32,6 +29,8 @@ from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from fuzz_report import tried
+from node_test_util import (Graph, closing_factory, recording, rejected_fields, status_value,
+                            topic_overrides, unique_topics)
 
 pytestmark = pytest.mark.usefixtures('rclpy_context')
 
@@ -43,33 +42,22 @@ TRIPS = 4
 
 
 def topics() -> dict[str, str]:
-    ns = f'/t{uuid.uuid4().hex[:8]}'
-    return {k: f'{ns}/{k}' for k in ('odometry', 'command', 'diagnostics', 'clock')}
-
-
-def _recording(publish: Callable[[Any], None],
-               record: Callable[[Any], None]) -> Callable[[Any], None]:
-    def recording_publish(msg: Any) -> None:
-        record(msg)
-        publish(msg)
-    return recording_publish
+    return unique_topics('odometry', 'command', 'diagnostics', 'clock')
 
 
 class Captured:
     """A plant node whose publishers and plant steps are recorded (no DDS needed)."""
 
     def __init__(self, **params: Any) -> None:
-        overrides = [Parameter(f'topic.{k}', value=v) for k, v in topics().items()]
-        overrides += [Parameter(k, value=v) for k, v in params.items()]
-        self.node = PlantNode(parameter_overrides=overrides)
+        self.node = PlantNode(parameter_overrides=topic_overrides(topics(), params))
         self.odometry: list[Any] = []
         self.diagnostics: list[DiagnosticStatus] = []
         self.steps: list[tuple[float, ActuatorCommand]] = []
         # record, then publish for real (serialization of every message is exercised too)
-        self.node._odom_pub.publish = _recording(self.node._odom_pub.publish,
-                                                 self.odometry.append)
-        self.node._diag_pub.publish = _recording(self.node._diag_pub.publish,
-                                                 lambda m: self.diagnostics.extend(m.status))
+        self.node._odom_pub.publish = recording(self.node._odom_pub.publish,
+                                                self.odometry.append)
+        self.node._diag_pub.publish = recording(self.node._diag_pub.publish,
+                                                lambda m: self.diagnostics.extend(m.status))
         step = self.node._plant.step
 
         def recording_step(cmd: ActuatorCommand, duration_s: float) -> VehicleState:
@@ -79,25 +67,13 @@ class Captured:
         self.node._plant.step = recording_step
 
     def rejected_fields(self) -> list[set[str]]:
-        return [set(_value(s, 'field').split(',')) for s in self.diagnostics
-                if 'rejected input' in s.message]
-
-
-def _value(status: DiagnosticStatus, key: str) -> str:
-    return next(kv.value for kv in status.values if kv.key == key)
+        return rejected_fields(self.diagnostics)
 
 
 @pytest.fixture
 def make_plant() -> Iterator[Any]:
-    made: list[Captured] = []
-
-    def make(**params: Any) -> Captured:
-        made.append(Captured(**params))
-        return made[-1]
-
-    yield make
-    for c in made:
-        c.node.destroy_node()
+    with closing_factory(Captured, lambda c: c.node.destroy_node()) as make:
+        yield make
 
 
 def command_msg(cmd: ActuatorCommand, stamp_ns: int) -> ActuatorCommandMsg:
@@ -160,7 +136,7 @@ def test_lockstep_command_stamps(make_plant) -> None:
 def test_lockstep_stops_at_duration_and_publishes_clock(make_plant) -> None:
     c = make_plant(**{'lockstep.min_subscribers': 0, 'duration_s': 0.3})
     clock: list[Any] = []
-    c.node._clock_pub.publish = _recording(c.node._clock_pub.publish, clock.append)
+    c.node._clock_pub.publish = recording(c.node._clock_pub.publish, clock.append)
     c.node._lockstep_tick()
     for k in range(5):
         c.node._on_command(command_msg(CRUISE, k * DT_NS))
@@ -196,21 +172,13 @@ def test_watchdog_safes_within_timeout_plus_one_period(make_plant, capsys) -> No
     margin_s = 0.1  # scheduling: one executor thread serves both nodes on a loaded 2-core box
     c = make_plant(lockstep=False, **{'watchdog.safe_rpm': 60.0})
     safe = ActuatorCommand(60.0, 0.0, 0.0)
-    tester = Node(f'tester_{uuid.uuid4().hex[:8]}')
+    g = Graph(c.node, period_s=0.005)  # destroys c.node again: harmless (the fixture too)
+    spin_until = g.spin_until
     names = {k: c.node.get_parameter(f'topic.{k}').value for k in ('command', 'diagnostics')}
-    pub = tester.create_publisher(ActuatorCommandMsg, names['command'], QOS_STREAM)
+    pub = g.tester.create_publisher(ActuatorCommandMsg, names['command'], QOS_STREAM)
     diags: list[DiagnosticStatus] = []
-    tester.create_subscription(DiagnosticArray, names['diagnostics'],
-                               lambda m: diags.extend(m.status), QOS_STREAM)
-    ex = SingleThreadedExecutor()
-    ex.add_node(c.node)
-    ex.add_node(tester)
-
-    def spin_until(done: Any, timeout: float) -> bool:
-        end = time.monotonic() + timeout
-        while time.monotonic() < end and not done():
-            ex.spin_once(timeout_sec=0.005)
-        return bool(done())
+    g.tester.create_subscription(DiagnosticArray, names['diagnostics'],
+                                 lambda m: diags.extend(m.status), QOS_STREAM)
 
     reactions: list[float] = []
     try:
@@ -232,13 +200,12 @@ def test_watchdog_safes_within_timeout_plus_one_period(make_plant, capsys) -> No
             reactions.append(held[i][0] - t_last)
         spin_until(lambda: len(diags) >= TRIPS, 1.0)
     finally:
-        ex.shutdown()
-        tester.destroy_node()
+        g.close()
     # commands were applied while they came (after the first one arrived)
     assert any(cmd == CRUISE for _, cmd in c.steps)
     watchdog = [s for s in diags if 'watchdog' in s.message]
     assert len(watchdog) == TRIPS and all(s.level == DiagnosticStatus.WARN for s in watchdog)
-    assert [_value(s, 'trips') for s in watchdog] == [str(i + 1) for i in range(TRIPS)]
+    assert [status_value(s, 'trips') for s in watchdog] == [str(i + 1) for i in range(TRIPS)]
     with capsys.disabled():
         print(f'\nplant watchdog reaction (timeout {timeout_s} s, dt {dt_s} s): '
               + ', '.join(f'{r:.3f}' for r in reactions) + f' s (max {max(reactions):.3f} s)')
@@ -278,7 +245,7 @@ def check_call(c: Captured, msg: ActuatorCommandMsg, safe: ActuatorCommand) -> N
     if not c.node._lockstep:
         c.node._realtime_tick()
     bad = {f for f in COMMAND_FIELDS if not math.isfinite(getattr(msg, f))}
-    fields = [set(_value(s, 'field').split(',')) for s in c.diagnostics[n_diag:]]
+    fields = [set(status_value(s, 'field').split(',')) for s in c.diagnostics[n_diag:]]
     if bad:
         assert bad in fields
     for _, cmd in c.steps[n_steps:]:
@@ -309,7 +276,7 @@ def test_fuzz_commands_lockstep(make_plant) -> None:
         s = stamp_to_ns(msg.header.stamp)
         assert len(c.steps) - n_steps == (1 if s == expected else 0)
         if s > expected or s < 0:
-            assert {'header.stamp'} in [set(_value(d, 'field').split(','))
+            assert {'header.stamp'} in [set(status_value(d, 'field').split(','))
                                         for d in c.diagnostics[n_diag:]]
         tried('plant command (lockstep)')
 

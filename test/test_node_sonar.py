@@ -1,8 +1,9 @@
 """In-process tests of the ``sonar`` node: lockstep, idempotence, bad input, configuration.
 
-The node under test and a test node share one SingleThreadedExecutor; the session's
-conftest sets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a per-session ROS_DOMAIN_ID before
-rclpy is initialised (fixture ``rclpy_context``). Every test uses its own topic names.
+The node under test and a test node share one SingleThreadedExecutor (node_test_util's
+``NodeHarness``); the session's conftest sets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a
+per-session ROS_DOMAIN_ID before rclpy is initialised (fixture ``rclpy_context``). Every test
+uses its own topic names.
 Expected outputs come from the pure core called directly with the same inputs (exact equality:
 the node must add no arithmetic of its own).
 """
@@ -10,26 +11,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
-import uuid
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (QOS_STREAM, odometry_from_state, seconds_to_ns,
-                                     stamp_to_ns, state_from_odometry)
+from auv_dynamics.ros_common import (odometry_from_state, seconds_to_ns, stamp_to_ns,
+                                     state_from_odometry)
 from auv_msgs.msg import SonarDetections
 from auv_sonar_sim.minefield import Minefield, load_minefield
 from auv_sonar_sim.sonar import Sonar, SonarParams
 from auv_sonar_sim.sonar_node import SonarNode, detections_to_msg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
+from node_test_util import NodeHarness, closing_factory
 
 pytestmark = pytest.mark.usefixtures('rclpy_context')
 
@@ -41,61 +38,14 @@ SONAR = dict(range_max_m=12.0, range_noise_std_m=0.05, bearing_noise_std_rad=0.0
              detection_probability=0.9, false_alarm_rate_per_scan=0.5, seed=7)
 
 
-@dataclass
-class Harness:
-    """Node under test + test node on one executor, with recorded outputs."""
-
-    node: SonarNode
-    tester: Node
-    executor: SingleThreadedExecutor
-    topics: dict[str, str]
-    outputs: list[SonarDetections] = field(default_factory=list)
-    diagnostics: list[DiagnosticStatus] = field(default_factory=list)
-
-    def spin_until(self, predicate: Callable[[], bool], timeout_s: float = 5.0) -> bool:
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            if predicate():
-                return True
-            self.executor.spin_once(timeout_sec=0.01)
-        return predicate()
-
-    def spin_for(self, duration_s: float) -> None:
-        end = time.monotonic() + duration_s
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.01)
-
-
 @pytest.fixture
-def make_harness() -> Iterator[Callable[..., Harness]]:
-    made: list[Harness] = []
+def make_harness() -> Iterator[Callable[..., NodeHarness]]:
+    def build(**params: object) -> NodeHarness:
+        return NodeHarness(SonarNode, inputs={'odometry': Odometry},
+                           output=('detections', SonarDetections), params=params)
 
-    def make(**params: object) -> Harness:
-        ns = f'/t{uuid.uuid4().hex[:8]}'
-        topics = {k: f'{ns}/{k}' for k in ('odometry', 'detections', 'diagnostics')}
-        overrides = [Parameter(f'topic.{k}', value=v) for k, v in topics.items()]
-        overrides += [Parameter(k, value=v) for k, v in params.items()]
-        node = SonarNode(parameter_overrides=overrides)
-        tester = Node(f'tester_{ns[2:]}')
-        h = Harness(node, tester, SingleThreadedExecutor(), topics)
-        h.pub = tester.create_publisher(Odometry, topics['odometry'], QOS_STREAM)  # type: ignore
-        tester.create_subscription(SonarDetections, topics['detections'], h.outputs.append,
-                                   QOS_STREAM)
-        tester.create_subscription(DiagnosticArray, topics['diagnostics'],
-                                   lambda m: h.diagnostics.extend(m.status), QOS_STREAM)
-        h.executor.add_node(node)
-        h.executor.add_node(tester)
-        assert h.spin_until(lambda: h.pub.get_subscription_count() >= 1  # type: ignore
-                            and node.count_subscribers(topics['detections']) >= 1
-                            and node.count_subscribers(topics['diagnostics']) >= 1)
-        made.append(h)
-        return h
-
-    yield make
-    for h in made:
-        h.executor.shutdown()
-        h.node.destroy_node()
-        h.tester.destroy_node()
+    with closing_factory(build, NodeHarness.close) as make:
+        yield make
 
 
 def mines_params() -> dict[str, object]:
@@ -112,11 +62,6 @@ def odometry(k: int, *, x: float | None = None) -> Odometry:
     return odometry_from_state(state, k * DT_NS)
 
 
-def publish_and_wait(h: Harness, msg: Odometry, n_out: int) -> None:
-    h.pub.publish(msg)  # type: ignore[attr-defined]
-    assert h.spin_until(lambda: len(h.outputs) >= n_out), 'no sonar output'
-
-
 def expected(core: Sonar, msg: Odometry) -> SonarDetections:
     s = state_from_odometry(msg)
     return detections_to_msg(core.scan(s.x_m, s.y_m, s.psi_rad), stamp_to_ns(msg.header.stamp),
@@ -130,7 +75,7 @@ def test_lockstep_output_equals_core_and_repeat_republishes(make_harness) -> Non
     n_contacts = 0
     for k in range(40):
         msg = odometry(k)
-        publish_and_wait(h, msg, k + 1)
+        h.send('odometry', msg, k + 1)
         exp = expected(core, msg)
         out = h.outputs[k]
         assert stamp_to_ns(out.header.stamp) == k * DT_NS
@@ -140,10 +85,10 @@ def test_lockstep_output_equals_core_and_repeat_republishes(make_harness) -> Non
     assert n_contacts > 20  # the comparison covered real contacts, not only empty scans
     # repeated stamp (even with another pose): the cached scan again, the core not advanced
     before = h.outputs[-1]
-    publish_and_wait(h, odometry(39, x=100.0), 41)
+    h.send('odometry', odometry(39, x=100.0), 41)
     assert h.outputs[40] == before
     msg = odometry(40)
-    publish_and_wait(h, msg, 42)
+    h.send('odometry', msg, 42)
     assert h.outputs[41] == expected(core, msg)
     h.spin_for(0.2)
     assert len(h.outputs) == 42  # exactly one output per published odometry
@@ -175,10 +120,10 @@ def test_bad_input_rejected_with_diagnostic_and_no_output(make_harness) -> None:
     core = Sonar(Minefield.explicit(MINES), SonarParams(**SONAR))
     for k in range(5):
         msg = odometry(k)
-        publish_and_wait(h, msg, k + 1)
+        h.send('odometry', msg, k + 1)
         assert h.outputs[k] == expected(core, msg)
     for i, (field_name, msg) in enumerate(bad_messages()):
-        h.pub.publish(msg)  # type: ignore[attr-defined]
+        h.pubs['odometry'].publish(msg)
         assert h.spin_until(lambda: len(h.diagnostics) >= i + 1), f'no diagnostic: {field_name}'
         st = h.diagnostics[i]
         assert st.level == DiagnosticStatus.WARN
@@ -189,7 +134,7 @@ def test_bad_input_rejected_with_diagnostic_and_no_output(make_harness) -> None:
     assert h.node.rejected_count == len(bad_messages())
     # the bad messages neither produced output nor advanced the core
     msg = odometry(5)
-    publish_and_wait(h, msg, 6)
+    h.send('odometry', msg, 6)
     assert h.outputs[5] == expected(core, msg)
     h.spin_for(0.2)
     assert len(h.outputs) == 6

@@ -2,12 +2,12 @@
 
 Each check returns a list of problems ``(field, what is wrong)``; the field is the message
 field path prefixed by ``odometry.`` or ``reference.`` (an empty list: the input is usable).
-Both: ``header.stamp.nanosec`` must be < 1e9 (a normalized stamp). Odometry:
-``header.frame_id`` must be ``map_ned``, the pose and twist fields read by
-:func:`auv_dynamics.ros_common.state_from_odometry` finite, and the orientation a unit
-quaternion (|norm - 1| <= 1e-3, the same tolerance). Reference: ``header.frame_id``
-``map_ned`` and the nine fields the law reads (Yd, Yd_dot, Yd_ddot) finite; the other fields
-(curvature, mode, ...) are informative and not checked.
+Both: ``header.stamp.nanosec`` must be < 1e9 (a normalized stamp). Odometry: every problem of
+:func:`auv_dynamics.ros_input.odometry_problems` (``header.frame_id`` must be ``map_ned``, the
+pose and twist fields read by :func:`auv_dynamics.ros_common.state_from_odometry` finite, and
+the orientation a unit quaternion, |norm - 1| <= 1e-3, the same tolerance). Reference:
+``header.frame_id`` ``map_ned`` and the nine fields the law reads (Yd, Yd_dot, Yd_ddot)
+finite; the other fields (curvature, mode, ...) are informative and not checked.
 """
 from __future__ import annotations
 
@@ -20,33 +20,32 @@ from nav_msgs.msg import Odometry
 from numpy.typing import NDArray
 
 from auv_dynamics.ros_common import FRAME_MAP
+from auv_dynamics.ros_input import ODOMETRY_FIELDS, Problem
+from auv_dynamics.ros_input import odometry_problems as _odometry_problems
 
 __all__ = ['Problem', 'ODOMETRY_FIELDS', 'REFERENCE_FIELDS', 'odometry_problems',
            'reference_problems', 'reference_arrays']
 
 FloatArray = NDArray[np.float64]
-Problem = tuple[str, str]
 
-ODOMETRY_FIELDS = ('pose.pose.position.x', 'pose.pose.position.y', 'pose.pose.orientation.x',
-                   'pose.pose.orientation.y', 'pose.pose.orientation.z',
-                   'pose.pose.orientation.w', 'twist.twist.linear.x', 'twist.twist.linear.y',
-                   'twist.twist.angular.z')
 #: Yd = [psi, x, y], then its first and second time derivatives (map_ned, SI).
 REFERENCE_FIELDS = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s',
                     'y_rate_m_s', 'heading_accel_rad_s2', 'x_accel_m_s2', 'y_accel_m_s2')
-_QUATERNION_TOL = 1e-3  # as auv_dynamics.ros_common.state_from_odometry
 
 
 def _value(msg: object, path: str) -> float:
     return float(reduce(getattr, path.split('.'), msg))
 
 
-def _common(kind: str, msg: Odometry | GuidanceReference,
-            fields: tuple[str, ...]) -> list[Problem]:
-    out: list[Problem] = []
-    if not msg.header.stamp.nanosec < 1_000_000_000:
-        out.append((f'{kind}.header.stamp.nanosec', f'{msg.header.stamp.nanosec}, '
-                    'expected < 1e9 (a normalized builtin_interfaces/Time)'))
+def _stamp(kind: str, msg: Odometry | GuidanceReference) -> list[Problem]:
+    if msg.header.stamp.nanosec < 1_000_000_000:
+        return []
+    return [(f'{kind}.header.stamp.nanosec', f'{msg.header.stamp.nanosec}, '
+             'expected < 1e9 (a normalized builtin_interfaces/Time)')]
+
+
+def _common(kind: str, msg: GuidanceReference, fields: tuple[str, ...]) -> list[Problem]:
+    out = _stamp(kind, msg)
     if msg.header.frame_id != FRAME_MAP:
         out.append((f'{kind}.header.frame_id',
                     f"'{msg.header.frame_id}', expected '{FRAME_MAP}'"))
@@ -59,14 +58,8 @@ def _common(kind: str, msg: Odometry | GuidanceReference,
 
 def odometry_problems(msg: Odometry) -> list[Problem]:
     """Why ``msg`` cannot be used as the vehicle state (empty: it can)."""
-    out = _common('odometry', msg, ODOMETRY_FIELDS)
-    q = msg.pose.pose.orientation
-    if all(math.isfinite(v) for v in (q.x, q.y, q.z, q.w)):
-        norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
-        if not abs(norm - 1.0) <= _QUATERNION_TOL:
-            out.append(('odometry.pose.pose.orientation', f'quaternion norm {norm:.6g}, '
-                        'expected 1'))
-    return out
+    return _stamp('odometry', msg) + [(f'odometry.{field}', detail)
+                                      for field, detail in _odometry_problems(msg)]
 
 
 def reference_problems(msg: GuidanceReference) -> list[Problem]:

@@ -15,19 +15,17 @@ and the node keeps publishing that. See docs/nodes_guidance_sonar.md.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
 from enum import Enum
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
-from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp, run_node,
-                                     seconds_to_ns, stamp_to_ns)
+from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp,
+                                     run_node, stamp_to_ns)
+from auv_dynamics.ros_input import (InputGuard, Problem, declare_float_array,
+                                    declare_input_parameters, first_nonfinite, odometry_problem)
 from auv_dynamics.units import ft
 from auv_guidance.avoidance import AvoidanceParams
 from auv_guidance.kinematics import PathState, Reference
@@ -39,25 +37,10 @@ from auv_msgs.msg import GuidanceReference, MineEstimates
 
 __all__ = ['PathGeneratorNode', 'reference_to_msg', 'main']
 
-Problem = tuple[str, str]  # (field, what is wrong with it)
 FloatArray = np.ndarray
 
 # Defaults: the AVOID2.M run (track (-50, -50) -> (50, 50) ft, U = 2 ft/s, heading pi/4).
 _THESIS_TRACK_M = [ft(-50.0), ft(50.0)]
-
-
-def _declare_float_array(node: Node, name: str, default: list[float] | None,
-                         description: str) -> list[float]:
-    """Declare a double-array parameter (``[]`` default declared by type); return its value."""
-    if default:
-        return [float(v) for v in declare(node, name, default, description)]  # type: ignore
-    node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY,
-                           ParameterDescriptor(description=description))
-    try:
-        value = node.get_parameter(name).value
-    except ParameterUninitializedException:
-        return []
-    return [float(v) for v in value] if value is not None else []
 
 
 def _declare_fields(node: Node, prefix: str, defaults: object,
@@ -77,39 +60,13 @@ def _declare_fields(node: Node, prefix: str, defaults: object,
     return out
 
 
-def _first_nonfinite(fields: Iterable[tuple[str, float]]) -> Problem | None:
-    for name, value in fields:
-        if not math.isfinite(value):
-            return name, f'not finite ({value})'
-    return None
-
-
-def _odometry_problem(msg: Odometry) -> Problem | None:
-    """Same checks as auv_sonar_sim.sonar_node.odometry_problem (frame, NaN/inf, unit q)."""
-    if msg.header.frame_id != FRAME_MAP:
-        return 'header.frame_id', f"'{msg.header.frame_id}', expected '{FRAME_MAP}'"
-    p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-    bad = _first_nonfinite((
-        ('pose.pose.position.x', p.x), ('pose.pose.position.y', p.y),
-        ('pose.pose.orientation.x', q.x), ('pose.pose.orientation.y', q.y),
-        ('pose.pose.orientation.z', q.z), ('pose.pose.orientation.w', q.w),
-        ('twist.twist.linear.x', tw.linear.x), ('twist.twist.linear.y', tw.linear.y),
-        ('twist.twist.angular.z', tw.angular.z)))
-    if bad is not None:
-        return bad
-    norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
-    if abs(norm - 1.0) > 1e-3:
-        return 'pose.pose.orientation', f'quaternion norm {norm:.6g}, expected 1'
-    return None
-
-
 def _estimates_problem(msg: MineEstimates) -> Problem | None:
     if msg.header.frame_id != FRAME_MAP:
         return 'header.frame_id', f"'{msg.header.frame_id}', expected '{FRAME_MAP}'"
     for i, m in enumerate(msg.mines):
         cov = [float(v) for v in m.covariance_m2]
-        bad = _first_nonfinite([(f'mines[{i}].x_m', m.x_m), (f'mines[{i}].y_m', m.y_m)]
-                               + [(f'mines[{i}].covariance_m2', v) for v in cov])
+        bad = first_nonfinite([(f'mines[{i}].x_m', m.x_m), (f'mines[{i}].y_m', m.y_m)]
+                              + [(f'mines[{i}].covariance_m2', v) for v in cov])
         if bad is not None:
             return bad
         if cov[0] < 0.0 or cov[3] < 0.0:
@@ -118,62 +75,6 @@ def _estimates_problem(msg: MineEstimates) -> Problem | None:
     if len(set(ids)) != len(ids):
         return 'mines[].id', f'duplicate ids {sorted(i for i in set(ids) if ids.count(i) > 1)}'
     return None
-
-
-class _Reporter:
-    """Stamp checks and diagnostics (as auv_sonar_sim.sonar_node.InputGuard)."""
-
-    def __init__(self, node: Node, topic: str, *, lockstep: bool, max_future_s: float,
-                 warn_throttle_s: float) -> None:
-        if not (math.isfinite(max_future_s) and max_future_s > 0.0):
-            raise ValueError(f'input.max_future_s must be > 0 (s), got {max_future_s}')
-        if not (math.isfinite(warn_throttle_s) and warn_throttle_s >= 0.0):
-            raise ValueError(f'diagnostics.warn_throttle_s must be >= 0 (s), '
-                             f'got {warn_throttle_s}')
-        self._node, self._lockstep, self._throttle_s = node, lockstep, warn_throttle_s
-        self._pub = node.create_publisher(DiagnosticArray, topic, QOS_STREAM)
-        self._max_future_ns = seconds_to_ns(max_future_s)
-        self.rejected = 0
-        self.errors = 0
-
-    def stamp_problem(self, stamp_ns: int, last_ns: int | None) -> Problem | None:
-        if stamp_ns < 0:
-            return 'header.stamp', f'negative ({stamp_ns} ns)'
-        if last_ns is not None and stamp_ns < last_ns:
-            return 'header.stamp', (f'stale: {stamp_ns} ns is older than the last processed '
-                                    f'stamp {last_ns} ns')
-        ref = last_ns if self._lockstep else self._node.get_clock().now().nanoseconds
-        if ref is not None and stamp_ns - ref > self._max_future_ns:
-            what = 'last processed stamp' if self._lockstep else 'clock'
-            return 'header.stamp', (f'in the future: {stamp_ns} ns is more than '
-                                    f'{self._max_future_ns} ns after the {what} {ref} ns')
-        return None
-
-    def reject(self, topic: str, problem: Problem) -> None:
-        self.rejected += 1
-        field, detail = problem
-        self._node.get_logger().warning(f'rejected {topic}: {field}: {detail} '
-                                        f'({self.rejected} rejected so far)',
-                                        throttle_duration_sec=self._throttle_s)
-        self.publish(DiagnosticStatus.WARN, 'rejected input', f'{field}: {detail}',
-                     (('topic', topic), ('field', field), ('rejected_count', str(self.rejected))))
-
-    def error(self, where: str, exc: BaseException) -> None:
-        self.errors += 1
-        text = f'{where}: {type(exc).__name__}: {exc}'
-        self._node.get_logger().error(text, throttle_duration_sec=self._throttle_s)
-        self.publish(DiagnosticStatus.ERROR, 'internal error', text,
-                     (('where', where), ('error_count', str(self.errors))))
-
-    def publish(self, level: bytes, name: str, message: str,
-                values: Iterable[tuple[str, str]]) -> None:
-        node_name = self._node.get_name()
-        arr = DiagnosticArray()
-        arr.header.stamp = self._node.get_clock().now().to_msg()
-        arr.status = [DiagnosticStatus(
-            level=level, name=f'{node_name}: {name}', message=message, hardware_id=node_name,
-            values=[KeyValue(key=k, value=v) for k, v in values])]
-        self._pub.publish(arr)
 
 
 _MODE = {GuidanceMode.TRACKING: GuidanceReference.MODE_TRACKING,
@@ -232,13 +133,10 @@ class PathGeneratorNode(Node):
             'odometry in profile mode)'))
         if self._step_on not in ('estimates', 'odometry'):
             raise ValueError(f"step_on must be 'estimates' or 'odometry', got {self._step_on!r}")
-        max_future_s = float(declare(self, 'input.max_future_s', 1.0,
-                                     'reject stamps more than this ahead [s] (lockstep: of the '
-                                     'last processed stamp; real time: of the clock)'))
-        throttle_s = float(declare(self, 'diagnostics.warn_throttle_s', 2.0,
-                                   'minimum period of rejected-input warnings in the log [s]'))
-        self._guard = _Reporter(self, self._topics['diagnostics'], lockstep=self._lockstep,
-                                max_future_s=max_future_s, warn_throttle_s=throttle_s)
+        max_future_s, throttle_s = declare_input_parameters(self)
+        self._guard = InputGuard(self, diagnostics_topic=self._topics['diagnostics'],
+                                 lockstep=self._lockstep, max_future_s=max_future_s,
+                                 warn_throttle_s=throttle_s)
         dt_s = float(declare(self, 'dt_s', 0.1, 'path step = real-time timer period [s]'))
         start = PathState(
             x_m=float(declare(self, 'start.x_m', ft(-50.0), 'path start x (north) [m]')),
@@ -302,13 +200,13 @@ class PathGeneratorNode(Node):
                 'stall_progress_m': 'along-track progress that resets the stall timer [m]'}))
 
     def _declare_track(self) -> Track:
-        xs = _declare_float_array(self, 'track.waypoints_x_m', _THESIS_TRACK_M,
-                                  'waypoint x (north) [m], map_ned')
-        ys = _declare_float_array(self, 'track.waypoints_y_m', _THESIS_TRACK_M,
-                                  'waypoint y (east) [m], map_ned')
-        times = _declare_float_array(self, 'track.times_s', None,
-                                     'scheduled arrival time per waypoint [s, path clock]; '
-                                     'empty: unscheduled; an entry < 0: that one unscheduled')
+        xs = declare_float_array(self, 'track.waypoints_x_m', 'waypoint x (north) [m], map_ned',
+                                 default=_THESIS_TRACK_M)
+        ys = declare_float_array(self, 'track.waypoints_y_m', 'waypoint y (east) [m], map_ned',
+                                 default=_THESIS_TRACK_M)
+        times = declare_float_array(self, 'track.times_s',
+                                    'scheduled arrival time per waypoint [s, path clock]; '
+                                    'empty: unscheduled; an entry < 0: that one unscheduled')
         if len(xs) != len(ys) or (times and len(times) != len(xs)):
             raise ValueError(f'track.waypoints_x_m ({len(xs)}), track.waypoints_y_m '
                              f'({len(ys)}) and a non-empty track.times_s ({len(times)}) '
@@ -355,27 +253,20 @@ class PathGeneratorNode(Node):
         if self._last is not None and stamp == self._last[0]:
             self._pub.publish(self._last[1])  # idempotent: same stamp, same reference
             return False
-        problem = self._guard.stamp_problem(stamp, None if self._last is None else self._last[0])
-        if problem is not None:
-            self._guard.reject(topic, problem)
-            return False
-        return True
+        last_ns = None if self._last is None else self._last[0]
+        return not self._guard.rejects(topic, self._guard.stamp_problem(stamp, last_ns))
 
     def _on_estimates(self, msg: MineEstimates) -> None:
         try:
             topic = self._topics['estimates']
-            problem = _estimates_problem(msg)
-            if problem is not None:
-                self._guard.reject(topic, problem)
+            if self._guard.rejects(topic, _estimates_problem(msg)):
                 return
             stamp = stamp_to_ns(msg.header.stamp)
             if self._lockstep and self._step_on == 'estimates':
                 if self._republish_or_check(topic, stamp):
                     self._step(stamp, self._mines_xy(msg))
                 return
-            problem = self._guard.stamp_problem(stamp, self._estimates_ns)
-            if problem is not None:
-                self._guard.reject(topic, problem)
+            if self._guard.rejects(topic, self._guard.stamp_problem(stamp, self._estimates_ns)):
                 return
             self._estimates_ns, self._mines = stamp, self._mines_xy(msg)
         except Exception as exc:  # noqa: BLE001 - never raise out of a callback
@@ -384,9 +275,7 @@ class PathGeneratorNode(Node):
     def _on_odometry(self, msg: Odometry) -> None:
         try:
             topic = self._topics['odometry']
-            problem = _odometry_problem(msg)
-            if problem is not None:
-                self._guard.reject(topic, problem)
+            if self._guard.rejects(topic, odometry_problem(msg)):
                 return
             stamp = stamp_to_ns(msg.header.stamp)
             if self._republish_or_check(topic, stamp):

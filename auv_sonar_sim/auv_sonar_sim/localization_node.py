@@ -19,15 +19,16 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, StampCache, run_node,
-                                     declare, ns_to_stamp, seconds_to_ns, stamp_to_ns,
+from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, StampCache,
+                                     declare, ns_to_stamp, run_node, seconds_to_ns, stamp_to_ns,
                                      state_from_odometry)
+from auv_dynamics.ros_input import (InputGuard, Problem, declare_input_parameters,
+                                    first_nonfinite, odometry_problem)
 from auv_msgs.msg import MineEstimate as MineEstimateMsg
 from auv_msgs.msg import MineEstimates, SonarDetections
 from auv_sonar_sim.localization import (GateMode, LocalizationParams, MineEstimate,
                                         MineLocalizer)
 from auv_sonar_sim.sonar import Detection
-from auv_sonar_sim.sonar_node import InputGuard, Problem, first_nonfinite, odometry_problem
 
 __all__ = ['LocalizationNode', 'detections_from_msg', 'estimates_to_msg', 'main']
 
@@ -85,11 +86,7 @@ class LocalizationNode(Node):
                         for key in ('odometry', 'detections', 'estimates', 'diagnostics')}
         self._lockstep = bool(declare(self, 'lockstep', True,
                                       'lockstep: inputs joined by stamp (see CONTRACT.md)'))
-        max_future_s = float(declare(self, 'input.max_future_s', 1.0,
-                                     'reject stamps more than this ahead [s] (lockstep: of the '
-                                     'last processed stamp; real time: of the clock)'))
-        throttle_s = float(declare(self, 'diagnostics.warn_throttle_s', 2.0,
-                                   'minimum period of rejected-input warnings in the log [s]'))
+        max_future_s, throttle_s = declare_input_parameters(self)
         max_age_s = float(declare(self, 'realtime.max_pose_age_s', 0.2,
                                   'real time only: pair a scan with the latest odometry at most '
                                   'this far from its stamp when no odometry has its stamp [s]'))
@@ -142,9 +139,8 @@ class LocalizationNode(Node):
             stamp = stamp_to_ns(msg.header.stamp)
             if problem is None and stamp == self._last_ns:
                 return  # repeated odometry: the repeated detections trigger the republish
-            problem = problem or self._guard.stamp_problem(stamp, self._last_ns)
-            if problem is not None:
-                self._guard.reject(topic, problem)
+            if self._guard.rejects(topic,
+                                   problem or self._guard.stamp_problem(stamp, self._last_ns)):
                 return
             self._poses.put(stamp, state_from_odometry(msg))
             self._try_step(stamp)
@@ -154,17 +150,13 @@ class LocalizationNode(Node):
     def _on_detections(self, msg: SonarDetections) -> None:
         try:
             topic = self._topics['detections']
-            problem = detections_problem(msg)
-            if problem is not None:
-                self._guard.reject(topic, problem)
+            if self._guard.rejects(topic, detections_problem(msg)):
                 return
             stamp = stamp_to_ns(msg.header.stamp)
             if self._last is not None and stamp == self._last[0]:
                 self._pub.publish(self._last[1])  # idempotent: same stamp, same estimates
                 return
-            problem = self._guard.stamp_problem(stamp, self._last_ns)
-            if problem is not None:
-                self._guard.reject(topic, problem)
+            if self._guard.rejects(topic, self._guard.stamp_problem(stamp, self._last_ns)):
                 return
             self._scans.put(stamp, detections_from_msg(msg))
             if not self._try_step(stamp) and not self._lockstep:

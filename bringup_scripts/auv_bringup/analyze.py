@@ -37,10 +37,11 @@ def write_outputs(record: MissionRecord, out_dir: str | Path, *, units: str = 'm
 
 
 def analyze(bag_path: str | Path, out_dir: str | Path, *, units: str = 'm',
-            figures: bool = True, meta: dict[str, Any] | None = None) -> dict[str, Any]:
+            figures: bool = True, meta: dict[str, Any] | None = None,
+            namespace: str = '') -> dict[str, Any]:
     """Read ``bag_path`` and write metrics.json (+ figures) into ``out_dir``."""
-    return write_outputs(read_mission(bag_path, meta=meta), out_dir, units=units,
-                         figures=figures)
+    record = read_mission(bag_path, meta=meta, namespace=namespace)
+    return write_outputs(record, out_dir, units=units, figures=figures)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -51,12 +52,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--units', choices=('m', 'ft'), default='m', help='figure length units')
     ap.add_argument('--no-figures', action='store_true', help='metrics.json only')
     ap.add_argument('--meta-json', type=Path, help='JSON overriding the mission meta in the bag')
+    ap.add_argument('--namespace', default='', help='topic prefix used when recording')
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     try:
         meta = json.loads(args.meta_json.read_text()) if args.meta_json else None
         metrics = analyze(args.bag, args.out, units=args.units, figures=not args.no_figures,
-                          meta=meta)
+                          meta=meta, namespace=args.namespace)
     except (BringupError, OSError, ValueError) as err:
         print(f'auv-analyze: error: {err}', file=sys.stderr)
         return 2

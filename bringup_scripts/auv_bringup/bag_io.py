@@ -187,20 +187,22 @@ def _as_of(keys: np.ndarray, at: np.ndarray) -> np.ndarray:
 
 
 def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = None,
-                 meta: MissionMeta | Mapping[str, Any] | None = None,
+                 namespace: str = '', meta: MissionMeta | Mapping[str, Any] | None = None,
                  join: Literal['stamp', 'latest'] = 'stamp') -> MissionRecord:
     """Read a recorded mission (see the module docstring for the join rules).
 
     Args:
         bag_path: Bag directory (or its .mcap / .db3 file).
         topics: Topic names by contract key, overriding :data:`DEFAULT_TOPICS`.
+        namespace: Prefix of the default names (as given to ``auv-record --namespace``).
         meta: Overrides the meta stored in the bag (items given here win).
         join: 'stamp' (lockstep) or 'latest' (real-time runs).
 
     Raises:
         BagError: missing/unreadable bag, or not one complete step in it.
     """
-    names = {**DEFAULT_TOPICS, **dict(topics or {})}
+    ns = namespace.rstrip('/')
+    names = {**{k: ns + v for k, v in DEFAULT_TOPICS.items()}, **dict(topics or {})}
     by_topic = {names[k]: k for k in ('odometry', 'reference', 'command', 'status',
                                       'detections', 'estimates', 'truth')}
     tables: dict[str, dict[int, tuple[Any, ...]]] = {k: {} for k in by_topic.values()}

@@ -201,9 +201,11 @@ class _Run:
         self.params['plant']['lockstep.min_subscribers'] = self.n_subs
         self.files = write_parameter_files(self.params, out_dir / 'params')
         self.graph = Graph(out_dir, env)
-        rclpy.init()
-        self.node = rclpy.create_node('auv_mission')
-        self.executor = SingleThreadedExecutor()
+        # A context of its own: the caller's process may already use rclpy's default one.
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('auv_mission', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.stamp = -1
         self.stamp_wall = time.monotonic()
@@ -313,7 +315,7 @@ class _Run:
                         deadline_s=20.0)
         self.executor.remove_node(self.node)
         self.node.destroy_node()
-        rclpy.try_shutdown()
+        rclpy.try_shutdown(context=self.context)
 
 
 def _free_udp_ports(n: int) -> list[int]:

@@ -46,10 +46,16 @@ __all__ = ['Recorder', 'contract_topics', 'message_class', 'main']
 Storage = Literal['mcap', 'sqlite3']
 
 
-def contract_topics(names: Mapping[str, str] | None = None) -> dict[str, str]:
-    """Topic name -> message type for every contract topic (names by key override)."""
+def contract_topics(names: Mapping[str, str] | None = None, *,
+                    namespace: str = '') -> dict[str, str]:
+    """Topic name -> message type of every contract topic.
+
+    Args:
+        names: Topic names by contract key, overriding the defaults.
+        namespace: Prefix of every name (e.g. '/auv2' for a second vehicle), '' for none.
+    """
     merged = {**DEFAULT_TOPICS, **dict(names or {})}
-    return {merged[k]: TOPIC_TYPES[k] for k in DEFAULT_TOPICS}
+    return {namespace.rstrip('/') + merged[k]: TOPIC_TYPES[k] for k in DEFAULT_TOPICS}
 
 
 def message_class(type_name: str) -> Any:
@@ -87,7 +93,7 @@ class Recorder:
         topics: Topic name -> message type; default :func:`contract_topics`.
         meta: Mission meta stored in the bag (custom_data and ``auv_meta.json``).
         latched: Topics subscribed transient-local (late joiners get the last sample);
-            default the truth topic.
+            default every topic whose name ends with the truth topic's (/sim/mines_truth).
         depth: Reader queue depth of each subscription: DDS keeps receiving into it while
             Python is busy (a chunk flush, a GC pause), so it bounds the stall that loses
             nothing (1000 samples = 1.4 s at 700 lockstep steps/s).
@@ -97,7 +103,7 @@ class Recorder:
     def __init__(self, node: Node, out_dir: str | Path, *, storage: Storage = 'mcap',
                  topics: Mapping[str, str] | None = None,
                  meta: MissionMeta | Mapping[str, Any] | None = None,
-                 latched: Sequence[str] = (DEFAULT_TOPICS['truth'],), depth: int = 1000,
+                 latched: Sequence[str] | None = None, depth: int = 1000,
                  flush_period_s: float = 0.5) -> None:
         if storage not in ('mcap', 'sqlite3'):
             raise BringupError(f"Recorder.storage must be 'mcap' or 'sqlite3', got {storage!r}")
@@ -122,6 +128,8 @@ class Recorder:
         self._last_ns = 0
         self._closed = False
         self._t_open = time.monotonic()
+        if latched is None:
+            latched = [t for t in self.topics if t.endswith(DEFAULT_TOPICS['truth'])]
         for topic, type_name in self.topics.items():
             durable = topic in latched
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
@@ -196,6 +204,8 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     ap.add_argument('--topics', nargs='+', metavar='TOPIC[:TYPE]',
                     help='topics to record (default: every contract topic); a non-contract '
                          'topic needs its type, e.g. /foo:std_msgs/msg/String')
+    ap.add_argument('--namespace', default='', metavar='NS',
+                    help="prefix of the contract topic names (default '')")
     ap.add_argument('--meta-json', type=Path, help='JSON file with the mission meta')
     ap.add_argument('--flush-period', type=float, default=0.5, metavar='S',
                     help='crash-safety flush period [s] (default 0.5)')
@@ -206,8 +216,8 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def _topic_map(specs: Sequence[str] | None) -> dict[str, str]:
-    known = contract_topics()
+def _topic_map(specs: Sequence[str] | None, namespace: str = '') -> dict[str, str]:
+    known = contract_topics(namespace=namespace)
     if not specs:
         return known
     out = {}
@@ -223,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``auv-record``; returns the exit code."""
     args = _parse(argv)
     try:
-        topics = _topic_map(args.topics)
+        topics = _topic_map(args.topics, args.namespace)
         meta = json.loads(args.meta_json.read_text()) if args.meta_json else None
     except (OSError, ValueError) as err:
         print(f'auv-record: {err}', file=sys.stderr)
