@@ -207,7 +207,8 @@ class Probe:
         self.diagnostics: list[DiagSample] = []
         self.sent: list[tuple[float, int, Command]] = []  # (monotonic s, stamp ns, command)
         node, ep = self.node, endpoint
-        node.create_subscription(Odometry, ep.odometry_topic, self._on_odom, QOS_STREAM)
+        self.subscription = node.create_subscription(Odometry, ep.odometry_topic,
+                                                     self._on_odom, QOS_STREAM)
         node.create_subscription(Clock, ep.clock_topic,
                                  lambda m: self.clock_ns.append(stamp_to_ns(m.clock)),
                                  QOS_STREAM)
@@ -278,6 +279,18 @@ class Probe:
 
 
 # --- rule 1: topics, types, frames, QoS ----------------------------------------------------
+#: rmw_fastrtps names an endpoint's node from the ros_discovery_info topic; here that name was
+#: seen to stay unknown for > 30 s now and then, while the endpoint itself was discovered.
+_UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'
+
+
+def _of_vehicle(ep: VehicleEndpoint, infos: list) -> list:  # type: ignore[type-arg]
+    """Endpoints of the vehicle node, or of a node whose name the graph has not learnt yet (the
+    probe has its own context: no stale endpoints, and it neither publishes odometry or /clock
+    nor subscribes the command)."""
+    return [i for i in infos if i.node_name in (ep.node_name, _UNKNOWN_NODE)]
+
+
 def check_message(probe: Probe, s: OdomSample, tol: Tolerances) -> None:
     """Frames map_ned / base_link_frd, every value finite, a unit yaw-only quaternion."""
     probe.require((s.frame_id, s.child_frame_id) == (FRAME_MAP, FRAME_BODY), '1 frames',
@@ -297,7 +310,7 @@ def check_graph(probe: Probe, tol: Tolerances) -> float:
     ep, node = probe.endpoint, probe.node
 
     def mine(infos: list) -> list:  # type: ignore[type-arg]
-        return [i for i in infos if i.node_name == ep.node_name]
+        return _of_vehicle(ep, infos)
 
     def found() -> bool:
         return bool(mine(node.get_publishers_info_by_topic(ep.odometry_topic))
@@ -305,9 +318,16 @@ def check_graph(probe: Probe, tol: Tolerances) -> float:
                     and (not ep.lockstep
                          or mine(node.get_publishers_info_by_topic(ep.clock_topic))))
 
-    probe.require(probe.spin_until(found, tol.startup_timeout_s), '1 graph',
-                  f'node {ep.node_name!r} lacks an odometry/clock publisher or a command '
-                  'subscription')
+    def seen() -> str:
+        pubs, subs = node.get_publishers_info_by_topic, node.get_subscriptions_info_by_topic
+        return (f'node {ep.node_name!r} lacks an odometry/clock publisher or a command '
+                f'subscription; seen: {ep.odometry_topic} publishers '
+                f'{[i.node_name for i in pubs(ep.odometry_topic)]}, {ep.command_topic} '
+                f'subscriptions {[i.node_name for i in subs(ep.command_topic)]}, '
+                f'{ep.clock_topic} publishers {[i.node_name for i in pubs(ep.clock_topic)]}, '
+                f'nodes {node.get_node_names()}, odometry received {len(probe.odometry)}')
+
+    probe.require(probe.spin_until(found, tol.startup_timeout_s), '1 graph', seen)
     t_found = time.monotonic()
     for topic, kind, infos, type_ in (
             (ep.odometry_topic, 'publisher', node.get_publishers_info_by_topic,
@@ -333,8 +353,7 @@ def check_graph(probe: Probe, tol: Tolerances) -> float:
 def check_no_clock(probe: Probe) -> None:
     """Real time: the vehicle node publishes no /clock (call once discovery has settled)."""
     ep = probe.endpoint
-    pubs = [i for i in probe.node.get_publishers_info_by_topic(ep.clock_topic)
-            if i.node_name == ep.node_name]
+    pubs = _of_vehicle(ep, probe.node.get_publishers_info_by_topic(ep.clock_topic))
     probe.require(not pubs, '1 no /clock in real time',
                   f'{ep.node_name} publishes {ep.clock_topic} in real time')
 
@@ -342,7 +361,9 @@ def check_no_clock(probe: Probe) -> None:
 def wait_first_odometry(probe: Probe, tol: Tolerances) -> OdomSample:
     """The first odometry (start + discovery within ``tol.startup_timeout_s``)."""
     probe.require(probe.spin_until(lambda: bool(probe.odometry), tol.startup_timeout_s),
-                  '2 start', f'no odometry within {tol.startup_timeout_s} s')
+                  '2 start', lambda: f'no odometry within {tol.startup_timeout_s} s; matched: '
+                  f'{probe.subscription.get_publisher_count()} odometry publishers, '
+                  f'{probe.publisher.get_subscription_count()} command subscriptions')
     return probe.odometry[0]
 
 
@@ -353,7 +374,6 @@ def check_start(probe: Probe, tol: Tolerances) -> OdomSample:
     probe.require(first.stamp_ns == 0, '2 step 0', f'first odometry stamped {first.stamp_ns}')
     ep = probe.endpoint
     if ep.initial is not None:
-        u, v, r, psi, x, y = ep.initial
         got = (first.u_m_s, first.values[8], first.r_rad_s, first.heading_rad, first.x_m,
                first.y_m)
         probe.require(all(abs(a - b) <= tol.initial for a, b in zip(got, ep.initial)),
@@ -570,8 +590,11 @@ def _answer(probe: Probe, command: Command, stop: Callable[[int], bool]) -> int:
         seen = len(probe.odometry)
         return stop(answers)
 
-    probe.require(probe.spin_until(done, probe.endpoint.watchdog_timeout_s * 20 + 10.0),
-                  '5 real time', 'odometry stopped')
+    t0, n0 = time.monotonic(), len(probe.odometry)
+    probe.require(probe.spin_until(done, 20.0), '5 real time', lambda: (
+        f'{answers} odometry answered with {command} in {time.monotonic() - t0:.1f} s '
+        f'({len(probe.odometry) - n0} received, {len(probe.odometry)} in all); last '
+        f'diagnostics {[d.message for d in probe.diagnostics[-3:]]}'))
     return answers
 
 

@@ -30,6 +30,7 @@ def ros_environment(domain_id: int) -> dict[str, str]:
     env = dict(os.environ)
     env.update({
         'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+        'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4',  # see README "Decisions": no shared memory
         'ROS_DOMAIN_ID': str(domain_id),
         'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
         'AMENT_PREFIX_PATH': str(VENV),

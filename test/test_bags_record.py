@@ -5,6 +5,7 @@ pid, waits for matching before publishing and gives every subprocess a deadline.
 """
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import queue
@@ -34,10 +35,12 @@ from auv_bringup.record import Recorder, contract_topics
 from auv_dynamics.ros_common import QOS_LATCHED, QOS_STREAM, TOPICS, ns_to_stamp
 
 DOMAIN_ID = 100 + os.getpid() % 100
-# Topics under a per-process namespace: a test sharing the domain id (pid collision, a long
-# benchmark of someone else) can then neither feed nor steal our messages.
-NS = f'/t{os.getpid()}'
-TOP = {k: NS + v for k, v in TOPICS.items()}
+# Topics under a namespace unique to each test (set by the autouse fixture): neither another
+# process sharing the domain id nor a node left over from an earlier test (a latched truth
+# publisher lives as long as its node) can feed or steal our messages.
+NS = ''
+TOP: dict[str, str] = {}
+_COUNTER = itertools.count()
 ROOT = Path(__file__).resolve().parents[1]
 # UDPv4 only (loopback discovery): a SIGKILLed FastDDS process leaves shared-memory port files
 # behind that break later data delivery on the same domain; UDP leaves nothing behind.
@@ -54,15 +57,43 @@ TYPES = {'odometry': Odometry, 'reference': GuidanceReference, 'command': Actuat
          'clock': Clock}
 
 
+@pytest.fixture(autouse=True)
+def namespace(monkeypatch):
+    ns = f'/t{os.getpid()}_{next(_COUNTER)}'
+    monkeypatch.setattr(sys.modules[__name__], 'NS', ns)
+    monkeypatch.setattr(sys.modules[__name__], 'TOP', {k: ns + v for k, v in TOPICS.items()})
+    return ns
+
+
+class Ros:
+    """A fresh rclpy context on the test's own domain (loopback only) and its nodes."""
+
+    def __init__(self) -> None:
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=DOMAIN_ID)
+        self.nodes: list[Node] = []
+        self.executor = SingleThreadedExecutor(context=self.ctx)
+
+    def node(self, name: str) -> Node:
+        node = Node(name, context=self.ctx)
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        for node in self.nodes:
+            node.destroy_node()
+        self.ctx.try_shutdown()
+
+
 @pytest.fixture
 def ros(monkeypatch):
-    """A fresh rclpy context on the test's own domain, loopback only."""
     for key, value in DDS_ENV.items():
         monkeypatch.setenv(key, value)
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN_ID)
-    yield ctx
-    ctx.try_shutdown()
+    r = Ros()
+    yield r
+    r.close()
 
 
 def odometry(k: int, x_offset: float = 0.0) -> Odometry:
@@ -212,10 +243,7 @@ def check_mission(record) -> None:
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
-    rec_node, pub_node = Node('recorder', context=ros), Node('publisher', context=ros)
-    executor = SingleThreadedExecutor(context=ros)
-    executor.add_node(rec_node)
-    executor.add_node(pub_node)
+    rec_node, pub_node, executor = ros.node('recorder'), ros.node('publisher'), ros.executor
     meta = {'scenario_name': 'synthetic', 'avoid_range_m': 3.0, 'rudder_limit_rad': 0.4363}
     recorder = Recorder(rec_node, tmp_path / 'bag', storage=storage, meta=meta,
                         topics=contract_topics(namespace=NS))
@@ -225,9 +253,6 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
     live = {TOP[k]: str(pub_node.get_publishers_info_by_topic(TOP[k])[0].topic_type_hash)
             for k in TYPES}
     counts = recorder.close()
-    executor.shutdown()
-    rec_node.destroy_node()
-    pub_node.destroy_node()
     assert counts == expected
     assert recorder.hash_mismatches == {}
     with AnyReader([tmp_path / 'bag']) as reader:
@@ -267,12 +292,10 @@ def _start_recorder(out: Path, *extra: str, timeout_s: float = 30.0) -> subproce
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_recorder_process_sigint_closes_bag(ros, tmp_path, storage):
     """As the mission runner does: truth latched before the recorder starts, then SIGINT."""
-    node = Node('publisher', context=ros)
+    node, executor = ros.node('publisher'), ros.executor
     truth_pub = publish_truth(node)
     proc = _start_recorder(tmp_path / 'bag', '--storage', storage)
     try:
-        executor = SingleThreadedExecutor(context=ros)
-        executor.add_node(node)
         spin_until(executor, lambda: truth_pub.get_subscription_count() == 1)
         publish_mission(node, executor, truth=False, settle_s=1.0)
         executor.spin_once(timeout_sec=0.5)  # let the last messages reach the recorder
@@ -292,9 +315,7 @@ def test_recorder_process_sigint_closes_bag(ros, tmp_path, storage):
 def test_sigkilled_recorder_keeps_everything_before_its_last_flush(ros, tmp_path, storage):
     proc = _start_recorder(tmp_path / 'bag', '--storage', storage, '--flush-period', '0.2')
     try:
-        node = Node('publisher', context=ros)
-        executor = SingleThreadedExecutor(context=ros)
-        executor.add_node(node)
+        node, executor = ros.node('publisher'), ros.executor
         publish_mission(node, executor, settle_s=1.0)
         deadline = time.monotonic() + 20.0
         while True:  # poll the live bag until a flush has made every step durable
@@ -317,10 +338,7 @@ def test_sigkilled_recorder_keeps_everything_before_its_last_flush(ros, tmp_path
 
 def test_mcap_cut_mid_record_recovers_a_prefix(ros, tmp_path):
     """A file cut at any byte keeps every complete chunk (flushes) before the cut, exactly."""
-    rec_node, pub_node = Node('recorder', context=ros), Node('publisher', context=ros)
-    executor = SingleThreadedExecutor(context=ros)
-    executor.add_node(rec_node)
-    executor.add_node(pub_node)
+    rec_node, pub_node, executor = ros.node('recorder'), ros.node('publisher'), ros.executor
     recorder = Recorder(rec_node, tmp_path / 'bag', flush_period_s=0.0,
                         topics=contract_topics(namespace=NS))
     pubs = {k: pub_node.create_publisher(TYPES[k], TOP[k], QOS_STREAM)
@@ -333,9 +351,6 @@ def test_mcap_cut_mid_record_recovers_a_prefix(ros, tmp_path):
         spin_until(executor, lambda: recorder.counts[TOP['command']] == k + 1)
         recorder.flush()  # one chunk per step
     recorder.close()
-    executor.shutdown()
-    rec_node.destroy_node()
-    pub_node.destroy_node()
     full = read_mission(tmp_path / 'bag', namespace=NS)
     src = tmp_path / 'bag' / 'bag.mcap'
     data = src.read_bytes()

@@ -1,6 +1,7 @@
 """auv-play and auv-analyze on bags written with rosbags (play through real DDS)."""
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -28,8 +29,9 @@ from auv_bringup.bag_io import auv_typestore
 from auv_bringup.metrics import METRIC_KEYS
 
 DOMAIN_ID = 100 + os.getpid() % 100
-NS = f'/t{os.getpid()}'  # per-process topic namespace: immune to a domain-id collision
-T = {k: NS + v for k, v in DEFAULT_TOPICS.items()}
+NS = ''  # per-test topic namespace (autouse fixture; see test_bags_record for why)
+T: dict[str, str] = {}
+_COUNTER = itertools.count()
 ROOT = Path(__file__).resolve().parents[1]
 DDS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
 ENV = {**os.environ, **DDS_ENV,
@@ -39,6 +41,14 @@ DT_NS = 100_000_000
 T0_NS = 1_700_000_000_000_000_000
 OFFSET_M = 0.5
 _INF = QosTime(9223372036, 854775807)
+
+
+@pytest.fixture(autouse=True)
+def namespace(monkeypatch):
+    ns = f'/p{os.getpid()}_{next(_COUNTER)}'
+    monkeypatch.setattr(sys.modules[__name__], 'NS', ns)
+    monkeypatch.setattr(sys.modules[__name__], 'T', {k: ns + v for k, v in DEFAULT_TOPICS.items()})
+    return ns
 
 
 def _qos(durability: QosDurability) -> Qos:
@@ -100,20 +110,30 @@ def test_play_republishes_the_same_payloads_in_order(tmp_path, monkeypatch):
     executor = SingleThreadedExecutor(context=ctx)
     executor.add_node(node)
     got: dict[str, list[bytes]] = {t: [] for t in payloads}
+    subs = []
     for topic, cls in ((T['odometry'], Odometry), (T['reference'], GuidanceReference),
                        (T['command'], ActuatorCommand), (T['truth'], MineEstimates)):
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if topic == T['truth']
                          else DurabilityPolicy.VOLATILE)
-        node.create_subscription(cls, topic, got[topic].append, qos, raw=True)
+        subs.append(node.create_subscription(cls, topic, got[topic].append, qos, raw=True))
     proc = subprocess.Popen([sys.executable, '-m', 'auv_bringup.play', str(tmp_path / 'bag'),
-                             '--rate', '0.5', '--wait-matched', '1', '--start-delay', '0.2',
-                             '--linger', '0.5'], env=ENV, stdout=subprocess.PIPE,
+                             '--rate', '0.5', '--wait-stdin', '--wait-matched', '1',
+                             '--start-delay', '0', '--linger', '0.5'], env=ENV,
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     try:
+        # Both ends matched before a message is sent: our readers (publisher count, seen
+        # here) and the player's writers (--wait-matched); volatile data sent earlier is lost.
         deadline = time.monotonic() + 30.0
-        while got != payloads and time.monotonic() < deadline and proc.poll() is None:
+        while not all(sub.get_publisher_count() for sub in subs):
+            assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
+            executor.spin_once(timeout_sec=0.02)
+        proc.stdin.write('go\n')
+        proc.stdin.flush()
+        want = {t: [b + bytes(-len(b) % 4) for b in v] for t, v in payloads.items()}
+        while got != want and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.02)
         out, err = proc.communicate(timeout=20)
     finally:
@@ -125,7 +145,7 @@ def test_play_republishes_the_same_payloads_in_order(tmp_path, monkeypatch):
     assert 'played 46 messages' in out
     # Per topic in bag order, byte for byte; DDS pads a payload crossing processes with zeros
     # to a multiple of 4 bytes (RTPS serialized payload), rosbags' serializer does not.
-    assert got == {t: [b + bytes(-len(b) % 4) for b in v] for t, v in payloads.items()}
+    assert got == want
 
 
 def test_analyze_writes_metrics_and_figures(tmp_path):

@@ -48,8 +48,10 @@ TOPICS = {
 FRAME_MAP = 'map_ned'
 FRAME_BODY = 'base_link_frd'
 
-# Commands, references, odometry, detections: reliable, small depth, volatile.
-QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+# Commands, references, odometry, detections: reliable, volatile. The depth (100 = 10 s at
+# 10 Hz) is the writer history a slow reader (the recorder, the mission runner) can still
+# catch up from: in lockstep the graph does not wait for them.
+QOS_STREAM = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 # Once-per-run data (simulation ground truth): late joiners (the recorder) still get it.

@@ -16,6 +16,8 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -31,6 +33,21 @@ EXECUTABLES = {'plant': ('auv_dynamics', 'plant'), 'autopilot': ('auv_autopilot'
                'path_generator': ('auv_guidance', 'path_generator'),
                'sonar': ('auv_sonar_sim', 'sonar'), 'localization': ('auv_sonar_sim', 'localization'),
                'vehicle_bridge': ('auv_bridge', 'vehicle_bridge')}
+
+#: FastDDS profile of the graph's participants (docs/performance.md): each announces itself every
+#: 0.5 s instead of FastDDS' 3 s, so a participant that missed the others' initial announcements
+#: (processes starting together) is matched within 0.5 s, not 3 s. Discovery stays as the
+#: environment sets it (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST: loopback only).
+FASTDDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="auv_mission_discovery" is_default_profile="true">
+    <rtps><builtin><discovery_config>
+      <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
+    </discovery_config></builtin></rtps>
+  </participant>
+</profiles>
+"""
 
 
 @dataclass
@@ -59,6 +76,9 @@ def ros_environment(env: dict[str, str] | None = None) -> dict[str, str]:
     """The environment for the graph: loopback-only discovery unless the user set otherwise."""
     out = dict(os.environ if env is None else env)
     out.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    # UDP on loopback only: FastDDS' shared-memory transport lost messages here when several
+    # DDS sessions ran at once (README "Decisions").
+    out.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
     out.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 200))
     out.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     out.setdefault('AMENT_PREFIX_PATH', sys.prefix)
@@ -67,6 +87,33 @@ def ros_environment(env: dict[str, str] | None = None) -> dict[str, str]:
     if bindir not in out.get('PATH', '').split(os.pathsep):
         out['PATH'] = bindir + os.pathsep + out.get('PATH', '')
     return out
+
+
+def fastdds_profile(env: dict[str, str], directory: Path) -> None:
+    """Write :data:`FASTDDS_PROFILE` to ``directory`` and point ``env`` at it, unless the user
+    configured FastDDS (a profiles file set or in the working directory) or chose another RMW."""
+    if env.get('RMW_IMPLEMENTATION') != 'rmw_fastrtps_cpp' or FASTDDS_PROFILE_ENV in env or \
+            'FASTDDS_DEFAULT_PROFILES_FILE' in env or Path('DEFAULT_FASTRTPS_PROFILES.xml').exists():
+        return
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / 'fastdds_profile.xml'
+    path.write_text(FASTDDS_PROFILE)
+    env[FASTDDS_PROFILE_ENV] = str(path)
+
+
+@contextmanager
+def _environ(name: str, value: str | None) -> Iterator[None]:
+    """``os.environ[name] = value`` inside the block (unchanged when None), restored after."""
+    old = os.environ.get(name)
+    if value is not None:
+        os.environ[name] = value
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(name, None)
+        else:
+            os.environ[name] = old
 
 
 def executable(name: str) -> list[str]:
@@ -191,7 +238,9 @@ class _Run:
         self.run_wall_s = 0.0
         env = ros_environment()
         os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID',
-                                               'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH')})
+                                               'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH',
+                                               'FASTDDS_BUILTIN_TRANSPORTS')})
+        fastdds_profile(env, out_dir / 'params')
         minefield_file = write_minefield(sc, out_dir / 'params' / 'minefield.yaml')
         self.params = node_parameters(sc, minefield_file=minefield_file, lockstep=not realtime)
         # sonar, localization, autopilot (+ path generator when it steps on odometry), the
@@ -201,10 +250,13 @@ class _Run:
         self.params['plant']['lockstep.min_subscribers'] = self.n_subs
         self.files = write_parameter_files(self.params, out_dir / 'params')
         self.graph = Graph(out_dir, env)
-        # A context of its own: the caller's process may already use rclpy's default one.
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('auv_mission', context=self.context)
+        # A context of its own only when the caller's process already uses the default one.
+        self.context = rclpy.Context() if rclpy.ok() else rclpy.get_default_context()
+        # The runner's own participant (created with its node) uses the profile too; the
+        # caller's environment is left as it was.
+        with _environ(FASTDDS_PROFILE_ENV, env.get(FASTDDS_PROFILE_ENV)):
+            rclpy.init(context=self.context)
+            self.node = rclpy.create_node('auv_mission', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.stamp = -1

@@ -116,6 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('--wait-matched', type=int, default=0, metavar='N',
                     help='wait until every publisher has N subscribers before playing')
     ap.add_argument('--wait-timeout', type=float, default=10.0, metavar='S')
+    ap.add_argument('--wait-stdin', action='store_true',
+                    help="after 'player ready', wait for a line on stdin (a launcher or test "
+                         'starts playing once its subscribers have matched)')
     ap.add_argument('--start-delay', type=float, default=0.5, metavar='S',
                     help='pause after creating publishers (discovery) [s]')
     ap.add_argument('--linger', type=float, default=1.0, metavar='S',
@@ -132,6 +135,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'player ready: {len(player.publishers)} topics', flush=True)
         if player.skipped:
             print(f'auv-play: skipped (type not importable): {player.skipped}', file=sys.stderr)
+        if args.wait_stdin:
+            go = threading.Event()
+            threading.Thread(target=lambda: (sys.stdin.readline(), go.set()), daemon=True).start()
+            while not (go.wait(0.05) or stop.is_set()):
+                pass
         if args.wait_matched and not player.wait_matched(args.wait_matched, args.wait_timeout,
                                                          stop):
             raise BagError(f'auv-play: fewer than {args.wait_matched} subscribers matched in '

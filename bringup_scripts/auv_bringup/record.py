@@ -248,6 +248,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         executor: Any = EventsExecutor()
     else:
         executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(node)  # before the subscriptions exist (see the module docstring)
     try:
         recorder = Recorder(node, args.out, storage=args.storage, topics=topics, meta=meta,
                             flush_period_s=args.flush_period, depth=args.depth)
@@ -256,7 +257,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         return 2
-    executor.add_node(node)
     print('recorder ready', flush=True)
     try:
         while not stop.is_set():
