@@ -50,16 +50,30 @@ def fmt_load(la: list[float]) -> str:
     return f'load {la[0]:.2f} {la[1]:.2f} {la[2]:.2f}'
 
 
-def lockstep_run(scenario: Path, out: Path, *, plant: str = 'sim',
-                 storage: str = 'mcap') -> dict[str, Any]:
-    """One lockstep mission; its timing figures."""
+def lockstep_run(scenario: Path, out: Path, *, plant: str = 'sim', storage: str = 'mcap',
+                 retries: int = 2, failures: list[dict[str, Any]] | None = None
+                 ) -> dict[str, Any]:
+    """One lockstep mission; its timing figures. A failed attempt (e.g. a stall) is recorded
+    in ``failures`` and retried in a fresh directory, up to ``retries`` times."""
+    from auv_bringup.errors import MissionError
     from auv_bringup.mission import run_mission
     from auv_bringup.scenario import load_scenario
     sc = load_scenario(scenario)
-    la0 = load()
-    t0 = time.monotonic()
-    res = run_mission(sc, out, realtime=False, storage=storage, plant=plant, figures=False,
-                      quiet=True)
+    for attempt in range(retries + 1):
+        la0 = load()
+        t0 = time.monotonic()
+        try:
+            res = run_mission(sc, out / f'attempt_{attempt}', realtime=False, storage=storage,
+                              plant=plant, figures=False, quiet=True)
+            break
+        except MissionError as err:
+            fail = {'plant': plant, 'attempt': attempt, 'error': str(err).splitlines()[0][:300],
+                    'wall_s': time.monotonic() - t0, 'load': load()}
+            print(f'  FAILED ({fail["error"][:120]}...); {fmt_load(fail["load"])}', flush=True)
+            if failures is not None:
+                failures.append(fail)
+            if attempt == retries:
+                raise
     total = time.monotonic() - t0
     sim_s = float(res.metrics['sim_time_s'])
     return {'plant': plant, 'steps': res.steps, 'sim_time_s': sim_s,
@@ -123,7 +137,8 @@ def realtime_run(out: Path, duration_s: float) -> dict[str, Any]:
     copy.write_text(yaml.safe_dump(data, sort_keys=False))
     sc = load_scenario(copy)
     t0 = time.monotonic()
-    res = run_mission(sc, out / 'run', realtime=True, figures=False, quiet=True)
+    res = run_mission(sc, out / 'run', realtime=True, figures=False, quiet=True,
+                      stall_timeout_s=5.0)
     total = time.monotonic() - t0
     lat = command_latency(res.bag)
     return {'duration_s': duration_s, 'startup_s': res.startup_s, 'run_wall_s': res.run_wall_s,
@@ -153,6 +168,11 @@ def main(argv: list[str] | None = None) -> int:
                     help='simulated (= wall) seconds of the real-time run (default 20)')
     ap.add_argument('--offline-runs', type=int, default=3)
     ap.add_argument('--skip', nargs='*', default=[], choices=['bridge', 'realtime', 'offline'])
+    ap.add_argument('--retries', type=int, default=2,
+                    help='retries of a failed (stalled) lockstep run (default 2)')
+    ap.add_argument('--no-profile', action='store_true',
+                    help="baseline: FastDDS' default announcement period (3 s) instead of the "
+                         "mission runner's profile (0.5 s)")
     ap.add_argument('--keep', type=Path, help='keep the mission outputs here (default: temp)')
     ap.add_argument('--json', type=Path, metavar='OUT', help='write all figures to OUT')
     args = ap.parse_args(argv)
@@ -160,21 +180,35 @@ def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
     tmp = tempfile.TemporaryDirectory(prefix='bench_mission_')
     base = args.keep or Path(tmp.name)
+    if args.no_profile:
+        from auv_bringup.mission import FASTDDS_PROFILE
+        baseline = Path(tmp.name) / 'fastdds_default_3s.xml'  # FastDDS' default period, 3 s
+        baseline.write_text(FASTDDS_PROFILE.replace('<sec>0</sec><nanosec>500000000</nanosec>',
+                                                    '<sec>3</sec><nanosec>0</nanosec>'))
+        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(baseline)
     fig: dict[str, Any] = {
         'date': datetime.datetime.now().astimezone().isoformat(timespec='seconds'),
         'scenario': V5.name, 'cpus': os.cpu_count(),
         'ros_domain_id': os.environ.get('ROS_DOMAIN_ID'),
         'executor': os.environ.get('AUV_EXECUTOR', 'single'), 'load_start': load(),
+        'fastdds_builtin_transports': os.environ.get('FASTDDS_BUILTIN_TRANSPORTS',
+                                                     'UDPv4 (mission runner default)'),
+        'fastdds_profile': 'none (baseline)' if args.no_profile else 'mission runner',
+        'failures': [],
         'targets': {'real_time_factor': TARGET_RTF, 'startup_s': TARGET_STARTUP_S}}
-    print(f'bench_mission: {V5.name}, {os.cpu_count()} cpus, {fmt_load(load())}', flush=True)
+    print(f'bench_mission: {V5.name}, {os.cpu_count()} cpus, transports '
+          f'{fig["fastdds_builtin_transports"]}, discovery profile {fig["fastdds_profile"]}, '
+          f'{fmt_load(load())}', flush=True)
 
     print(f'lockstep, plant sim, {args.runs} runs (target RTF >= {TARGET_RTF:.0f}x, '
           f'start-up < {TARGET_STARTUP_S:.0f} s):', flush=True)
     runs = []
     for i in range(args.runs):
-        runs.append(lockstep_run(V5, base / f'lockstep_{i}'))
+        runs.append(lockstep_run(V5, base / f'lockstep_{i}', retries=args.retries,
+                                 failures=fig['failures']))
         print_run(f'run {i + 1}', runs[-1])
-    fig['lockstep'] = {'runs': runs, 'median_real_time_factor': median_of(runs, 'real_time_factor'),
+    fig['lockstep'] = {'runs': runs,
+                       'median_real_time_factor': median_of(runs, 'real_time_factor'),
                        'median_startup_s': median_of(runs, 'startup_s'),
                        'median_steps_per_s': median_of(runs, 'steps_per_s'), 'load': load()}
     lk = fig['lockstep']
@@ -183,7 +217,8 @@ def main(argv: list[str] | None = None) -> int:
 
     if 'bridge' not in args.skip:
         print('lockstep, --plant bridge, 1 run:', flush=True)
-        fig['bridge'] = lockstep_run(V5, base / 'bridge', plant='bridge')
+        fig['bridge'] = lockstep_run(V5, base / 'bridge', plant='bridge',
+                                     retries=args.retries, failures=fig['failures'])
         print_run('bridge', fig['bridge'])
 
     if 'realtime' not in args.skip:
@@ -209,6 +244,7 @@ def main(argv: list[str] | None = None) -> int:
               f'{fmt_load(o["load"])}', flush=True)
 
     fig['load_end'] = load()
+    print(f'failed attempts (retried): {len(fig["failures"])}')
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(fig, indent=2))

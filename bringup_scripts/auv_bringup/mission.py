@@ -16,8 +16,6 @@ import socket
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +23,7 @@ from typing import Any
 from auv_bringup.errors import BringupError, MissionError
 from auv_bringup.graph_params import (
     ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
+from auv_bringup.offline import mission_meta
 from auv_bringup.scenario import Scenario, load_scenario
 
 __all__ = ['main', 'run_mission', 'MissionResult']
@@ -41,11 +40,9 @@ EXECUTABLES = {'plant': ('auv_dynamics', 'plant'), 'autopilot': ('auv_autopilot'
 FASTDDS_PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 FASTDDS_PROFILE = """<?xml version="1.0" encoding="UTF-8" ?>
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="auv_mission_discovery" is_default_profile="true">
-    <rtps><builtin><discovery_config>
-      <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
-    </discovery_config></builtin></rtps>
-  </participant>
+ <participant profile_name="auv_mission_discovery" is_default_profile="true"><rtps><builtin>
+  <discovery_config><leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec>
+  </leaseAnnouncement></discovery_config></builtin></rtps></participant>
 </profiles>
 """
 
@@ -99,21 +96,6 @@ def fastdds_profile(env: dict[str, str], directory: Path) -> None:
     path = directory / 'fastdds_profile.xml'
     path.write_text(FASTDDS_PROFILE)
     env[FASTDDS_PROFILE_ENV] = str(path)
-
-
-@contextmanager
-def _environ(name: str, value: str | None) -> Iterator[None]:
-    """``os.environ[name] = value`` inside the block (unchanged when None), restored after."""
-    old = os.environ.get(name)
-    if value is not None:
-        os.environ[name] = value
-    try:
-        yield
-    finally:
-        if old is None:
-            os.environ.pop(name, None)
-        else:
-            os.environ[name] = old
 
 
 def executable(name: str) -> list[str]:
@@ -207,7 +189,7 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
     finally:
         run.shutdown()
     try:
-        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures)
+        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime)
     except BringupError as err:
         if failure is None:
             raise
@@ -253,10 +235,19 @@ class _Run:
         # A context of its own only when the caller's process already uses the default one.
         self.context = rclpy.Context() if rclpy.ok() else rclpy.get_default_context()
         # The runner's own participant (created with its node) uses the profile too; the
-        # caller's environment is left as it was.
-        with _environ(FASTDDS_PROFILE_ENV, env.get(FASTDDS_PROFILE_ENV)):
-            rclpy.init(context=self.context)
+        # caller's environment is restored after.
+        caller = {k: os.environ.get(k) for k in (FASTDDS_PROFILE_ENV,) if k in env}
+        os.environ.update({k: env[k] for k in caller})
+        try:
+            try:
+                rclpy.init(context=self.context)
+            except RuntimeError:  # the default context was used and shut down by an earlier run
+                self.context = rclpy.Context()
+                rclpy.init(context=self.context)
             self.node = rclpy.create_node('auv_mission', context=self.context)
+        finally:
+            for k, v in caller.items():
+                os.environ.pop(k) if v is None else os.environ.update({k: v})
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.stamp = -1
@@ -275,8 +266,11 @@ class _Run:
         truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
                        for i, p in zip(self.sc.minefield.ids, self.sc.minefield.positions_m)]
         self.node.create_publisher(MineEstimates, TOPICS['truth'], QOS_LATCHED).publish(truth)
+        meta_json = self.out_dir / 'params' / 'mission_meta.json'
+        meta_json.write_text(json.dumps(mission_meta(self.sc).to_dict()))
         recorder = self.graph.start('recorder', [str(Path(sys.prefix) / 'bin' / 'auv-record'),
-                                                 '--out', str(bag), '--storage', storage])
+                                                 '--out', str(bag), '--storage', storage,
+                                                 '--meta-json', str(meta_json)])
         for name in ('sonar', 'localization', 'path_generator', 'autopilot'):
             self.graph.start(name, executable(name) + ['--ros-args', '--params-file',
                                                        str(self.files[name])])
@@ -415,12 +409,16 @@ def _dead_report(children: list[Child]) -> str:
 
 
 def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
-             figures: bool) -> MissionResult:
+             figures: bool, *, realtime: bool = False) -> MissionResult:
     from auv_bringup.bag_io import read_mission
     from auv_bringup.metrics import compute_metrics, write_metrics
-    from auv_bringup.offline import mission_meta, mission_rows
+    from auv_bringup.offline import mission_rows
 
-    record = mission_rows(read_mission(bag).with_meta(mission_meta(sc, run_wall_s)), sc)
+    meta = mission_meta(sc, run_wall_s)
+    if realtime:  # stamps are wall-clock times: join each odometry with the latest inputs
+        record = read_mission(bag, join='latest', meta=meta)
+    else:
+        record = mission_rows(read_mission(bag, meta=meta), sc)
     metrics = compute_metrics(record, wall_time_s=run_wall_s)
     write_metrics(out_dir / 'metrics.json', metrics)
     figs: list[Path] = []

@@ -9,6 +9,10 @@ RIHS01 hash; the hash reported by the live publisher is compared with it (they a
 every contract type on Jazzy; a mismatch is reported on stderr and the computed hash, the
 one consistent with the stored definition, is written).
 
+EventsExecutor: the node is added to the executor *before* the subscriptions are created. The
+other way round, a message arriving before ``add_node`` (the latched truth does) wedged the
+whole EventsExecutor in 6 of 15 runs: nothing at all was recorded (0 of 45 runs after the fix).
+
 Crash safety: every ``flush_period_s`` the pending MCAP chunk is closed and flushed to the OS
 (sqlite3: the transaction is committed), so a SIGKILL loses at most that period;
 :func:`auv_bringup.bag_io.read_mission` repairs such an unfinished bag.
@@ -86,6 +90,9 @@ def _rosbags_qos(p: QoSProfile) -> Qos:
 class Recorder:
     """Records topics of ``node`` into a new bag; usable in-process with any executor.
 
+    With an EventsExecutor, add ``node`` to it before constructing the Recorder (see the
+    module docstring).
+
     Args:
         node: Node that owns the subscriptions (and the flush timer).
         out_dir: New bag directory (must not exist).
@@ -94,9 +101,9 @@ class Recorder:
         meta: Mission meta stored in the bag (custom_data and ``auv_meta.json``).
         latched: Topics subscribed transient-local (late joiners get the last sample);
             default every topic whose name ends with the truth topic's (/sim/mines_truth).
-        depth: Reader queue depth of each subscription: DDS keeps receiving into it while
-            Python is busy (a chunk flush, a GC pause), so it bounds the stall that loses
-            nothing (1000 samples = 1.4 s at 700 lockstep steps/s).
+        depth: Reader queue depth of each subscription; DDS keeps receiving into it while
+            Python is busy (a chunk flush, a GC pause). What it cannot cover: a sample the
+            publisher's own history (QOS_STREAM: 10) overwrites before it was delivered.
         flush_period_s: Chunk close / commit period (crash safety); 0 disables the timer.
     """
 
@@ -113,9 +120,15 @@ class Recorder:
         self.path = Path(out_dir)
         self.storage = storage
         self.topics = dict(topics or contract_topics())
+        try:
+            classes = {t: message_class(ty) for t, ty in self.topics.items()}
+        except (ImportError, AttributeError, ValueError) as err:
+            raise BringupError(f'Recorder.topics: message type not importable: {err}') from None
         meta_obj = meta if isinstance(meta, MissionMeta) else MissionMeta.from_dict(meta)
         meta_json = json.dumps(meta_obj.to_dict())
         self._typestore = auv_typestore()
+        if unknown := sorted(set(self.topics.values()) - set(self._typestore.fielddefs)):
+            raise BringupError(f'Recorder.topics: types unknown to the bag typestore: {unknown}')
         self._writer = Writer(self.path, version=Writer.VERSION_LATEST,
                               storage_plugin=StoragePlugin[storage.upper()])
         self._writer.set_custom_data(META_KEY, meta_json)
@@ -130,14 +143,14 @@ class Recorder:
         self._t_open = time.monotonic()
         if latched is None:
             latched = [t for t in self.topics if t.endswith(DEFAULT_TOPICS['truth'])]
-        for topic, type_name in self.topics.items():
+        for topic in self.topics:
             durable = topic in latched
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                              reliability=ReliabilityPolicy.RELIABLE,
                              durability=DurabilityPolicy.TRANSIENT_LOCAL if durable
                              else DurabilityPolicy.VOLATILE)
-            node.create_subscription(message_class(type_name), topic,
-                                     partial(self._on_message, topic), qos, raw=True)
+            node.create_subscription(classes[topic], topic, partial(self._on_message, topic),
+                                     qos, raw=True)
         self._timer = (node.create_timer(flush_period_s, self.flush)
                        if flush_period_s > 0.0 else None)
 

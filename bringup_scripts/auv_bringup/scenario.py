@@ -254,7 +254,7 @@ def scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
                             f'{sorted(_TOP_KEYS)}')
     num = {k: _coerce(d.get(k, dv), float, k) for k, dv in
            (('duration_s', 60.0), ('dt_s', 0.1), ('integration_step_s', 0.01),
-            ('goal_radius_m', 3.048))}
+            ('goal_radius_m', 6.096))}
     for k, v in num.items():
         if v <= 0.0:
             raise ScenarioError(f'{k}: must be > 0, got {v}')
