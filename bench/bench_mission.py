@@ -126,8 +126,26 @@ def command_latency(bag: Path) -> dict[str, Any]:
     return out
 
 
-def realtime_run(out: Path, duration_s: float) -> dict[str, Any]:
-    """A short real-time mission (temporary copy of V-5) and its command latency."""
+def realtime_run(out: Path, duration_s: float, *, retries: int = 2,
+                 failures: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """A short real-time mission (temporary copy of V-5) and its command latency; a failed
+    attempt is recorded in ``failures`` and retried, up to ``retries`` times."""
+    from auv_bringup.errors import MissionError
+    for attempt in range(retries + 1):
+        try:
+            return _realtime_once(out / f'attempt_{attempt}', duration_s)
+        except MissionError as err:
+            fail = {'plant': 'sim (real time)', 'attempt': attempt,
+                    'error': str(err).splitlines()[0][:300], 'load': load()}
+            print(f'  FAILED ({fail["error"][:120]}...); {fmt_load(fail["load"])}', flush=True)
+            if failures is not None:
+                failures.append(fail)
+            if attempt == retries:
+                raise
+    raise AssertionError('unreachable')
+
+
+def _realtime_once(out: Path, duration_s: float) -> dict[str, Any]:
     from auv_bringup.mission import run_mission
     from auv_bringup.scenario import load_scenario
     data = yaml.safe_load(V5.read_text())
@@ -224,7 +242,8 @@ def main(argv: list[str] | None = None) -> int:
     if 'realtime' not in args.skip:
         print(f'real time, {args.rt_duration:.0f} s (odometry -> command, recorder log times):',
               flush=True)
-        rt = fig['realtime'] = realtime_run(base / 'realtime', args.rt_duration)
+        rt = fig['realtime'] = realtime_run(base / 'realtime', args.rt_duration,
+                                            retries=args.retries, failures=fig['failures'])
         print(f'  {rt["matched"]} of {rt["odometry"]} odometry answered by a command of the '
               f'same stamp ({rt["unmatched_commands"]} commands without an odometry stamp)')
         if 'median_ms' in rt:

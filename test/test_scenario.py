@@ -53,6 +53,7 @@ def test_scenario_is_consistent(path: Path) -> None:
     (lambda d: d.update(sonar={'range_max_m': -5.0}), 'sonar'),
     (lambda d: d.update(autopilot={'gains': 'fast'}), 'autopilot.gains'),
     (lambda d: d['guidance'].update(avoidance={'mode': 'magic'}), 'guidance.avoidance.mode'),
+    (lambda d: d['guidance'].update(profile={'kind': 'zero'}), 'guidance.profile'),
 ])
 def test_malformed_scenarios_name_the_field(edit, field: str) -> None:  # type: ignore[no-untyped-def]
     data = copy.deepcopy(BASE)

@@ -1,6 +1,6 @@
 """Mission scenarios: one YAML file, SI units, validated with errors that name the field.
 
-The format is documented in the README ("Scenario format"). A :class:`Scenario` builds the
+The format is documented in the README ("Scenarios and thesis figures"). A :class:`Scenario` builds the
 core objects (plant, autopilot, path generator or curvature profile, sonar, localizer) for
 the offline simulator and the per-node ROS parameters for the graph, from the same values.
 """
@@ -216,6 +216,10 @@ def _guidance(d: Mapping[str, Any]) -> dict[str, Any]:
     params = _build(PathGeneratorParams, g, 'guidance', skip={'dt_s'},
                     avoidance=avoidance, dt_s=float(d.get('dt_s', 0.1)))
     track = profile = None
+    unused = 'profile' if kind is GuidanceKind.TRACK else 'track'
+    if (profile_d if unused == 'profile' else track_d) is not None:
+        raise ScenarioError(f'guidance.{unused}: not used in guidance.mode {kind.value!r}; '
+                            'remove it or change the mode')
     if kind is GuidanceKind.TRACK:
         if not isinstance(track_d, Mapping) or 'waypoints' not in track_d:
             raise ScenarioError('guidance.track.waypoints: required in track mode')
