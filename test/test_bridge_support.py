@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
+
+from auv_bridge.protocol import free_udp_ports  # noqa: F401  (re-exported for the tests)
 from typing import IO
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -48,18 +49,6 @@ def make_key(path: Path, key: bytes = b'0123456789abcdef0123456789abcdef') -> Pa
     path.write_bytes(key + b'\n')
     path.chmod(0o600)
     return path
-
-
-def free_udp_ports(n: int) -> list[int]:
-    """``n`` loopback UDP ports free right now (bound to 0 then released)."""
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
-    try:
-        for s in socks:
-            s.bind(('127.0.0.1', 0))
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
 
 
 class DeadlineProcess:

@@ -32,7 +32,7 @@ from auv_bridge.errors import ConfigError, ProtocolError
 
 __all__ = ['TAG', 'MAX_DATAGRAM_BYTES', 'MessageKind', 'WireLimits', 'StateMessage',
            'CommandMessage', 'Message', 'encode_body', 'format_datagram', 'parse_datagram',
-           'signed_part', 'parse_endpoint', 'open_udp_socket']
+           'signed_part', 'parse_endpoint', 'open_udp_socket', 'free_udp_ports']
 
 TAG = 'AUV1'
 MAX_DATAGRAM_BYTES = 512
@@ -273,3 +273,16 @@ def open_udp_socket(bind: tuple[str, int], *, blocking: bool = True) -> socket.s
         raise
     sock.setblocking(blocking)
     return sock
+
+
+def free_udp_ports(n: int, host: str = '127.0.0.1') -> list[int]:
+    """``n`` distinct UDP ports free on ``host`` right now (bound to port 0, then released), so
+    that parallel links (missions, tests) do not collide."""
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind((host, 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()

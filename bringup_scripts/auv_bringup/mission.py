@@ -12,7 +12,6 @@ import json
 import os
 import secrets
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -364,24 +363,13 @@ class _Run:
         rclpy.try_shutdown(context=self.context)
 
 
-def _free_udp_ports(n: int) -> list[int]:
-    """``n`` distinct free UDP ports on 127.0.0.1 (so parallel missions do not collide)."""
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
-    try:
-        for s in socks:
-            s.bind(('127.0.0.1', 0))
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
-
-
 def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path) -> None:
     """The vehicle emulator behind the UDP link, and the bridge node in place of the plant."""
+    from auv_bridge.protocol import free_udp_ports
     key = out_dir / 'params' / 'bridge.key'
     key.write_bytes(secrets.token_hex(32).encode())
     key.chmod(0o600)
-    vehicle_port, bridge_port = _free_udp_ports(2)
+    vehicle_port, bridge_port = free_udp_ports(2)
     vehicle, bridge = f'127.0.0.1:{vehicle_port}', f'127.0.0.1:{bridge_port}'
     p = plant_params
     graph.start('vehicle_emulator', [
