@@ -9,7 +9,6 @@ PYTHON ?= python3
 PACKAGES := $(patsubst %/setup.py,%,$(wildcard */setup.py))
 DEMO_OUT ?= $(ROOT)/out/demo
 ROS_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} \
-	FASTDDS_BUILTIN_TRANSPORTS=$${FASTDDS_BUILTIN_TRANSPORTS:-UDPv4} \
 	AMENT_PREFIX_PATH=$(VENV) RMW_IMPLEMENTATION=rmw_fastrtps_cpp PATH=$(VENV)/bin:$$PATH
 
 .PHONY: setup demo test bench clean distclean

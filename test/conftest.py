@@ -5,7 +5,6 @@ processes started through the `procs` fixture both stay on this machine.
 """
 from __future__ import annotations
 
-import glob
 import os
 import sys
 from collections.abc import Iterator
@@ -20,7 +19,6 @@ from ros_harness import (  # noqa: E402
 
 DOMAIN_ID = session_domain_id()
 os.environ.update(ros_environment(DOMAIN_ID))
-_SHM_BEFORE = set(glob.glob('/dev/shm/fastrtps_*'))
 
 
 @pytest.fixture(scope='session')
@@ -47,8 +45,8 @@ def rclpy_context() -> Iterator[None]:
 
 
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
-    """Remove shared-memory files left behind by killed node processes."""
-    clean_shared_memory(_SHM_BEFORE)
+    """Remove shared-memory files left behind by killed node processes (only dead ones)."""
+    clean_shared_memory()
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config) -> None:  # type: ignore[no-untyped-def]

@@ -5,7 +5,6 @@ in rmw_destroy_node, DESIGN.md). Shared-memory files left by killed processes ar
 """
 from __future__ import annotations
 
-import glob
 import os
 import signal
 import subprocess
@@ -30,7 +29,6 @@ def ros_environment(domain_id: int) -> dict[str, str]:
     env = dict(os.environ)
     env.update({
         'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-        'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4',  # see README "Decisions": no shared memory
         'ROS_DOMAIN_ID': str(domain_id),
         'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
         'AMENT_PREFIX_PATH': str(VENV),
@@ -41,13 +39,17 @@ def ros_environment(domain_id: int) -> dict[str, str]:
     return env
 
 
-def clean_shared_memory(before: set[str]) -> None:
-    """Remove FastDDS shared-memory files created since ``before`` whose owner is gone."""
-    for path in set(glob.glob('/dev/shm/fastrtps_*')) - before:
-        try:
-            os.unlink(path)
-        except OSError:
-            pass
+def clean_shared_memory() -> None:
+    """Remove FastDDS shared-memory files whose owner process is gone.
+
+    ``fastdds shm clean`` checks FastDDS' own locks, so the live files of any other graph
+    running on the machine (another test session, a mission) are left alone; unlinking files
+    by name broke such graphs (their readers silently stopped receiving).
+    """
+    tool = VENV / 'bin' / 'fastdds'
+    if tool.exists():
+        subprocess.run([str(tool), 'shm', 'clean'], capture_output=True, timeout=60,
+                       check=False)
 
 
 @dataclass

@@ -176,11 +176,12 @@ def declare_flat(node: Node, defaults: dict[str, object]) -> dict[str, object]:
 
 
 def make_executor() -> Executor:
-    """The executor nodes spin in: the SingleThreadedExecutor, or the experimental
-    ``EventsExecutor`` with ``AUV_EXECUTOR=events`` (faster, but seen to stall a lockstep run
-    about once in three here: README "Decisions"). Every callback of this project takes one
-    argument, as the EventsExecutor of Jazzy requires."""
-    if os.environ.get('AUV_EXECUTOR', 'single') != 'events':
+    """The executor node processes spin in: rclpy's ``EventsExecutor`` (about 1.4x the
+    lockstep speed of the SingleThreadedExecutor here), or the SingleThreadedExecutor with
+    ``AUV_EXECUTOR=single``. Every callback of this project takes one argument, as the
+    EventsExecutor of Jazzy requires; its ``spin()`` does not return on a signal, so
+    :func:`run_node` loops on ``spin_once``."""
+    if os.environ.get('AUV_EXECUTOR', 'events') == 'single':
         return SingleThreadedExecutor()
     from rclpy.experimental.events_executor import EventsExecutor
     return EventsExecutor()
@@ -202,7 +203,7 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
     executor = make_executor()
     executor.add_node(node)
     try:
-        # spin_once in a loop: EventsExecutor.spin() of these wheels does not dispatch.
+        # spin_once in a loop: EventsExecutor.spin() of these wheels ignores signals.
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):

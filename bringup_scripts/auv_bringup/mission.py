@@ -72,9 +72,6 @@ def ros_environment(env: dict[str, str] | None = None) -> dict[str, str]:
     """The environment for the graph: loopback-only discovery unless the user set otherwise."""
     out = dict(os.environ if env is None else env)
     out.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    # UDP on loopback only: FastDDS' shared-memory transport lost messages here when several
-    # DDS sessions ran at once (README "Decisions").
-    out.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'UDPv4')
     out.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 200))
     out.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp')
     out.setdefault('AMENT_PREFIX_PATH', sys.prefix)
@@ -219,8 +216,7 @@ class _Run:
         self.run_wall_s = 0.0
         env = ros_environment()
         os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID',
-                                               'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH',
-                                               'FASTDDS_BUILTIN_TRANSPORTS')})
+                                               'RMW_IMPLEMENTATION', 'AMENT_PREFIX_PATH')})
         fastdds_profile(env, out_dir / 'params')
         minefield_file = write_minefield(sc, out_dir / 'params' / 'minefield.yaml')
         self.params = node_parameters(sc, minefield_file=minefield_file, lockstep=not realtime)
