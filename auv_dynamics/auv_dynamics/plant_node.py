@@ -104,7 +104,7 @@ class PlantNode(Node):
         self._latest: ActuatorCommand | None = None
         self._latest_wall = -math.inf
         if self._lockstep:
-            self.create_timer(0.01, self._lockstep_tick)
+            self.create_timer(0.05, self._lockstep_tick)  # start check and re-send timeout
         else:
             self.create_timer(self._dt_s, self._realtime_tick)
 

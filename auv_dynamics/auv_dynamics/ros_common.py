@@ -13,6 +13,7 @@ from collections.abc import Callable
 from typing import Generic, TypeVar
 
 import rclpy
+import rclpy.context
 import rclpy.logging
 
 from builtin_interfaces.msg import Time
@@ -175,16 +176,16 @@ def declare_flat(node: Node, defaults: dict[str, object]) -> dict[str, object]:
             for name, default in defaults.items()}
 
 
-def make_executor() -> Executor:
+def make_executor(context: rclpy.context.Context | None = None) -> Executor:
     """The executor node processes spin in: rclpy's ``EventsExecutor`` (about 1.4x the
     lockstep speed of the SingleThreadedExecutor here), or the SingleThreadedExecutor with
     ``AUV_EXECUTOR=single``. Every callback of this project takes one argument, as the
     EventsExecutor of Jazzy requires; its ``spin()`` does not return on a signal, so
     :func:`run_node` loops on ``spin_once``."""
     if os.environ.get('AUV_EXECUTOR', 'events') == 'single':
-        return SingleThreadedExecutor()
+        return SingleThreadedExecutor(context=context)
     from rclpy.experimental.events_executor import EventsExecutor
-    return EventsExecutor()
+    return EventsExecutor(context=context)
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
