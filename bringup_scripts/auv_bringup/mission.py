@@ -208,7 +208,7 @@ class _Run:
     def __init__(self, sc: Scenario, out_dir: Path, *, realtime: bool, quiet: bool,
                  stall_timeout_s: float) -> None:
         import rclpy
-        from auv_dynamics.ros_common import make_executor
+        from rclpy.executors import SingleThreadedExecutor
         self.sc, self.out_dir, self.realtime, self.quiet = sc, out_dir, realtime, quiet
         self.stall_timeout_s = stall_timeout_s
         self.t0 = time.monotonic()
@@ -243,9 +243,9 @@ class _Run:
         finally:
             for k, v in caller.items():
                 os.environ.pop(k) if v is None else os.environ.update({k: v})
-        # The runner's node is added before its subscriptions exist (EventsExecutor rule, README
-        # "Decisions"); AUV_EXECUTOR=single selects the SingleThreadedExecutor here too.
-        self.executor = make_executor(context=self.context)
+        # The SingleThreadedExecutor: the EventsExecutor stalled a second mission run in the
+        # same process (a test runs two).
+        self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.stamp = -1
         self.stamp_wall = time.monotonic()
