@@ -8,7 +8,7 @@ from an in-process test node, :class:`Probe`, as the autopilot would, and raise
 the vehicle side's output. docs/conformance.md states the rules for a vehicle integrator.
 
 Entry points: :func:`run_lockstep_checks` (rules 1-4, vehicle started with ``lockstep:=true``)
-and :func:`run_realtime_checks` (rules 1 and 5, ``lockstep:=false``). The ``check_*`` functions
+and :func:`run_realtime_checks` (rules 1, 4 and 5, ``lockstep:=false``). The ``check_*`` functions
 can be used one at a time. Frames: pose in ``map_ned`` (x north, y east, heading clockwise from
 north), twist in ``base_link_frd`` (u forward, v starboard, r positive clockwise seen from above).
 """
