@@ -208,14 +208,15 @@ def main(argv: list[str] | None = None) -> int:
         'date': datetime.datetime.now().astimezone().isoformat(timespec='seconds'),
         'scenario': V5.name, 'cpus': os.cpu_count(),
         'ros_domain_id': os.environ.get('ROS_DOMAIN_ID'),
-        'executor': os.environ.get('AUV_EXECUTOR', 'single'), 'load_start': load(),
+        'executor': os.environ.get('AUV_EXECUTOR', 'events'), 'load_start': load(),
         'fastdds_builtin_transports': os.environ.get('FASTDDS_BUILTIN_TRANSPORTS',
-                                                     'UDPv4 (mission runner default)'),
+                                                     'rmw_fastrtps default (SHM + UDPv4)'),
         'fastdds_profile': 'none (baseline)' if args.no_profile else 'mission runner',
         'failures': [],
         'targets': {'real_time_factor': TARGET_RTF, 'startup_s': TARGET_STARTUP_S}}
-    print(f'bench_mission: {V5.name}, {os.cpu_count()} cpus, transports '
-          f'{fig["fastdds_builtin_transports"]}, discovery profile {fig["fastdds_profile"]}, '
+    print(f'bench_mission: {V5.name}, {os.cpu_count()} cpus, node executor {fig["executor"]}, '
+          f'transports {fig["fastdds_builtin_transports"]}, discovery profile '
+          f'{fig["fastdds_profile"]}, '
           f'{fmt_load(load())}', flush=True)
 
     print(f'lockstep, plant sim, {args.runs} runs (target RTF >= {TARGET_RTF:.0f}x, '
