@@ -1,8 +1,6 @@
 """Every node executable is found by the lookup `ros2 run` performs, and starts as a node."""
 from __future__ import annotations
 
-import sys
-
 import pytest
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -26,11 +24,11 @@ def test_every_package_is_in_the_ament_index() -> None:
 
 
 def test_launchers_use_no_absolute_interpreter_of_this_venv() -> None:
-    # The launchers must also work on a full ROS install (`#!/usr/bin/env python3`).
+    # The launchers must also work on a full ROS install (`#!/usr/bin/env python3`); here the
+    # harness puts the venv's python first on PATH.
     for pkg, exe in EXPECTED:
         first = ros2_run_path(pkg, exe).read_text().splitlines()[0]
         assert first == '#!/usr/bin/env python3', (pkg, exe, first)
-    assert sys.prefix  # the venv's python is the one on PATH in the harness environment
 
 
 @pytest.mark.usefixtures('rclpy_context')
