@@ -42,8 +42,8 @@ NS = ''
 TOP: dict[str, str] = {}
 _COUNTER = itertools.count()
 ROOT = Path(__file__).resolve().parents[1]
-# UDPv4 only (loopback discovery): a SIGKILLed FastDDS process leaves shared-memory port files
-# behind that break later data delivery on the same domain; UDP leaves nothing behind.
+# Loopback discovery. (FASTDDS_BUILTIN_TRANSPORTS is ignored by rmw_fastrtps under LOCALHOST;
+# the delivery failures once blamed on shared memory came from a harness cleanup, since fixed.)
 DDS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
 ENV = {**os.environ, **DDS_ENV,
        'ROS_DOMAIN_ID': str(DOMAIN_ID), 'AMENT_PREFIX_PATH': str(ROOT / '.venv'),
