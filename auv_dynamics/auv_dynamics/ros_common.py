@@ -31,7 +31,7 @@ from auv_dynamics.plant import VehicleState
 __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
     'stamp_to_ns', 'ns_to_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
-    'declare', 'declare_flat', 'make_executor', 'run_node', 'StampCache', 'is_finite', 'diagnostic',
+    'declare', 'make_executor', 'run_node', 'StampCache', 'is_finite', 'diagnostic',
 ]
 
 # Default topic names (each node takes them as parameters named topic.<key>).
@@ -168,12 +168,6 @@ def diagnostic(node: Node, level: bytes, message: str,
     msg.header.stamp = node.get_clock().now().to_msg()
     msg.status = [status]
     return msg
-
-
-def declare_flat(node: Node, defaults: dict[str, object]) -> dict[str, object]:
-    """Declare every ``name: default`` (see :mod:`auv_dynamics.flat_params`); return values."""
-    return {name: declare(node, name, default, f'{name} (README: node parameters)')
-            for name, default in defaults.items()}
 
 
 def make_executor(context: rclpy.context.Context | None = None) -> Executor:

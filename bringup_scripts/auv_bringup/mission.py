@@ -227,18 +227,15 @@ class _Run:
         self.params['plant']['lockstep.min_subscribers'] = self.n_subs
         self.files = write_parameter_files(self.params, out_dir / 'params')
         self.graph = Graph(out_dir, env)
-        # A context of its own only when the caller's process already uses the default one.
-        self.context = rclpy.Context() if rclpy.ok() else rclpy.get_default_context()
+        # Always a context of its own: the default one may be in use by the caller, or shut down
+        # by an earlier run (rclpy cannot init it twice).
+        self.context = rclpy.Context()
         # The runner's own participant (created with its node) uses the profile too; the
         # caller's environment is restored after.
         caller = {k: os.environ.get(k) for k in (FASTDDS_PROFILE_ENV,) if k in env}
         os.environ.update({k: env[k] for k in caller})
         try:
-            try:
-                rclpy.init(context=self.context)
-            except RuntimeError:  # the default context was used and shut down by an earlier run
-                self.context = rclpy.Context()
-                rclpy.init(context=self.context)
+            rclpy.init(context=self.context)
             self.node = rclpy.create_node('auv_mission', context=self.context)
         finally:
             for k, v in caller.items():
