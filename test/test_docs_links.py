@@ -93,14 +93,18 @@ def _is_placeholder(token: str) -> bool:
     return any(p in token for p in PLACEHOLDERS)
 
 
-def looks_like_path(token: str) -> bool:
-    """Whether a backticked token names a repository file or directory (with a slash)."""
+def looks_like_path(token: str, repo: Path = REPO) -> bool:
+    """Whether a token names a repository file or directory: it has a slash and ends in `/` or
+    a known suffix, or starts at a top-level directory of the repository (`.ci/run`); a ROS type
+    (`auv_msgs/ActuatorCommand`, capitalized) is not a path."""
     if '/' not in token or not _PATH_TOKEN.match(token) or token.startswith(('/', '~', '-')):
         return False
     if token.endswith('/'):
         return True
-    last = token.rsplit('/', 1)[1]
-    return last.endswith(PATH_SUFFIXES) or last.startswith('.')
+    first, last = token.split('/', 1)[0], token.rsplit('/', 1)[1]
+    if last.endswith(PATH_SUFFIXES) or last.startswith('.'):
+        return True
+    return not last[:1].isupper() and (repo / first).is_dir()
 
 
 def looks_like_file_name(token: str) -> bool:
@@ -139,7 +143,7 @@ def _check_path(repo: Path, token: str, names: set[str]) -> str | None:
     token = token.rstrip('.,;:)')
     if _is_placeholder(token) or token.startswith(OUTPUT_PREFIXES) or token in PENDING:
         return None
-    if looks_like_path(token):
+    if looks_like_path(token, repo):
         return None if (repo / token).exists() else 'no such path in the repository'
     if looks_like_file_name(token) and token not in OUTPUT_NAMES and token not in names:
         return 'no file of this name in the repository'
@@ -173,7 +177,7 @@ def check_document(doc: Path, repo: Path = REPO, names: set[str] | None = None) 
         if fence.group(2).strip().lower() not in _SHELL_FENCES:
             continue
         for token in fence.group(3).split():
-            if looks_like_path(token.rstrip('.,;:)')):
+            if looks_like_path(token.rstrip('.,;:)'), repo):
                 reason = _check_path(repo, token, names)
                 if reason:
                     problems.append(Problem(rel, _line_of(text, fence.start()), token, reason))
@@ -211,6 +215,7 @@ def test_checker_catches_made_up_references(tmp_path: Path) -> None:
         '[outside](../shared/notes.md)\n'
         'see `pkg/pkg/real.py`, `pkg/pkg/missing.py`, `real.py`, `ghost.py`,\n'
         '`out/run/metrics.json`, `OUT/params/<node>.yaml`, `/auv/odometry`, `nav_msgs/Odometry`\n'
+        '`pkg/scripts/gone`, `pkg/msg/Type`, `pkg/pkg/`, `other/thing`\n'
         '```bash\n'
         'auv-sim scenarios/none.yaml --out out/x\n'
         '```\n'
@@ -225,9 +230,10 @@ def test_checker_catches_made_up_references(tmp_path: Path) -> None:
         (5, '../shared/notes.md'),
         (6, 'pkg/pkg/missing.py'),
         (6, 'ghost.py'),
-        (8, 'scenarios/none.yaml'),
-        (12, 'STYLE.md'),
-        (12, 'docs/gone.md'),
+        (8, 'pkg/scripts/gone'),
+        (9, 'scenarios/none.yaml'),
+        (13, 'STYLE.md'),
+        (13, 'docs/gone.md'),
     }, problems
 
 
