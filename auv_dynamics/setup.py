@@ -1,4 +1,5 @@
-"""auv_dynamics: AUV II horizontal-plane plant (surge, sway, yaw) of Cottle (1993), pure core and plant node.
+"""auv_dynamics: AUV II horizontal-plane plant (surge, sway, yaw) of Cottle (1993), pure core
+and plant node.
 
 Installs the ament layout that ``ros2 run`` needs (resource marker, package.xml and
 ``lib/auv_dynamics/<exe>``) both under ``colcon build`` and under plain ``pip install``.
@@ -23,7 +24,8 @@ setup(
     zip_safe=True,
     maintainer='AUV stack maintainers',
     maintainer_email='maintainers@example.org',
-    description='AUV II horizontal-plane plant (surge, sway, yaw) of Cottle (1993), pure core and plant node.',
+    description=('AUV II horizontal-plane plant (surge, sway, yaw) of Cottle (1993), pure core '
+                 'and plant node.'),
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -14,6 +14,7 @@ north), twist in ``base_link_frd`` (u forward, v starboard, r positive clockwise
 """
 from __future__ import annotations
 
+import itertools
 import math
 import statistics
 import time
@@ -84,7 +85,7 @@ class VehicleEndpoint:
     @property
     def dt_ns(self) -> int:
         """The control step in integer ns."""
-        return int(round(self.dt_s * 1e9))
+        return round(self.dt_s * 1e9)
 
 
 @dataclass(frozen=True)
@@ -376,7 +377,8 @@ def check_start(probe: Probe, tol: Tolerances) -> OdomSample:
     if ep.initial is not None:
         got = (first.u_m_s, first.values[8], first.r_rad_s, first.heading_rad, first.x_m,
                first.y_m)
-        probe.require(all(abs(a - b) <= tol.initial for a, b in zip(got, ep.initial)),
+        probe.require(all(abs(a - b) <= tol.initial
+                          for a, b in zip(got, ep.initial, strict=False)),
                       '2 initial state', f'(u, v, r, heading, x, y) {got} != {ep.initial}')
     return first
 
@@ -476,7 +478,7 @@ def check_turn(probe: Probe, k0: int, k1: int, tol: Tolerances) -> None:
     """TURN (bow +10, stern -10 deg): r > 0 and growing, heading increasing (clockwise)."""
     dt = probe.endpoint.dt_ns
     r = [probe.first(k * dt).r_rad_s for k in range(k0 + 1, k1 + 1)]
-    probe.require(all(x > 0.0 for x in r) and all(b > a for a, b in zip(r, r[1:])),
+    probe.require(all(x > 0.0 for x in r) and all(b > a for a, b in itertools.pairwise(r)),
                   '3 turn to starboard', f'yaw rates {r}')
     probe.require(r[-1] >= tol.min_turn_rate_rad_s
                   and probe.first(k1 * dt).heading_rad > probe.first(k0 * dt).heading_rad,
@@ -618,7 +620,7 @@ def run_realtime_checks(probe: Probe, tol: Tolerances = Tolerances()) -> Realtim
         [s for s in probe.odometry if s.t_rx_s > t_last]
     probe.require(seq[0].r_rad_s >= tol.min_realtime_turn_rate_rad_s, '5 command applied',
                   f'r {seq[0].r_rad_s!r} rad/s after 1 s of TURN')
-    fall = next((b for a, b in zip(seq, seq[1:]) if b.r_rad_s < a.r_rad_s), None)
+    fall = next((b for a, b in itertools.pairwise(seq) if b.r_rad_s < a.r_rad_s), None)
     probe.require(fall is not None, '5 watchdog', 'the yaw rate never fell after the commands '
                   'stopped: the rudders are still applied')
     assert fall is not None
@@ -627,7 +629,7 @@ def run_realtime_checks(probe: Probe, tol: Tolerances = Tolerances()) -> Realtim
     probe.require(wd < reaction <= limit, '5 watchdog reaction',
                   f'r fell {reaction:.3f} s after the last command, expected in ({wd}, {limit}]')
     after = seq[seq.index(fall):]
-    probe.require(all(b.r_rad_s <= a.r_rad_s for a, b in zip(after, after[1:]))
+    probe.require(all(b.r_rad_s <= a.r_rad_s for a, b in itertools.pairwise(after))
                   and after[-1].r_rad_s <= tol.decay_ratio * max(s.r_rad_s for s in seq),
                   '5 yaw rate decays', f'r after the trip {[s.r_rad_s for s in after]}')
     warn = next((d for d in probe.diagnostics if d.t_rx_s > t_last and d.level >= _WARN
@@ -646,7 +648,7 @@ def run_realtime_checks(probe: Probe, tol: Tolerances = Tolerances()) -> Realtim
     probe.spin_for(3 * ep.dt_s)
     bad_seq = [s for s in probe.odometry if s.t_rx_s <= t_bad][-1:] + \
         [s for s in probe.odometry if s.t_rx_s > t_bad]
-    probe.require(all(b.r_rad_s <= a.r_rad_s for a, b in zip(bad_seq, bad_seq[1:])),
+    probe.require(all(b.r_rad_s <= a.r_rad_s for a, b in itertools.pairwise(bad_seq)),
                   '4 invalid command: rudders 0', f'r rose under NaN/inf commands: '
                   f'{[s.r_rad_s for s in bad_seq]}')
     invalid = next((d for d in probe.diagnostics if d.t_rx_s > t_bad and d.level >= _WARN
@@ -658,7 +660,7 @@ def run_realtime_checks(probe: Probe, tol: Tolerances = Tolerances()) -> Realtim
     for s in probe.odometry:
         check_message(probe, s, tol)
     stamps = [s.stamp_ns for s in probe.odometry]
-    probe.require(all(b > a for a, b in zip(stamps, stamps[1:])), '5 stamps increase',
+    probe.require(all(b > a for a, b in itertools.pairwise(stamps)), '5 stamps increase',
                   'real-time odometry stamps are not strictly increasing')
     run = [s for s in probe.odometry if s.t_rx_s >= t0]
     rate_rx = (len(run) - 1) / (run[-1].t_rx_s - run[0].t_rx_s)
@@ -667,7 +669,7 @@ def run_realtime_checks(probe: Probe, tol: Tolerances = Tolerances()) -> Realtim
     probe.require(abs(rate_rx - rate) <= tol.rate_hz and abs(rate_stamp - rate) <= tol.rate_hz,
                   '5 odometry at 10 Hz', f'{rate_rx:.2f} Hz received, {rate_stamp:.2f} Hz of '
                   f'stamps over {len(run)} odometry, expected {rate} +- {tol.rate_hz} Hz')
-    gaps = [(b.t_rx_s - a.t_rx_s) for a, b in zip(run, run[1:])]
+    gaps = [(b.t_rx_s - a.t_rx_s) for a, b in itertools.pairwise(run)]
     return RealtimeRecord(rate_rx, rate_stamp, len(run), max(gaps), reaction, diag_s,
                           max(s.r_rad_s for s in seq), after[-1].r_rad_s, invalid.message)
 

@@ -14,7 +14,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from ros_harness import (  # noqa: E402
+from ros_harness import (
     ProcessGroup, clean_shared_memory, ros_environment, session_domain_id)
 
 DOMAIN_ID = session_domain_id()

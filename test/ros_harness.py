@@ -12,6 +12,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+import contextlib
 
 REPO = Path(__file__).resolve().parents[1]
 VENV = Path(sys.prefix)
@@ -95,20 +96,16 @@ class ProcessGroup:
 
     def kill(self, proc: ManagedProcess) -> None:
         """Kill the process group of ``proc``."""
-        try:
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.popen.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
         proc.popen.wait(timeout=10)
 
     def stop_all(self, grace_s: float = 5.0) -> None:
         """SIGINT everything still running, then SIGKILL what is left after ``grace_s``."""
         for proc in self.procs:
             if proc.popen.poll() is None:
-                try:
+                with contextlib.suppress(ProcessLookupError):
                     os.killpg(proc.popen.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
         end = time.monotonic() + grace_s
         for proc in self.procs:
             try:

@@ -152,7 +152,7 @@ def test_inputs_are_not_modified() -> None:
     case = random_case()
     copies = [a.copy() for a in case]
     CTRL.compute(*case)
-    for a, b in zip(case, copies):
+    for a, b in zip(case, copies, strict=False):
         np.testing.assert_array_equal(a, b)
 
 
@@ -173,7 +173,7 @@ def test_autopilot_yaml_holds_the_defaults() -> None:
     # override lists mean "use the named set".
     data = yaml.safe_load((ROOT / 'auv_autopilot/config/autopilot.yaml').read_text())
     params = data['autopilot']['ros__parameters']
-    assert params['gains'] == 'text' and TEXT_GAINS == SlidingModeGains()
+    assert params['gains'] == 'text' and SlidingModeGains() == TEXT_GAINS
     assert all(params[f'gains.{k}'] == [0.0, 0.0, 0.0] for k in ('lambda', 'eta', 'phi'))
     limits = {k[len('limits.'):]: v for k, v in params.items() if k.startswith('limits.')}
     assert ActuatorLimits.from_mapping(limits) == ActuatorLimits()

@@ -36,7 +36,7 @@ def test_optional_fields_get_documented_defaults_and_inputs_are_copied():
         rec.x_m[0] = 1.0  # ... and it is read-only
 
 
-@pytest.mark.parametrize('field, value, match', [
+@pytest.mark.parametrize(('field', 'value', 'match'), [
     ('x_m', [0.0, np.nan, 1.0, 2.0], 'x_m must be finite'),
     ('t_s', [0.0, 1.0, 1.0, 2.0], 't_s must be strictly increasing'),
     ('y_m', [0.0, 1.0], 'y_m has 2 rows'),

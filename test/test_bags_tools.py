@@ -151,7 +151,7 @@ def test_play_republishes_the_same_payloads_in_order(tmp_path, monkeypatch):
 def test_analyze_writes_metrics_and_figures(tmp_path):
     write_bag(tmp_path / 'bag', 200, storage='sqlite3')
     proc = subprocess.run([sys.executable, '-m', 'auv_bringup.analyze', str(tmp_path / 'bag'),
-                           '--out', str(tmp_path / 'out'), '--namespace', NS],
+                           '--out', str(tmp_path / 'out'), '--namespace', NS], check=False,
                           env=ENV, capture_output=True,
                           text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
@@ -174,7 +174,7 @@ def test_analyze_writes_metrics_and_figures(tmp_path):
         'summary.png']
 
 
-@pytest.mark.parametrize('case, message', [
+@pytest.mark.parametrize(('case', 'message'), [
     ('missing', 'bag not found'),
     ('garbage', 'cannot read bag'),
     ('no_step', 'no complete step'),

@@ -5,6 +5,7 @@ Core tests drive VehicleEmulator with a fake monotonic clock; the process tests 
 """
 from __future__ import annotations
 
+import itertools
 import json
 import signal
 import socket
@@ -160,7 +161,7 @@ def test_duration_stops_the_vehicle_like_the_plant_node() -> None:
     assert len(rt.poll(1.0)) == 0 and rt.counters['steps'] == 5 and rt.t_ns == 5 * 10**7
 
 
-@pytest.mark.parametrize('kw, field', [
+@pytest.mark.parametrize(('kw', 'field'), [
     ({'duration_s': -1.0}, 'duration_s'),
     ({'step_s': 0.0}, 'step_s'), ({'tick_s': float('nan')}, 'tick_s'),
     ({'state_period_s': 0.015}, 'whole multiple'), ({'safe_rpm': float('inf')}, 'safe_rpm'),
@@ -255,7 +256,7 @@ def test_emulator_process_realtime_watchdog(tmp_path: Path) -> None:
     finally:
         sock.close()
         stats = _stats(proc)
-    assert all(b - a == 10**8 for a, b in zip(stamps, stamps[1:], strict=False))  # 10 Hz
+    assert all(b - a == 10**8 for a, b in itertools.pairwise(stamps))  # 10 Hz
     reaction = stats['watchdog_last_reaction_s']
     print(f'emulator watchdog reaction {reaction:.4f} s (timeout 0.3 s, tick 0.01 s)')
     assert stats['emulator']['watchdog_trips'] == 1  # type: ignore[index]
@@ -266,8 +267,8 @@ def test_emulator_refuses_non_loopback_and_bad_keys(tmp_path: Path) -> None:
     key_file = make_key(tmp_path / 'key', KEY)
     open_key = make_key(tmp_path / 'open', KEY)
     open_key.chmod(0o644)
-    cases = [(emulator_args(key_file, 0, 1)[:-4] + ['--bind', '0.0.0.0:0'], 'not loopback'),
-             (emulator_args(key_file, 0, 1)[:-4] + ['--peer', '192.0.2.1:9'], 'not loopback'),
+    cases = [([*emulator_args(key_file, 0, 1)[:-4], '--bind', '0.0.0.0:0'], 'not loopback'),
+             ([*emulator_args(key_file, 0, 1)[:-4], '--peer', '192.0.2.1:9'], 'not loopback'),
              (emulator_args(open_key, 0, 1), 'others may read'),
              (emulator_args(tmp_path / 'none', 0, 1), 'No such file')]
     cases += [(emulator_args(key_file, 0, 1, '--initial', '1,2,3'), '6 finite comma'),

@@ -78,7 +78,7 @@ class Harness:
         rclpy.try_shutdown(context=self.context)
 
 
-@pytest.fixture()
+@pytest.fixture
 def harness() -> Iterator[Harness]:
     h = Harness()
     yield h

@@ -16,6 +16,7 @@ from auv_bridge.protocol import (INT_MAX, MAX_DATAGRAM_BYTES, WIRE_LIMITS, Comma
                                  parse_endpoint, signed_part)
 from fuzz_report import tried
 from test_bridge_support import PYTHON, ros_env
+import contextlib
 
 MAC = 'ab' * 32
 FUZZED = {'parse': 0}
@@ -76,7 +77,7 @@ def test_other_writers_round_trip() -> None:
 GOOD = f'AUV1 CMD 1 0 100.0 0.1 -0.1 {MAC}\n'
 
 
-@pytest.mark.parametrize('data, reason', [
+@pytest.mark.parametrize(('data', 'reason'), [
     (b'x' * (MAX_DATAGRAM_BYTES + 1), 'exceeds 512'),
     (GOOD[:-1].encode(), 'end with one LF'),
     (GOOD.replace('\n', '\r\n').encode(), 'printable ASCII'),
@@ -125,10 +126,8 @@ def test_non_bytes_and_unsendable_values() -> None:
 def _check_parse(data: bytes) -> None:
     FUZZED['parse'] += 1
     tried('auv_bridge parse_datagram')
-    try:
+    with contextlib.suppress(ProtocolError):
         parse_datagram(data)
-    except ProtocolError:
-        pass
 
 
 @settings(max_examples=1500, deadline=None)
@@ -183,4 +182,5 @@ def test_endpoints_are_loopback_unless_allowed() -> None:
 def test_pure_modules_do_not_import_rclpy() -> None:
     code = ('import sys, auv_bridge.protocol, auv_bridge.security, auv_bridge.watchdog, '
             'auv_bridge.emulator; sys.exit(1 if "rclpy" in sys.modules else 0)')
-    assert subprocess.run([PYTHON, '-c', code], env=ros_env(), timeout=60).returncode == 0
+    assert subprocess.run([PYTHON, '-c', code], env=ros_env(), timeout=60,
+                          check=False).returncode == 0

@@ -44,7 +44,7 @@ def test_key_file_checks(tmp_path: Path) -> None:
     with pytest.raises(KeyFileError, match='at most 4096'):
         load_key(big)
     good.chmod(0o644)
-    with pytest.raises(KeyFileError, match='others may read.*chmod 600'):
+    with pytest.raises(KeyFileError, match=r'others may read.*chmod 600'):
         load_key(good)
     with pytest.warns(KeyFileWarning, match='others may read'):
         assert load_key(good, allow_world_readable=True) == b'x' * 16

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from auv_bridge.protocol import free_udp_ports  # noqa: F401  (re-exported for the tests)
 from typing import IO
+import contextlib
 
 ROOT = Path(__file__).resolve().parents[1]
 PYTHON = str(ROOT / '.venv' / 'bin' / 'python') if (ROOT / '.venv').exists() else sys.executable
@@ -58,8 +59,9 @@ class DeadlineProcess:
                  deadline_s: float = 60.0) -> None:
         self.name = name
         self._out_path, self._err_path = log_dir / f'{name}.out', log_dir / f'{name}.err'
-        self._out: IO[bytes] = open(self._out_path, 'wb')
-        self._err: IO[bytes] = open(self._err_path, 'wb')
+        # closed in stop(): the files outlive this method
+        self._out: IO[bytes] = open(self._out_path, 'wb')  # noqa: SIM115
+        self._err: IO[bytes] = open(self._err_path, 'wb')  # noqa: SIM115
         self.proc = subprocess.Popen(args, env=ros_env(), stdout=self._out, stderr=self._err,
                                      start_new_session=True, cwd=str(ROOT))
         self.killed_at_deadline = False
@@ -93,10 +95,8 @@ class DeadlineProcess:
     def stop(self, sig: int = signal.SIGINT, timeout_s: float = 5.0) -> int:
         """Send ``sig``, wait, SIGKILL past ``timeout_s``; returns the exit code."""
         if self.proc.poll() is None:
-            try:
+            with contextlib.suppress(ProcessLookupError):
                 os.killpg(self.proc.pid, sig)
-            except ProcessLookupError:
-                pass
             try:
                 self.proc.wait(timeout_s)
             except subprocess.TimeoutExpired:

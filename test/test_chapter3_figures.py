@@ -41,7 +41,7 @@ PROFILES = {
 C_III6 = knots(0.2)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def run(fig: str, gains: SlidingModeGains = TEXT_GAINS) -> TrackingResult:
     refs = generate_references(PROFILES[fig], start=PathState(0.0, 0.0, 0.0), speed_m_s=UD,
                                dt_s=DT, duration_s=160.0)

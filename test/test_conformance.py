@@ -38,8 +38,9 @@ def _logs(procs: ProcessGroup, names: list[str]) -> Callable[[], str]:
 def start_plant(procs: ProcessGroup, tmp_path: Path, *, lockstep: bool) -> VehicleEndpoint:
     """The ``plant`` node (auv_dynamics), defaults but the re-send timeout."""
     name = f'plant_{"lockstep" if lockstep else "realtime"}'
-    procs.start(name, [str(ros2_run_path('auv_dynamics', 'plant'))] + ros_args(
-        {'lockstep': lockstep, 'lockstep.resend_timeout_s': RESEND_S}), deadline_s=60)
+    procs.start(name, [str(ros2_run_path('auv_dynamics', 'plant')),
+                       *ros_args({'lockstep': lockstep, 'lockstep.resend_timeout_s': RESEND_S})],
+                deadline_s=60)
     return VehicleEndpoint(name='plant', node_name='plant', lockstep=lockstep,
                            resend_timeout_s=RESEND_S, watchdog_timeout_s=0.5,
                            watchdog_period_s=0.1, initial=INITIAL, logs=_logs(procs, [name]))
@@ -61,10 +62,9 @@ def start_bridge(procs: ProcessGroup, tmp_path: Path, *, lockstep: bool) -> Vehi
     params = Path(get_package_share_directory('auv_bridge')) / 'config' / 'bridge.yaml'
     procs.start(f'bridge_{mode}', [
         str(ros2_run_path('auv_bridge', 'vehicle_bridge')), '--ros-args', '--params-file',
-        str(params)] + ros_args({
-            'key_file': str(key), 'link.bind': f'127.0.0.1:{bridge_port}',
-            'link.peer': f'127.0.0.1:{emu_port}', 'lockstep': lockstep,
-            'lockstep.resend_timeout_s': RESEND_S})[1:], deadline_s=60)
+        str(params), *ros_args({'key_file': str(key), 'link.bind': f'127.0.0.1:{bridge_port}',
+                                'link.peer': f'127.0.0.1:{emu_port}', 'lockstep': lockstep,
+                                'lockstep.resend_timeout_s': RESEND_S})[1:]], deadline_s=60)
     # the bridge checks its watchdog every 0.05 s, the emulator every 0.01 s tick; the
     # vehicle's STATE (hence the odometry) comes every 0.1 s
     return VehicleEndpoint(name='bridge', node_name='vehicle_bridge', lockstep=lockstep,

@@ -66,8 +66,7 @@ def test_si_and_feet_models_give_the_same_motion() -> None:
     plant = Plant(P, current=Current(x_m_s=cur_ft[0] * 0.3048, y_m_s=cur_ft[1] * 0.3048),
                   state0=VehicleState.from_array(s0, 0.0))
     traj = [s0]
-    for c in cmds:
-        traj.append(plant.step(ActuatorCommand(*c), 0.1).as_array())
+    traj.extend(plant.step(ActuatorCommand(*c), 0.1).as_array() for c in cmds)
     si = np.array(traj)
     si_ft = si / to_si
     si_ft[:, 3] = np.unwrap(si_ft[:, 3])

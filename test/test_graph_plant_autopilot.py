@@ -67,11 +67,11 @@ def _to_msg(ref, stamp_ns: int) -> GuidanceReference:  # type: ignore[no-untyped
 def test_lockstep_graph_equals_offline_core(procs) -> None:  # type: ignore[no-untyped-def]
     refs = _references()
     common = {'lockstep': True}
-    procs.start('plant', [str(ros2_run_path('auv_dynamics', 'plant'))] + ros_args({
+    procs.start('plant', [str(ros2_run_path('auv_dynamics', 'plant')), *ros_args({
         **common, 'initial.x_m': ft(0.1), 'initial.y_m': ft(0.1), 'initial.u_m_s': U0,
-        'duration_s': STEPS * 0.1, 'lockstep.min_subscribers': 2}), deadline_s=60)
-    procs.start('autopilot', [str(ros2_run_path('auv_autopilot', 'autopilot'))]
-                + ros_args(common), deadline_s=60)
+        'duration_s': STEPS * 0.1, 'lockstep.min_subscribers': 2})], deadline_s=60)
+    procs.start('autopilot', [str(ros2_run_path('auv_autopilot', 'autopilot')),
+                             *ros_args(common)], deadline_s=60)
 
     node = Node('test_path_generator')
     states: dict[int, np.ndarray] = {}
@@ -96,9 +96,9 @@ def test_lockstep_graph_equals_offline_core(procs) -> None:  # type: ignore[no-u
     ex.add_node(node)
     try:
         ok = spin_until(ex, lambda: len(states) >= STEPS + 1, timeout_s=45)
-        assert ok, f'lockstep stalled after {len(states)} steps; plant log:\n' \
-                   f'{procs.procs[0].output()[-2000:]}\nautopilot log:\n' \
-                   f'{procs.procs[1].output()[-2000:]}'
+        assert ok, (f'lockstep stalled after {len(states)} steps; plant log:\n'
+                    f'{procs.procs[0].output()[-2000:]}\nautopilot log:\n'
+                    f'{procs.procs[1].output()[-2000:]}')
     finally:
         ex.remove_node(node)
         node.destroy_node()

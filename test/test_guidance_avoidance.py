@@ -62,7 +62,7 @@ def test_behind_beam_and_beyond_range_do_not_attract() -> None:
 def test_per_mine_sign_vs_appendix_b_common_sign() -> None:
     """Two mines: IMPROVED sums per-mine signs; COTTLE1993 is MATLAB's (a b')/(b b')."""
     r, b = np.array([9.0, 11.0]), np.array([0.2, -0.5])
-    expect = sum(_iv24(ri, bi, P) for ri, bi in zip(r, b))
+    expect = sum(_iv24(ri, bi, P) for ri, bi in zip(r, b, strict=False))
     assert avoidance_dkds(r, b, P) == pytest.approx(expect, rel=1e-12)
     rf = np.abs((P.sensor_range_m - r) / (r - P.avoid_range_m))
     a = rf * (1 - np.abs(b) * 2 / math.pi) * np.abs(b)

@@ -17,5 +17,5 @@ def test_cores_do_not_import_rclpy() -> None:
             'bad = [m for m in roots if m == "rclpy" or m.endswith("_msgs")]\n'
             'assert not bad, bad\n')
     res = subprocess.run([sys.executable, '-c', code], env=dict(os.environ), capture_output=True,
-                         text=True, timeout=60)
+                         text=True, timeout=60, check=False)
     assert res.returncode == 0, res.stderr

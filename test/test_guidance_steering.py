@@ -99,7 +99,7 @@ def _acquire(leg_heading: float, start_offset: float, heading_error: float,
 
 
 @pytest.mark.parametrize('leg_heading', [0.3, 2.0, -2.0, -0.7, math.pi, -math.pi + 1e-3])
-@pytest.mark.parametrize('offset,err', [(5.0, 0.5), (-8.0, -1.0), (3.0, 3.0)])
+@pytest.mark.parametrize(('offset', 'err'), [(5.0, 0.5), (-8.0, -1.0), (3.0, 3.0)])
 def test_track_acquired_all_quadrants(leg_heading: float, offset: float, err: float) -> None:
     """D, dtheta, dkappa -> 0 from an offset and heading error; kappa continuous, limited."""
     d, dth, kap, kmax, dk_step = _acquire(leg_heading, offset, err)

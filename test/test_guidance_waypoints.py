@@ -1,6 +1,7 @@
 """Waypoint switching and speed of advance (thesis section IV-D)."""
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -62,7 +63,7 @@ def test_schedule_met_and_speed_limits() -> None:
     tr = Track(wps, speed_m_s=U, reached_radius_m=1.0)
     outs = _run(tr, PathState(0.0, 0.0, 0.0))
     arrive = {}
-    for prev, o in zip(outs, outs[1:]):
+    for prev, o in itertools.pairwise(outs):
         if o.waypoints_reached > prev.waypoints_reached:
             arrive[o.waypoints_reached] = o.reference.t_s
     # "reached" fires reached_radius_m before the waypoint (early by radius / speed), plus

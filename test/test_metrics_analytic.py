@@ -1,6 +1,7 @@
 """compute_metrics on hand-made records with analytically known answers."""
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
@@ -92,7 +93,7 @@ def test_without_mines_the_mine_metrics_are_null_and_json_has_no_nan(tmp_path):
     assert m['localization_error_rms_m'] is None and m['wall_time_s'] is None
     assert compute_metrics(straight())['mines_total'] is None  # no ground truth at all
     path = write_metrics(tmp_path / 'm' / 'metrics.json', m)
-    back = json.loads(path.read_text(), parse_constant=lambda c: pytest.fail(c))
+    back = json.loads(path.read_text(), parse_constant=pytest.fail)
     assert tuple(back) == METRIC_KEYS and back == m
 
 
@@ -152,7 +153,7 @@ def test_point_polyline_distance_against_dense_sampling():
     rng = np.random.default_rng(7)
     poly = rng.uniform(-10, 10, size=(12, 2))
     pts = rng.uniform(-12, 12, size=(200, 2))
-    dense = np.concatenate([np.linspace(a, b, 2001) for a, b in zip(poly[:-1], poly[1:])])
+    dense = np.concatenate([np.linspace(a, b, 2001) for a, b in itertools.pairwise(poly)])
     brute = np.hypot(*(pts[:, None] - dense[None]).transpose(2, 0, 1)).min(axis=1)
     exact = point_polyline_distance(pts, poly)
     assert (exact <= brute + 1e-12).all()  # the exact nearest point is never farther

@@ -78,7 +78,8 @@ def test_crashed_node_is_named_and_the_bag_survives(tmp_path: Path, ros_env) -> 
     try:
         _wait_progress(proc, 60)
         params = out / 'params' / 'path_generator.yaml'
-        pids = subprocess.run(['pgrep', '-f', str(params)], capture_output=True, text=True)
+        pids = subprocess.run(['pgrep', '-f', str(params)], capture_output=True, text=True,
+                              check=False)
         victims = [int(p) for p in pids.stdout.split()]
         assert victims, 'path_generator process not found'
         for pid in victims:
@@ -107,5 +108,6 @@ def test_ctrl_c_stops_the_graph_and_closes_the_bag(tmp_path: Path, ros_env) -> N
     assert proc.returncode == 130, err
     record = read_mission(out / 'bag')
     assert 0 < record.n_steps < 1000
-    left = subprocess.run(['pgrep', '-f', str(out / 'params')], capture_output=True, text=True)
+    left = subprocess.run(['pgrep', '-f', str(out / 'params')], capture_output=True, text=True,
+                          check=False)
     assert left.stdout.strip() == '', 'node processes survived the mission'

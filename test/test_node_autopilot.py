@@ -367,7 +367,7 @@ def odometries(draw: Any) -> Odometry:
         return field(draw, mode, lo, hi)
 
     m = Odometry()
-    m.header.frame_id = draw(st.sampled_from(FRAMES + ['', 'odom']))
+    m.header.frame_id = draw(st.sampled_from([*FRAMES, '', 'odom']))
     m.child_frame_id = 'base_link_frd'
     m.pose.pose.position.x, m.pose.pose.position.y = f(-200, 200), f(-200, 200)
     kind = draw(st.sampled_from(['unit'] * 4 + ['scaled', 'random']))
@@ -388,9 +388,10 @@ def odometries(draw: Any) -> Odometry:
 def references(draw: Any) -> GuidanceReference:
     mode = draw(MODES)
     m = GuidanceReference()
-    m.header.frame_id = draw(st.sampled_from(FRAMES + ['', 'base_link_frd']))
+    m.header.frame_id = draw(st.sampled_from([*FRAMES, '', 'base_link_frd']))
     for name, (lo, hi) in zip(REF_FIELDS, [(-4, 4), (-200, 200), (-200, 200), (-1, 1),
-                                          (-2, 2), (-2, 2), (-1, 1), (-1, 1), (-1, 1)]):
+                                          (-2, 2), (-2, 2), (-1, 1), (-1, 1), (-1, 1)],
+                              strict=True):
         setattr(m, name, field(draw, mode, lo, hi))
     for name in REF_INFO_FIELDS:
         setattr(m, name, draw(ANY))  # informative fields: garbage must be ignored
@@ -423,7 +424,7 @@ def expected_problems(odom: Odometry, ref: GuidanceReference) -> set[str]:
 
 def check_outputs(c: Captured, n_cmd: int) -> None:
     """Every command and status published since ``n_cmd`` is finite and within the limits."""
-    for m, s in zip(c.commands[n_cmd:], c.statuses[n_cmd:]):
+    for m, s in zip(c.commands[n_cmd:], c.statuses[n_cmd:], strict=False):
         assert 0.0 <= m.propeller_rpm <= LIMITS.rpm_max
         assert abs(m.bow_rudder_rad) <= LIMITS.rudder_limit_rad
         assert abs(m.stern_rudder_rad) <= LIMITS.rudder_limit_rad

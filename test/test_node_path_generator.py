@@ -45,7 +45,7 @@ def track_core(**over: object) -> PathGenerator:
     """The core the node must build from TRACK_PARAMS (+ overrides), built independently."""
     p = {**TRACK_PARAMS, **over}
     wps = [Waypoint(x, y) for x, y in zip(p['track.waypoints_x_m'],  # type: ignore[call-overload]
-                                          p['track.waypoints_y_m'])]  # type: ignore[arg-type]
+                                          p['track.waypoints_y_m'], strict=False)]  # type: ignore[arg-type]
     track = Track(wps, speed_m_s=p['track.speed_m_s'],  # type: ignore[arg-type]
                   reached_radius_m=p['track.reached_radius_m'])  # type: ignore[arg-type]
     params = PathGeneratorParams(

@@ -34,8 +34,8 @@ DT_NS = seconds_to_ns(0.1)
 MINES = [(6.0, 1.0), (9.0, -2.5), (14.0, 0.5), (3.0, 12.0)]
 # noisy, lossy sonar with clutter: the node must call the core's random generator exactly
 # as often as a direct caller does
-SONAR = dict(range_max_m=12.0, range_noise_std_m=0.05, bearing_noise_std_rad=0.01,
-             detection_probability=0.9, false_alarm_rate_per_scan=0.5, seed=7)
+SONAR = {'range_max_m': 12.0, 'range_noise_std_m': 0.05, 'bearing_noise_std_rad': 0.01,
+             'detection_probability': 0.9, 'false_alarm_rate_per_scan': 0.5, 'seed': 7}
 
 
 @pytest.fixture
@@ -153,7 +153,7 @@ def test_minefield_file_parameter(make_harness, tmp_path: Path) -> None:
 
 
 def test_invalid_configuration_raises_value_error() -> None:
-    with pytest.raises(ValueError, match='mines.x_m'):
+    with pytest.raises(ValueError, match=r'mines\.x_m'):
         SonarNode(parameter_overrides=[Parameter('mines.x_m', value=[1.0, 2.0]),
                                        Parameter('mines.y_m', value=[1.0])])
     with pytest.raises(ValueError, match='range_max_m'):

@@ -53,7 +53,7 @@ def test_every_figure_is_a_non_blank_png(tmp_path):
         assert ink > 0.01, f'{path.name} is almost blank ({ink:.4f} inked)'
 
 
-@pytest.mark.parametrize('units, scale', [('m', 1.0), ('ft', M_TO_FT)])
+@pytest.mark.parametrize(('units', 'scale'), [('m', 1.0), ('ft', M_TO_FT)])
 def test_position_plot_has_east_horizontal_and_north_vertical(units, scale):
     record = avoidance_record()
     fig = FIGURES['position'](record, scale, units)
@@ -93,5 +93,5 @@ def test_analysis_modules_import_no_ros():
             'assert not bad, bad')
     env = {**os.environ, 'PYTHONPATH': f'{ROOT / "auv_dynamics"}:{ROOT / "bringup_scripts"}'}
     proc = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
-                          text=True, timeout=60)
+                          text=True, timeout=60, check=False)
     assert proc.returncode == 0, proc.stderr

@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 from auv_bringup.errors import ScenarioError
 from fuzz_report import tried
 from auv_bringup.scenario import GuidanceKind, load_scenario, scenario_from_dict
+import contextlib
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / 'scenarios').glob('*.yaml'))
 FIGURES = {'III-1', 'III-2', 'III-3', 'III-4', 'III-5', 'III-6', 'IV-2', 'IV-3', 'IV-4', 'IV-5',
@@ -68,7 +69,7 @@ def test_not_yaml_and_missing_file(tmp_path: Path) -> None:
     bad.write_text('name: [unclosed')
     with pytest.raises(ScenarioError, match='not valid YAML'):
         load_scenario(bad)
-    with pytest.raises(ScenarioError, match='missing.yaml'):
+    with pytest.raises(ScenarioError, match=r'missing\.yaml'):
         load_scenario(tmp_path / 'missing.yaml')
 
 
@@ -90,8 +91,6 @@ def test_fuzzed_scenarios_raise_only_scenario_errors(path: tuple[str, ...], valu
     for key in path[:-1]:
         node = node.setdefault(key, {})
     node[path[-1]] = value
-    try:
+    with contextlib.suppress(ScenarioError):
         scenario_from_dict(data)
-    except ScenarioError:
-        pass
 

@@ -29,7 +29,7 @@ def _check(obj: Any, params: dict[str, Any]) -> None:
             assert ref == val, key
 
 
-@pytest.mark.parametrize('path,node,params', [
+@pytest.mark.parametrize(('path', 'node', 'params'), [
     ('auv_guidance/config/path_generator.yaml', 'path_generator', PathGeneratorParams()),
     ('auv_sonar_sim/config/sonar.yaml', 'sonar', SonarParams()),
     ('auv_sonar_sim/config/localization.yaml', 'localization', LocalizationParams()),

@@ -80,7 +80,7 @@ def test_clutter_filtered_by_min_detections() -> None:
     loc = MineLocalizer(LocalizationParams(min_detections_to_report=3))
     rng = np.random.default_rng(2)
     mine = np.array([8.0, 8.0])
-    for i in range(10):
+    for _ in range(10):
         clutter = Detection(rng.uniform(5, 15), rng.uniform(-math.pi, math.pi))
         loc.update([_contact(mine, 0.0, 0.0, 0.0, rng, 0.0, 0.0), clutter], 0.0, 0.0, 0.0)
     assert len(loc.estimates) == 1 and loc.estimates[0].detection_count == 10

@@ -26,8 +26,8 @@ def test_explicit_and_grid() -> None:
 
 def test_random_uniform_seeded_and_constraints() -> None:
     """Same seed -> same field; box, clearance and spacing respected."""
-    kw = dict(n=30, x_range_m=(-50.0, 50.0), y_range_m=(0.0, 80.0), clearance_m=12.0,
-              keep_clear=[[0.0, 40.0]], min_spacing_m=6.0)
+    kw = {'n': 30, 'x_range_m': (-50.0, 50.0), 'y_range_m': (0.0, 80.0), 'clearance_m': 12.0,
+              'keep_clear': [[0.0, 40.0]], 'min_spacing_m': 6.0}
     a = Minefield.random_uniform(seed=4, **kw)  # type: ignore[arg-type]
     b = Minefield.random_uniform(seed=4, **kw)  # type: ignore[arg-type]
     c = Minefield.random_uniform(seed=5, **kw)  # type: ignore[arg-type]
@@ -60,7 +60,7 @@ def test_yaml_round_trip(tmp_path: Path) -> None:
         n=5, x_range_m=(0, 10), y_range_m=(0, 10), seed=3).positions_m)
 
 
-@pytest.mark.parametrize('doc,field', [
+@pytest.mark.parametrize(('doc', 'field'), [
     ({'mines': [{'x': 1.0, 'y': 2.0}, {'y': 1.0}]}, r'mines\[1\]\.x'),
     ({'mines': [{'x': 'a', 'y': 2.0}]}, r'mines\[0\]\.x'),
     ({'mines': [{'x': 1.0, 'y': 2.0, 'id': 0}, {'x': 1.0, 'y': 2.0, 'id': 0}]}, 'id'),
@@ -89,7 +89,7 @@ def test_bad_files(tmp_path: Path) -> None:
         load_minefield(tmp_path / 'missing.yaml')
     bad = tmp_path / 'bad.yaml'
     bad.write_text('mines: [1, 2\n')
-    with pytest.raises(MinefieldError, match='bad.yaml'):
+    with pytest.raises(MinefieldError, match=r'bad\.yaml'):
         load_minefield(bad)
     lst = tmp_path / 'list.yaml'
     lst.write_text('- 1\n- 2\n')

@@ -23,7 +23,7 @@ def test_range_bearing_geometry() -> None:
         pytest.approx((4.0, -math.pi / 2), abs=TOL), pytest.approx((math.hypot(3, 3),
                                                                     math.pi / 4), abs=TOL)]
     # heading east: the north-east mine is now at -45 deg (port)
-    d = [x for x in son.scan(0.0, 0.0, math.pi / 2) if x.range_m > 4.1][0]
+    d = next(x for x in son.scan(0.0, 0.0, math.pi / 2) if x.range_m > 4.1)
     assert d.bearing_rad == pytest.approx(-math.pi / 4, abs=TOL)
 
 

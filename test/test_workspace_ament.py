@@ -40,7 +40,7 @@ def test_ros2_run_lookup_starts_the_node(procs, package: str, executable: str) -
         extra = ['--ros-args', '-p', f'key_file:={procs.log_dir / "key"}']
         (procs.log_dir / 'key').write_bytes(b'0123456789abcdef0123456789abcdef')
         (procs.log_dir / 'key').chmod(0o600)
-    proc = procs.start(executable, [str(path)] + extra, deadline_s=30)
+    proc = procs.start(executable, [str(path), *extra], deadline_s=30)
     node = Node(f'probe_{executable}')
     ex = SingleThreadedExecutor()
     ex.add_node(node)

@@ -39,7 +39,7 @@ def test_serialization_round_trip(msg) -> None:  # type: ignore[no-untyped-def]
 
 @pytest.mark.usefixtures('rclpy_context')
 def test_custom_message_between_processes(procs) -> None:  # type: ignore[no-untyped-def]
-    script = textwrap.dedent('''
+    script = textwrap.dedent("""
         import rclpy, time
         from rclpy.node import Node
         from auv_msgs.msg import ActuatorCommand
@@ -57,7 +57,7 @@ def test_custom_message_between_processes(procs) -> None:  # type: ignore[no-unt
             rclpy.spin_once(node, timeout_sec=0.05)
         node.destroy_node()
         rclpy.try_shutdown()
-    ''')
+    """)
     node = Node('listener')
     got: list[ActuatorCommand] = []
     node.create_subscription(ActuatorCommand, '/test/cmd', got.append, QOS_STREAM)

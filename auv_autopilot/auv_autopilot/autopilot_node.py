@@ -51,8 +51,8 @@ STATE_NAMES = {SlidingModeStatus.STATE_ACTIVE: 'ACTIVE', SlidingModeStatus.STATE
 _PARAMETERS: dict[str, tuple[object, str]] = {
     'lockstep': (True, 'answer step k from inputs stamped k (simulation)'),
     'gains': ('text', "'text' (III-30..32) or 'appendix_a'"),
-    'gains.lambda': ([0.0] * 3, 'override lambda diagonal [s] (heading, x, y); '
-                     'all zero = the gain set'),
+    'gains.lambda': ([0.0] * 3, ('override lambda diagonal [s] (heading, x, y); '
+                                  'all zero = the gain set')),
     'gains.eta': ([0.0] * 3, 'override eta (rad/s, m/s, m/s); all zero = the gain set'),
     'gains.phi': ([0.0] * 3, 'override phi (rad, m, m); all zero = the gain set'),
     'min_speed_m_s': (0.1, 'below this surge speed the law degrades safely [m/s]'),

@@ -40,8 +40,8 @@ def _value(msg: object, path: str) -> float:
 def _stamp(kind: str, msg: Odometry | GuidanceReference) -> list[Problem]:
     if msg.header.stamp.nanosec < 1_000_000_000:
         return []
-    return [(f'{kind}.header.stamp.nanosec', f'{msg.header.stamp.nanosec}, '
-             'expected < 1e9 (a normalized builtin_interfaces/Time)')]
+    return [(f'{kind}.header.stamp.nanosec', (f'{msg.header.stamp.nanosec}, '
+             'expected < 1e9 (a normalized builtin_interfaces/Time)'))]
 
 
 def _common(kind: str, msg: GuidanceReference, fields: tuple[str, ...]) -> list[Problem]:

@@ -68,7 +68,7 @@ def transformation_matrix(x: FloatArray, p: VehicleParams,
     """lambda H M^-1 Fx M^-1 G of III-26 (numpy matrix form)."""
     minv = np.linalg.inv(mass_matrix(p))
     s = np.diag(lambda_) @ H @ minv @ jacobian(x, p) @ minv @ input_matrix(x, p)
-    return s  # type: ignore[no-any-return]
+    return s
 
 
 def _vector(name: str, value: FloatArray, n: int) -> list[float]:

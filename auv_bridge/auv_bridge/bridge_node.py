@@ -36,6 +36,7 @@ from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, ns_to_stamp,
                                      odometry_from_state, stamp_to_ns)
+import contextlib
 
 __all__ = ['VehicleBridge', 'command_is_valid', 'main']
 
@@ -117,10 +118,10 @@ class VehicleBridge(Node):
         self.receiver = Receiver(key, expect=MessageKind.STATE, peer=self.peer,
                                  max_backstep_ns=backstep)
         self.watchdog = CommandWatchdog(wd_timeout)
-        self.counters = {k: 0 for k in (
+        self.counters = dict.fromkeys((
             'states', 'state_resends', 'odometry_published', 'odometry_resends', 'commands',
             'commands_sent', 'invalid_commands', 'safe_commands', 'duplicate_commands',
-            'unexpected_stamps', 'early_commands', 'send_errors', 'watchdog_trips')}
+            'unexpected_stamps', 'early_commands', 'send_errors', 'watchdog_trips'), 0)
         self._latency_rx, self._latency_tx = _Latency(), _Latency()
         self._latest: StateMessage | None = None
         self._latest_odom: Odometry | None = None
@@ -338,10 +339,8 @@ class VehicleBridge(Node):
     def destroy_node(self) -> None:
         """Stop the receive thread and close the socket, then destroy the node."""
         self._stop.set()
-        try:
+        with contextlib.suppress(OSError):
             self._sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass
         self._thread.join(timeout=1.0)
         self._sock.close()
         super().destroy_node()

@@ -54,7 +54,7 @@ class TimingMode(Enum):
 
 
 def _seconds_to_ns(t_s: float) -> int:
-    return int(round(t_s * 1e9))
+    return round(t_s * 1e9)
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,6 @@ def simulate_ft(x0: FloatArray, commands: Sequence[tuple[float, float, float]], 
         delta = np.array([rpm * abs(rpm), drb, drs])
         x = out[-1]
         for _ in range(n_sub):
-            x = rk4_step(lambda s: derivatives_ft(s, delta, current_ft_s=current_ft_s), x, h)
+            x = rk4_step(lambda s, d=delta: derivatives_ft(s, d, current_ft_s=current_ft_s), x, h)
         out.append(x)
     return np.array(out)

@@ -31,10 +31,10 @@ def rk4_step(f: Callable[[FloatArray], FloatArray], x: FloatArray, dt: float) ->
     k2 = f(x + 0.5 * dt * k1)
     k3 = f(x + 0.5 * dt * k2)
     k4 = f(x + dt * k3)
-    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)  # type: ignore[no-any-return]
+    return x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 def euler_step(f: Callable[[FloatArray], FloatArray], x: FloatArray, dt: float) -> FloatArray:
     """One explicit Euler step of length ``dt`` (Appendix A); returns a new array."""
     x = np.asarray(x, dtype=np.float64)
-    return x + dt * f(x)  # type: ignore[no-any-return]
+    return x + dt * f(x)

@@ -15,6 +15,7 @@ Two equivalent implementations:
 from __future__ import annotations
 
 import math
+from typing import cast
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,7 +82,7 @@ def derivatives(x: FloatArray, delta: FloatArray, p: VehicleParams,
     xdot = np.linalg.solve(mass_matrix(p), forcing(x, p) + input_matrix(x, p) @ delta)
     xdot[4] += current.x_m_s
     xdot[5] += current.y_m_s
-    return xdot  # type: ignore[no-any-return]
+    return cast('FloatArray', xdot)
 
 
 @dataclass(frozen=True)

@@ -198,7 +198,8 @@ class Plant:
         return self.state
 
     def _euler(self, c: tuple[float, float, float],
-               h: float) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+               h: float) -> tuple[tuple[float, float, float, float, float, float],
+                                  tuple[float, float, float]]:
         lim = self.limits
         a = self._act_start
         u, v, r, psi, x, y = self._x
@@ -211,7 +212,8 @@ class Plant:
                  x + h * d[4], y + h * d[5]), act)
 
     def _rk4(self, c: tuple[float, float, float],
-             duration_s: float) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+             duration_s: float) -> tuple[tuple[float, float, float, float, float, float],
+                                         tuple[float, float, float]]:
         n = max(1, math.ceil(duration_s / self.dt_s - 1e-9))
         h = duration_s / n
         hh, h6 = 0.5 * h, h / 6.0

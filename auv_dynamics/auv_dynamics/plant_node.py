@@ -68,7 +68,7 @@ class PlantNode(Node):
         _check_parameters(p)
         self._dt_ns = seconds_to_ns(p['dt_s'])
         self._dt_s = self._dt_ns * 1e-9
-        self._max_steps = int(round(p['duration_s'] / self._dt_s)) if p['duration_s'] > 0 else 0
+        self._max_steps = round(p['duration_s'] / self._dt_s) if p['duration_s'] > 0 else 0
         self._safe = ActuatorCommand(rpm=p['watchdog.safe_rpm'], bow_rudder_rad=0.0,
                                      stern_rudder_rad=0.0)
         self._plant = Plant(

@@ -66,7 +66,7 @@ _T = TypeVar('_T')
 
 def seconds_to_ns(t_s: float) -> int:
     """Seconds to integer nanoseconds (rounded: lockstep stamps are exact multiples of dt)."""
-    return int(round(t_s * 1e9))
+    return round(t_s * 1e9)
 
 
 def stamp_to_ns(stamp: Time) -> int:

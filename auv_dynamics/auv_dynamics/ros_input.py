@@ -46,7 +46,7 @@ def declare_float_array(node: Node, name: str, description: str, *,
     parameter is declared by type and an unset value reads as ``[]``.
     """
     if default:
-        return [float(v) for v in declare(node, name, default, description)]  # type: ignore
+        return [float(v) for v in declare(node, name, default, description)]  # type: ignore[attr-defined]
     node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY,
                            ParameterDescriptor(description=description))
     try:

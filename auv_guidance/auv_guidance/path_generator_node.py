@@ -212,7 +212,7 @@ class PathGeneratorNode(Node):
                              f'({len(ys)}) and a non-empty track.times_s ({len(times)}) '
                              'must have the same length')
         wps = [Waypoint(x, y, times[i] if times and times[i] >= 0.0 else None)
-               for i, (x, y) in enumerate(zip(xs, ys))]
+               for i, (x, y) in enumerate(zip(xs, ys, strict=False))]
         defaults = Track([Waypoint(0.0, 0.0), Waypoint(1.0, 0.0)], speed_m_s=ft(2.0),
                          reached_radius_m=ft(5.0))
         return Track(wps, **_declare_fields(self, 'track.', defaults, {  # type: ignore[arg-type]
@@ -269,7 +269,7 @@ class PathGeneratorNode(Node):
             if self._guard.rejects(topic, self._guard.stamp_problem(stamp, self._estimates_ns)):
                 return
             self._estimates_ns, self._mines = stamp, self._mines_xy(msg)
-        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+        except Exception as exc:
             self._guard.error('estimates callback', exc)
 
     def _on_odometry(self, msg: Odometry) -> None:
@@ -280,13 +280,13 @@ class PathGeneratorNode(Node):
             stamp = stamp_to_ns(msg.header.stamp)
             if self._republish_or_check(topic, stamp):
                 self._step(stamp, self._mines)
-        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+        except Exception as exc:
             self._guard.error('odometry callback', exc)
 
     def _on_timer(self) -> None:
         try:
             self._step(self.get_clock().now().nanoseconds, self._mines)
-        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+        except Exception as exc:
             self._guard.error('timer callback', exc)
 
     def _step(self, stamp: int, mines_xy: FloatArray) -> None:

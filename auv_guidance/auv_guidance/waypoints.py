@@ -17,6 +17,7 @@ than ``speed_rate_max_m_s2``.
 """
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import KW_ONLY, dataclass
@@ -74,8 +75,8 @@ class Track:
             if math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) <= 1e-9:
                 raise GuidanceError(f'Track.waypoints[{i + 1}] coincides with waypoints[{i}]')
         times = [(i, w.time_s) for i, w in enumerate(wps) if w.time_s is not None]
-        for (i0, t0), (i1, t1) in zip(times, times[1:]):
-            if not t1 > t0:  # type: ignore[operator]
+        for (i0, t0), (i1, t1) in itertools.pairwise(times):
+            if not t1 > t0:
                 raise GuidanceError(f'Track.waypoints[{i1}].time_s must be > waypoints[{i0}]'
                                     f'.time_s, got {t1} <= {t0}')
         if not (math.isfinite(self.reached_radius_m) and self.reached_radius_m > 0.0):

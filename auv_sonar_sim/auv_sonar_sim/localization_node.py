@@ -144,7 +144,7 @@ class LocalizationNode(Node):
                 return
             self._poses.put(stamp, state_from_odometry(msg))
             self._try_step(stamp)
-        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+        except Exception as exc:
             self._guard.error('odometry callback', exc)
 
     def _on_detections(self, msg: SonarDetections) -> None:
@@ -161,7 +161,7 @@ class LocalizationNode(Node):
             self._scans.put(stamp, detections_from_msg(msg))
             if not self._try_step(stamp) and not self._lockstep:
                 self._try_latest_pose(stamp)
-        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+        except Exception as exc:
             self._guard.error('detections callback', exc)
 
     def _try_step(self, stamp: int) -> bool:

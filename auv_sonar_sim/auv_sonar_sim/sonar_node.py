@@ -105,12 +105,12 @@ class SonarNode(Node):
         if len(xs) != len(ys):
             raise ValueError(f'mines.x_m ({len(xs)}) and mines.y_m ({len(ys)}) must have the '
                              'same length')
-        return Minefield.explicit([[x, y] for x, y in zip(xs, ys)])
+        return Minefield.explicit([[x, y] for x, y in zip(xs, ys, strict=False)])
 
     def _on_odometry(self, msg: Odometry) -> None:
         try:
             self._handle(msg)
-        except Exception as exc:  # noqa: BLE001 - never raise out of a callback
+        except Exception as exc:
             self._guard.error('odometry callback', exc)
 
     def _handle(self, msg: Odometry) -> None:

@@ -59,8 +59,9 @@ _MCAP_MAGIC = b'\x89MCAP0\r\n'
 def auv_msg_dir() -> Path:
     """Directory of auv_msgs/*.msg: ament index share/auv_msgs/msg, else the source tree."""
     candidates = []
-    for prefix in filter(None, os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)):
-        candidates.append(Path(prefix) / 'share' / 'auv_msgs' / 'msg')
+    candidates.extend(Path(prefix) / 'share' / 'auv_msgs' / 'msg'
+                      for prefix in filter(None, os.environ.get('AMENT_PREFIX_PATH', '')
+                                           .split(os.pathsep)))
     candidates.append(Path(__file__).resolve().parents[2] / 'auv_msgs' / 'msg')
     for path in candidates:
         if any(path.glob('*.msg')):
@@ -132,14 +133,14 @@ def open_bag(bag_path: str | Path) -> Iterator[tuple[AnyReader, str | None]]:
         try:
             reader = AnyReader([path])
             reader.open()
-        except Exception as err:  # noqa: BLE001 - any reader failure triggers the repair
+        except Exception as err:
             try:
                 src = _storage_file(path)
                 target = Path(tmp) / src.name
                 (_repair_mcap if src.suffix == '.mcap' else _repair_sqlite)(src, target)
                 reader = AnyReader([target])
                 reader.open()
-            except Exception as err2:  # noqa: BLE001
+            except Exception as err2:
                 raise BagError(f'cannot read bag {path}: {err2} (first error: {err})') from None
             note = f'repaired unfinished bag ({type(err).__name__}: {err})'
         try:
@@ -238,7 +239,7 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
     odom, ref, cmd = tables['odometry'], tables['reference'], tables['command']
     if join == 'stamp':
         stamps = np.array(sorted(odom.keys() & ref.keys() & cmd.keys()), dtype=np.int64)
-        incomplete = len((odom.keys() | ref.keys() | cmd.keys())) - len(stamps)
+        incomplete = len(odom.keys() | ref.keys() | cmd.keys()) - len(stamps)
         pick = {k: [tables[k].get(int(s)) for s in stamps] for k in ('reference', 'command',
                                                                       'status')}
     else:
@@ -251,7 +252,8 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
                 ok &= idx >= 0
             pick[k] = [tables[k][int(keys[i])] if i >= 0 else None for i in idx]
         stamps = at[ok]
-        pick = {k: [v for v, good in zip(rows, ok) if good] for k, rows in pick.items()}
+        pick = {k: [v for v, good in zip(rows, ok, strict=False) if good]
+                for k, rows in pick.items()}
         incomplete = int((~ok).sum())
     if len(stamps) == 0:
         found = {k: len(v) for k, v in tables.items()}

@@ -76,7 +76,7 @@ def write_minefield(sc: Scenario, path: Path) -> Path:
     """The scenario's true minefield as an explicit minefield YAML file (SI)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     mines = [{'id': int(i), 'x': float(p[0]), 'y': float(p[1])}
-             for i, p in zip(sc.minefield.ids, sc.minefield.positions_m)]
+             for i, p in zip(sc.minefield.ids, sc.minefield.positions_m, strict=False)]
     path.write_text(yaml.safe_dump({'minefield': {'units': 'm', 'mines': mines}}))
     return path
 

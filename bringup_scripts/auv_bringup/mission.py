@@ -24,12 +24,14 @@ from auv_bringup.graph_params import (
     ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
 from auv_bringup.offline import mission_meta
 from auv_bringup.scenario import Scenario, load_scenario
+import contextlib
 
 __all__ = ['main', 'run_mission', 'MissionResult']
 
 EXECUTABLES = {'plant': ('auv_dynamics', 'plant'), 'autopilot': ('auv_autopilot', 'autopilot'),
                'path_generator': ('auv_guidance', 'path_generator'),
-               'sonar': ('auv_sonar_sim', 'sonar'), 'localization': ('auv_sonar_sim', 'localization'),
+               'sonar': ('auv_sonar_sim', 'sonar'),
+               'localization': ('auv_sonar_sim', 'localization'),
                'vehicle_bridge': ('auv_bridge', 'vehicle_bridge')}
 
 #: FastDDS profile of the graph's participants (docs/performance.md): each announces itself every
@@ -86,7 +88,8 @@ def fastdds_profile(env: dict[str, str], directory: Path) -> None:
     """Write :data:`FASTDDS_PROFILE` to ``directory`` and point ``env`` at it, unless the user
     configured FastDDS (a profiles file set or in the working directory) or chose another RMW."""
     if env.get('RMW_IMPLEMENTATION') != 'rmw_fastrtps_cpp' or FASTDDS_PROFILE_ENV in env or \
-            'FASTDDS_DEFAULT_PROFILES_FILE' in env or Path('DEFAULT_FASTRTPS_PROFILES.xml').exists():
+            'FASTDDS_DEFAULT_PROFILES_FILE' in env or \
+            Path('DEFAULT_FASTRTPS_PROFILES.xml').exists():
         return
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / 'fastdds_profile.xml'
@@ -139,10 +142,8 @@ class Graph:
 
 
 def _signal(child: Child, sig: int) -> None:
-    try:
+    with contextlib.suppress(ProcessLookupError):
         os.killpg(child.popen.pid, sig)
-    except ProcessLookupError:
-        pass
 
 
 def _wait_line(child: Child, text: str, timeout_s: float) -> None:
@@ -192,8 +193,8 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
         raise MissionError(f'{failure}; no complete step was recorded ({err})') from failure
     result.startup_s = run.startup_s
     if failure is not None:
-        failure.args = (f'{failure}; the bag up to that point is in {bag}, its metrics in '
-                        f'{out_dir / "metrics.json"}',)
+        failure.args = ((f'{failure}; the bag up to that point is in {bag}, its metrics in '
+                         f'{out_dir / "metrics.json"}'),)
         raise failure
     if not quiet:
         print(f'  {result.steps} steps in {run.run_wall_s:.2f} s wall (real-time factor '
@@ -258,7 +259,8 @@ class _Run:
         truth = MineEstimates()
         truth.header.frame_id = FRAME_MAP
         truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
-                       for i, p in zip(self.sc.minefield.ids, self.sc.minefield.positions_m)]
+                       for i, p in zip(self.sc.minefield.ids, self.sc.minefield.positions_m,
+                                       strict=True)]
         self.node.create_publisher(MineEstimates, TOPICS['truth'], QOS_LATCHED).publish(truth)
         meta_json = self.out_dir / 'params' / 'mission_meta.json'
         meta_json.write_text(json.dumps(mission_meta(self.sc).to_dict()))
@@ -266,11 +268,11 @@ class _Run:
                                                  '--out', str(bag), '--storage', storage,
                                                  '--meta-json', str(meta_json)])
         for name in ('sonar', 'localization', 'path_generator', 'autopilot'):
-            self.graph.start(name, executable(name) + ['--ros-args', '--params-file',
-                                                       str(self.files[name])])
+            self.graph.start(name, [*executable(name), '--ros-args', '--params-file',
+                                    str(self.files[name])])
         if plant == 'sim':
-            self.graph.start('plant', executable('plant') + ['--ros-args', '--params-file',
-                                                             str(self.files['plant'])])
+            self.graph.start('plant', [*executable('plant'), '--ros-args', '--params-file',
+                                       str(self.files['plant'])])
         else:
             _start_bridge(self.graph, self.sc, self.params['plant'], self.out_dir)
         _wait_line(recorder, 'recorder ready', 30.0)
@@ -316,7 +318,7 @@ class _Run:
                                       QOS_STREAM)
         self.node.create_subscription(Odometry, TOPICS['odometry'], on_odometry, QOS_STREAM)
         self.stamp_wall = last_print = time.monotonic()
-        end_ns = int(round(self.sc.duration_s * 1e9))
+        end_ns = round(self.sc.duration_s * 1e9)
         if self.realtime:
             end_wall = time.monotonic() + self.sc.duration_s
         # Lockstep ends once the last step (the duration, or the first FINISHED reference) is
@@ -376,7 +378,8 @@ def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_
         '--current', f"{p['current.x_m_s']!r},{p['current.y_m_s']!r}",
         '--integrator', p['integrator'], '--dt', repr(p['integration_step_s']),
         '--duration', repr(sc.duration_s)])
-    graph.start('vehicle_bridge', executable('vehicle_bridge') + [
+    graph.start('vehicle_bridge', [
+        *executable('vehicle_bridge'),
         '--ros-args', '-p', f'key_file:={key}', '-p', 'lockstep:=true',
         '-p', f'link.bind:={bridge}', '-p', f'link.peer:={vehicle}',
         '-p', f"lockstep.min_subscribers:={p['lockstep.min_subscribers']}"])

@@ -1,8 +1,9 @@
 """Mission scenarios: one YAML file, SI units, validated with errors that name the field.
 
-The format is documented in the README ("Scenarios and thesis figures"). A :class:`Scenario` builds the
-core objects (plant, autopilot, path generator or curvature profile, sonar, localizer) for
-the offline simulator and the per-node ROS parameters for the graph, from the same values.
+The format is documented in the README ("Scenarios and thesis figures"). A :class:`Scenario`
+builds the core objects (plant, autopilot, path generator or curvature profile, sonar,
+localizer) for the offline simulator and the per-node ROS parameters for the graph, from the
+same values.
 """
 from __future__ import annotations
 
@@ -98,7 +99,7 @@ class Scenario:
     @property
     def steps(self) -> int:
         """Number of control steps."""
-        return int(round(self.duration_s / self.dt_s))
+        return round(self.duration_s / self.dt_s)
 
     @property
     def initial_u_m_s(self) -> float:
@@ -151,7 +152,8 @@ def _coerce(value: Any, hint: Any, where: str) -> Any:
     if origin is tuple:
         if not isinstance(value, (list, tuple)) or len(value) != len(args):
             raise ScenarioError(f'{where}: must be a list of {len(args)} numbers, got {value!r}')
-        return tuple(_coerce(v, a, f'{where}[{i}]') for i, (v, a) in enumerate(zip(value, args)))
+        return tuple(_coerce(v, a, f'{where}[{i}]')
+                     for i, (v, a) in enumerate(zip(value, args, strict=False)))
     raise ScenarioError(f'{where}: unsupported field type {hint!r}')
 
 
@@ -192,7 +194,7 @@ def _gains(d: Mapping[str, Any]) -> tuple[SlidingModeGains, float, OpenLoop | No
     base = {'text': TEXT_GAINS, 'appendix_a': APPENDIX_A_GAINS}
     name = a.pop('gains', 'text')
     if name not in base:
-        raise ScenarioError(f"autopilot.gains: must be one of {sorted(base)}, got {name!r}")
+        raise ScenarioError(f'autopilot.gains: must be one of {sorted(base)}, got {name!r}')
     g = base[name]
     min_speed = _coerce(a.pop('min_speed_m_s', 0.1), float, 'autopilot.min_speed_m_s')
     over = {'lambda_': a.pop('lambda', g.lambda_), 'eta': a.pop('eta', g.eta),
@@ -286,7 +288,8 @@ def scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
         initial=_build(InitialState, veh.get('initial'), 'vehicle.initial'),
         current=_build(Current, veh.get('current'), 'vehicle.current'),
         limits=_build(ActuatorLimits, veh.get('limits'), 'vehicle.limits'),
-        gains=gains, min_speed_m_s=min_speed, open_loop=open_loop, **_guidance(d), minefield=minefield,
+        gains=gains, min_speed_m_s=min_speed, open_loop=open_loop, **_guidance(d),
+        minefield=minefield,
         sonar=_build(SonarParams, d.get('sonar'), 'sonar'),
         localization=_build(LocalizationParams, d.get('localization'), 'localization'),
         goal_radius_m=num['goal_radius_m'], source=dict(d))
