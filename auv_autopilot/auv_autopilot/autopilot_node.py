@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
 
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from auv_msgs.msg import GuidanceReference, SlidingModeStatus
@@ -33,62 +32,22 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
-from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS
 from auv_autopilot.input_checks import (
     Problem, odometry_problems, reference_arrays, reference_problems)
+from auv_autopilot.node_params import AutopilotNodeParams
 from auv_autopilot.sliding_mode import SlidingModeController, SlidingModeOutput
-from auv_dynamics.params import ActuatorLimits, VehicleParams
+from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand
 from auv_dynamics.ros_common import (
-    FRAME_BODY, QOS_STREAM, TOPICS, StampCache, declare, diagnostic, ns_to_stamp,
-    run_node, seconds_to_ns, stamp_to_ns, state_from_odometry)
+    FRAME_BODY, QOS_STREAM, TOPICS, StampCache, declare, declare_dataclass, diagnostic,
+    ns_to_stamp, run_node, seconds_to_ns, stamp_to_ns, state_from_odometry)
 
 __all__ = ['AutopilotNode', 'main', 'reference_arrays', 'STATE_NAMES']
 
-_GAIN_SETS = {'text': TEXT_GAINS, 'appendix_a': APPENDIX_A_GAINS}
 STATE_NAMES = {SlidingModeStatus.STATE_ACTIVE: 'ACTIVE', SlidingModeStatus.STATE_HOLD: 'HOLD',
                SlidingModeStatus.STATE_SAFE: 'SAFE'}
-_PARAMETERS: dict[str, tuple[object, str]] = {
-    'lockstep': (True, 'answer step k from inputs stamped k (simulation)'),
-    'gains': ('text', "'text' (III-30..32) or 'appendix_a'"),
-    'gains.lambda': ([0.0] * 3, ('override lambda diagonal [s] (heading, x, y); '
-                                  'all zero = the gain set')),
-    'gains.eta': ([0.0] * 3, 'override eta (rad/s, m/s, m/s); all zero = the gain set'),
-    'gains.phi': ([0.0] * 3, 'override phi (rad, m, m); all zero = the gain set'),
-    'min_speed_m_s': (0.1, 'below this surge speed the law degrades safely [m/s]'),
-    'open_loop.enabled': (False, 'publish the fixed open_loop.* command (thesis V-1)'),
-    'open_loop.rpm': (500.0, 'open-loop propeller rpm [rev/min]'),
-    'open_loop.bow_rudder_rad': (0.0, 'open-loop bow rudder [rad]'),
-    'open_loop.stern_rudder_rad': (0.0, 'open-loop stern rudder [rad]'),
-    'limits.rudder_limit_rad': (math.radians(25.0), 'rudder limit [rad]'),
-    'limits.rpm_max': (500.0, 'propeller rpm limit [rev/min]'),
-    'safe.rpm': (0.0, 'rpm of the safe command [rev/min], [0, limits.rpm_max]'),
-    'stale.hold_after_s': (0.3, 'real time: reference age that holds the command [s]'),
-    'stale.safe_after_s': (1.0, 'real time: input age that safes the command [s]'),
-    'stale.check_period_s': (0.1, 'real time: period of the odometry-age timer [s]'),
-    'input.max_future_s': (1.0, 'lockstep: reject a stamp this far after the last step [s]'),
-    'topic.odometry': (TOPICS['odometry'], 'odometry topic (in)'),
-    'topic.reference': (TOPICS['reference'], 'guidance reference topic (in)'),
-    'topic.command': (TOPICS['command'], 'actuator command topic (out)'),
-    'topic.status': (TOPICS['status'], 'sliding-mode status topic (out)'),
-    'topic.diagnostics': (TOPICS['diagnostics'], 'diagnostics topic (out)'),
-}
-
-
-def _check_parameters(p: dict[str, Any]) -> None:
-    """Raise ValueError naming a node parameter out of its range."""
-    for name in ('stale.hold_after_s', 'stale.check_period_s', 'input.max_future_s'):
-        if not (math.isfinite(p[name]) and p[name] > 0.0):
-            raise ValueError(f'parameter {name} must be finite and > 0, got {p[name]!r}')
-    if not p['stale.hold_after_s'] <= p['stale.safe_after_s'] < math.inf:
-        raise ValueError('parameter stale.safe_after_s must be finite and >= '
-                         f"stale.hold_after_s, got {p['stale.safe_after_s']!r}")
-    if not 0.0 <= p['safe.rpm'] <= p['limits.rpm_max']:
-        raise ValueError('parameter safe.rpm must be in [0, limits.rpm_max], '
-                         f"got {p['safe.rpm']!r}")
-    if str(p['gains']) not in _GAIN_SETS:
-        raise ValueError(f'parameter gains must be one of {sorted(_GAIN_SETS)}, got '
-                         f"{p['gains']!r}")
+_TOPICS = (('odometry', 'in'), ('reference', 'in'), ('command', 'out'), ('status', 'out'),
+           ('diagnostics', 'out'))
 
 
 class AutopilotNode(Node):
@@ -96,37 +55,28 @@ class AutopilotNode(Node):
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__('autopilot', **kwargs)  # type: ignore[arg-type]
-        p: dict[str, Any] = {name: declare(self, name, d, desc)
-                             for name, (d, desc) in _PARAMETERS.items()}
-        _check_parameters(p)
-        gains = _GAIN_SETS[str(p['gains'])]
-        overrides = {k: tuple(p[f'gains.{k}']) for k in ('lambda', 'eta', 'phi')
-                     if any(p[f'gains.{k}'])}
-        if overrides:
-            gains = type(gains)(lambda_=overrides.get('lambda', gains.lambda_),
-                                eta=overrides.get('eta', gains.eta),
-                                phi=overrides.get('phi', gains.phi))
-        self._limits = ActuatorLimits(rudder_limit_rad=p['limits.rudder_limit_rad'],
-                                      rpm_max=p['limits.rpm_max'])
-        self._controller = SlidingModeController(VehicleParams.from_thesis(), gains,
-                                                 self._limits,
-                                                 min_speed_m_s=p['min_speed_m_s'])
-        self._safe = ActuatorCommand(rpm=p['safe.rpm'], bow_rudder_rad=0.0,
-                                     stern_rudder_rad=0.0)
+        p: AutopilotNodeParams = declare_dataclass(self, AutopilotNodeParams)
+        topics = {key: str(declare(self, f'topic.{key}', TOPICS[key], f'{key} topic ({io})'))
+                  for key, io in _TOPICS}
+        self._limits = p.limits
+        self._controller = SlidingModeController(VehicleParams.from_thesis(), p.gains,
+                                                 self._limits, min_speed_m_s=p.min_speed_m_s)
+        self._safe = ActuatorCommand(rpm=p.safe.rpm, bow_rudder_rad=0.0, stern_rudder_rad=0.0)
+        ol = p.open_loop
         self._open_loop = ActuatorCommand(
-            rpm=p['open_loop.rpm'], bow_rudder_rad=p['open_loop.bow_rudder_rad'],
-            stern_rudder_rad=p['open_loop.stern_rudder_rad']) if p['open_loop.enabled'] else None
-        self._lockstep = bool(p['lockstep'])
-        self._hold_after_s = float(p['stale.hold_after_s'])
-        self._safe_after_s = float(p['stale.safe_after_s'])
-        self._max_future_ns = seconds_to_ns(p['input.max_future_s'])
-        self._cmd_pub = self.create_publisher(ActuatorCommandMsg, p['topic.command'], QOS_STREAM)
-        self._status_pub = self.create_publisher(SlidingModeStatus, p['topic.status'],
+            rpm=ol.rpm, bow_rudder_rad=ol.bow_rudder_rad,
+            stern_rudder_rad=ol.stern_rudder_rad) if ol.enabled else None
+        self._lockstep = p.lockstep
+        self._hold_after_s = p.stale.hold_after_s
+        self._safe_after_s = p.stale.safe_after_s
+        self._max_future_ns = seconds_to_ns(p.input.max_future_s)
+        self._cmd_pub = self.create_publisher(ActuatorCommandMsg, topics['command'], QOS_STREAM)
+        self._status_pub = self.create_publisher(SlidingModeStatus, topics['status'],
                                                  QOS_STREAM)
-        self._diag_pub = self.create_publisher(DiagnosticArray, p['topic.diagnostics'],
+        self._diag_pub = self.create_publisher(DiagnosticArray, topics['diagnostics'],
                                                QOS_STREAM)
-        self.create_subscription(Odometry, p['topic.odometry'], self._on_odometry, QOS_STREAM)
-        self.create_subscription(GuidanceReference, p['topic.reference'], self._on_reference,
+        self.create_subscription(Odometry, topics['odometry'], self._on_odometry, QOS_STREAM)
+        self.create_subscription(GuidanceReference, topics['reference'], self._on_reference,
                                  QOS_STREAM)
         self._odometry: StampCache[Odometry] = StampCache()
         self._references: StampCache[GuidanceReference] = StampCache()
@@ -139,7 +89,7 @@ class AutopilotNode(Node):
         self._last_ref_wall = -math.inf
         self._last_odom_wall = time.monotonic()
         if not self._lockstep:
-            self.create_timer(float(p['stale.check_period_s']), self._stale_check)
+            self.create_timer(p.stale.check_period_s, self._stale_check)
 
     # --- inputs ---------------------------------------------------------------------------
     def _on_odometry(self, msg: Odometry) -> None:

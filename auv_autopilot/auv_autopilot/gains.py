@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from auv_autopilot.errors import GainError
+from auv_dynamics.param_schema import meta
 from auv_dynamics.units import ft
 
 __all__ = ['SlidingModeGains', 'TEXT_GAINS', 'APPENDIX_A_GAINS']
@@ -39,9 +40,12 @@ class SlidingModeGains:
     The defaults are the text's III-30 .. III-32 in SI (:data:`TEXT_GAINS`).
     """
 
-    lambda_: tuple[float, float, float] = (0.075, 5.0, 5.0)
-    eta: tuple[float, float, float] = (1.0, _FT10, _FT10)
-    phi: tuple[float, float, float] = (1.0, _FT10, _FT10)
+    lambda_: tuple[float, float, float] = field(default=(0.075, 5.0, 5.0), metadata=meta(
+        'lambda diagonal [heading, x, y]', 's', gt=0.0, name='lambda'))
+    eta: tuple[float, float, float] = field(default=(1.0, _FT10, _FT10), metadata=meta(
+        'eta diagonal [heading, x, y]', 'rad/s, m/s, m/s', gt=0.0))
+    phi: tuple[float, float, float] = field(default=(1.0, _FT10, _FT10), metadata=meta(
+        'phi diagonal [heading, x, y]', 'rad, m, m', gt=0.0))
 
     def __post_init__(self) -> None:
         for name in ('lambda_', 'eta', 'phi'):

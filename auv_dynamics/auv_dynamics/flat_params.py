@@ -2,7 +2,8 @@
 
 The mission runner writes a node's parameters with :func:`to_flat` from the very objects the
 offline simulator uses; the nodes declare the same names. Nested dataclasses get a nested
-prefix, enums travel as their value, tuples as lists; ``None`` fields are left out.
+prefix, enums travel as their value, tuples as lists; ``None`` fields are left out. The
+names are :mod:`auv_dynamics.param_schema`'s (a field's metadata ``name`` renames it).
 Pure: no ROS import.
 """
 from __future__ import annotations
@@ -11,8 +12,9 @@ import dataclasses
 import enum
 from typing import Any
 
-__all__ = ['to_flat']
+from auv_dynamics.param_schema import param_name
 
+__all__ = ['to_flat']
 
 
 def _plain(value: Any) -> Any:
@@ -37,7 +39,7 @@ def to_flat(obj: Any, prefix: str, *, skip: set[str] | None = None) -> dict[str,
         if not f.init or f.name == '_' or f.name in (skip or ()):
             continue
         value = getattr(obj, f.name)
-        name = f'{prefix}.{f.name}' if prefix else f.name
+        name = f'{prefix}.{param_name(f)}' if prefix else param_name(f)
         if value is None:
             continue
         if dataclasses.is_dataclass(value):

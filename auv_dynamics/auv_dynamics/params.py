@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 from auv_dynamics import units
 from auv_dynamics.errors import ParameterError
+from auv_dynamics.param_schema import meta, validate_fields
 
 __all__ = ['VehicleParams', 'ActuatorLimits', 'Current', 'THESIS_FEET']
 
@@ -152,22 +153,17 @@ class ActuatorLimits:
     A time constant of 0 means no lag (the thesis has none).
     """
 
-    rudder_limit_rad: float = math.radians(25.0)
-    rpm_max: float = 500.0
-    rudder_time_constant_s: float = 0.0
-    rpm_time_constant_s: float = 0.0
+    rudder_limit_rad: float = field(default=math.radians(25.0), metadata=meta(
+        'rudder limit, both rudders', 'rad', gt=0.0, le=0.5 * math.pi))
+    rpm_max: float = field(default=500.0, metadata=meta(
+        'propeller rpm limit', 'rev/min', gt=0.0))
+    rudder_time_constant_s: float = field(default=0.0, metadata=meta(
+        'rudder first-order lag; 0 = none', 's', ge=0.0))
+    rpm_time_constant_s: float = field(default=0.0, metadata=meta(
+        'propeller first-order lag; 0 = none', 's', ge=0.0))
 
     def __post_init__(self) -> None:
-        _positive(self, 'rudder_limit_rad', self.rudder_limit_rad)
-        if self.rudder_limit_rad > 0.5 * math.pi:
-            raise ParameterError('ActuatorLimits.rudder_limit_rad must be in (0, pi/2], got '
-                                 f'{self.rudder_limit_rad!r}')
-        _positive(self, 'rpm_max', self.rpm_max)
-        for name in ('rudder_time_constant_s', 'rpm_time_constant_s'):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ParameterError(f'ActuatorLimits.{name} must be finite and >= 0, got '
-                                     f'{value!r}')
+        validate_fields(self, ParameterError)
 
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> ActuatorLimits:
@@ -182,9 +178,8 @@ class Current:
     U, V of the state are relative to the water; the current adds to x_dot, y_dot (III-2).
     """
 
-    x_m_s: float = 0.0
-    y_m_s: float = 0.0
+    x_m_s: float = field(default=0.0, metadata=meta('uniform current, north component', 'm/s'))
+    y_m_s: float = field(default=0.0, metadata=meta('uniform current, east component', 'm/s'))
 
     def __post_init__(self) -> None:
-        _finite(self, 'x_m_s', self.x_m_s)
-        _finite(self, 'y_m_s', self.y_m_s)
+        validate_fields(self, ParameterError)

@@ -32,13 +32,13 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from auv_dynamics.errors import DynamicsError, ParameterError
-from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
+from auv_dynamics.errors import DynamicsError
+from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
+from auv_dynamics.plant_node_params import PlantNodeParams
 from auv_dynamics.ros_common import (
-    QOS_CLOCK, QOS_STREAM, TOPICS, declare, diagnostic, ns_to_stamp, odometry_from_state,
-    run_node, seconds_to_ns, stamp_to_ns)
+    QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass, diagnostic, ns_to_stamp,
+    odometry_from_state, run_node, seconds_to_ns, stamp_to_ns)
 
 __all__ = ['PlantNode', 'main', 'COMMAND_FIELDS']
 
@@ -46,50 +46,30 @@ __all__ = ['PlantNode', 'main', 'COMMAND_FIELDS']
 COMMAND_FIELDS = ('propeller_rpm', 'bow_rudder_rad', 'stern_rudder_rad')
 
 
-def _check_parameters(p: dict[str, float | str | bool]) -> None:
-    """Raise ParameterError naming a node parameter out of its range."""
-    for name in ('dt_s', 'watchdog.timeout_s', 'lockstep.resend_timeout_s'):
-        if not (math.isfinite(p[name]) and p[name] > 0.0):  # type: ignore[arg-type,operator]
-            raise ParameterError(f'parameter {name} must be finite and > 0, got {p[name]!r}')
-    for name in ('duration_s', 'lockstep.start_delay_s', 'lockstep.min_subscribers'):
-        if not (math.isfinite(p[name]) and p[name] >= 0.0):  # type: ignore[arg-type,operator]
-            raise ParameterError(f'parameter {name} must be finite and >= 0, got {p[name]!r}')
-    if not 0.0 <= p['watchdog.safe_rpm'] <= p['limits.rpm_max']:  # type: ignore[operator]
-        raise ParameterError('parameter watchdog.safe_rpm must be in [0, limits.rpm_max], '
-                             f"got {p['watchdog.safe_rpm']!r}")
-
-
 class PlantNode(Node):
     """The AUV II plant on the vehicle contract."""
 
     def __init__(self, **kwargs: object) -> None:
         super().__init__('plant', **kwargs)  # type: ignore[arg-type]
-        p = self._declare_parameters()
-        _check_parameters(p)
-        self._dt_ns = seconds_to_ns(p['dt_s'])
+        p, topics = self._declare_parameters()
+        self._dt_ns = seconds_to_ns(p.dt_s)
         self._dt_s = self._dt_ns * 1e-9
-        self._max_steps = round(p['duration_s'] / self._dt_s) if p['duration_s'] > 0 else 0
-        self._safe = ActuatorCommand(rpm=p['watchdog.safe_rpm'], bow_rudder_rad=0.0,
+        self._max_steps = round(p.duration_s / self._dt_s) if p.duration_s > 0 else 0
+        self._safe = ActuatorCommand(rpm=p.watchdog.safe_rpm, bow_rudder_rad=0.0,
                                      stern_rudder_rad=0.0)
+        i = p.initial
         self._plant = Plant(
-            VehicleParams.from_thesis(),
-            limits=ActuatorLimits(rudder_limit_rad=p['limits.rudder_limit_rad'],
-                                  rpm_max=p['limits.rpm_max'],
-                                  rudder_time_constant_s=p['limits.rudder_time_constant_s'],
-                                  rpm_time_constant_s=p['limits.rpm_time_constant_s']),
-            current=Current(x_m_s=p['current.x_m_s'], y_m_s=p['current.y_m_s']),
-            integrator=IntegratorMode(p['integrator']), dt_s=p['integration_step_s'],
-            state0=VehicleState(t_s=0.0, u_m_s=p['initial.u_m_s'], v_m_s=p['initial.v_m_s'],
-                                r_rad_s=p['initial.r_rad_s'],
-                                psi_rad=p['initial.heading_rad'], x_m=p['initial.x_m'],
-                                y_m=p['initial.y_m']))
-        self._lockstep = bool(p['lockstep'])
-        self._odom_pub = self.create_publisher(Odometry, p['topic.odometry'], QOS_STREAM)
-        self._clock_pub = self.create_publisher(Clock, p['topic.clock'], QOS_CLOCK) \
+            VehicleParams.from_thesis(), limits=p.limits, current=p.current,
+            integrator=p.integrator, dt_s=p.integration_step_s,
+            state0=VehicleState(t_s=0.0, u_m_s=i.u_m_s, v_m_s=i.v_m_s, r_rad_s=i.r_rad_s,
+                                psi_rad=i.heading_rad, x_m=i.x_m, y_m=i.y_m))
+        self._lockstep = p.lockstep
+        self._odom_pub = self.create_publisher(Odometry, topics['odometry'], QOS_STREAM)
+        self._clock_pub = self.create_publisher(Clock, topics['clock'], QOS_CLOCK) \
             if self._lockstep else None
-        self._diag_pub = self.create_publisher(DiagnosticArray, p['topic.diagnostics'],
+        self._diag_pub = self.create_publisher(DiagnosticArray, topics['diagnostics'],
                                                QOS_STREAM)
-        self.create_subscription(ActuatorCommandMsg, p['topic.command'], self._on_command,
+        self.create_subscription(ActuatorCommandMsg, topics['command'], self._on_command,
                                  QOS_STREAM)
         self._step = 0
         self._rejected = 0
@@ -97,10 +77,10 @@ class PlantNode(Node):
         self._finished = False
         self._started = False
         self._last_sent = 0.0
-        self._resend_timeout_s = p['lockstep.resend_timeout_s']
-        self._min_subscribers = int(p['lockstep.min_subscribers'])
-        self._start_after = time.monotonic() + p['lockstep.start_delay_s']
-        self._watchdog_timeout_s = p['watchdog.timeout_s']
+        self._resend_timeout_s = p.lockstep_timing.resend_timeout_s
+        self._min_subscribers = p.lockstep_timing.min_subscribers
+        self._start_after = time.monotonic() + p.lockstep_timing.start_delay_s
+        self._watchdog_timeout_s = p.watchdog.timeout_s
         self._latest: ActuatorCommand | None = None
         self._latest_wall = -math.inf
         if self._lockstep:
@@ -108,37 +88,12 @@ class PlantNode(Node):
         else:
             self.create_timer(self._dt_s, self._realtime_tick)
 
-    def _declare_parameters(self) -> dict[str, float | str | bool]:
-        defaults: dict[str, tuple[object, str]] = {
-            'lockstep': (True, 'message-driven lockstep time (simulation) or wall-clock'),
-            'dt_s': (0.1, 'control step [s]: the plant advances this much per command'),
-            'duration_s': (0.0, 'stop stepping after this simulated time [s]; 0 = never'),
-            'integrator': ('rk4', "'rk4' (RK4 substeps) or 'cottle1993' (Euler at dt_s)"),
-            'integration_step_s': (0.01, 'RK4 substep [s]'),
-            'initial.x_m': (0.0, 'initial north position [m] (map_ned)'),
-            'initial.y_m': (0.0, 'initial east position [m] (map_ned)'),
-            'initial.heading_rad': (0.0, 'initial heading, clockwise from north [rad]'),
-            'initial.u_m_s': (0.6096, 'initial surge speed [m/s] (2 ft/s, Appendix A)'),
-            'initial.v_m_s': (0.0, 'initial sway speed [m/s]'),
-            'initial.r_rad_s': (0.0, 'initial yaw rate [rad/s]'),
-            'current.x_m_s': (0.0, 'uniform current, north component [m/s]'),
-            'current.y_m_s': (0.0, 'uniform current, east component [m/s]'),
-            'limits.rudder_limit_rad': (math.radians(25.0), 'rudder limit [rad], (0, pi/2]'),
-            'limits.rpm_max': (500.0, 'propeller rpm limit [rev/min], > 0'),
-            'limits.rudder_time_constant_s': (0.0, 'rudder first-order lag [s]; 0 = none'),
-            'limits.rpm_time_constant_s': (0.0, 'propeller first-order lag [s]; 0 = none'),
-            'watchdog.timeout_s': (0.5, 'real time: command age that trips the watchdog [s]'),
-            'watchdog.safe_rpm': (0.0, 'rpm of the safe command [rev/min], [0, rpm_max]'),
-            'lockstep.resend_timeout_s': (1.0, 're-send odometry k after this wall time [s]'),
-            'lockstep.min_subscribers': (1, 'odometry subscribers to wait for before step 0'),
-            'lockstep.start_delay_s': (0.0, 'wall time to wait before step 0 [s]'),
-            'topic.odometry': (TOPICS['odometry'], 'odometry topic (out)'),
-            'topic.command': (TOPICS['command'], 'actuator command topic (in)'),
-            'topic.diagnostics': (TOPICS['diagnostics'], 'diagnostics topic (out)'),
-            'topic.clock': (TOPICS['clock'], 'simulated clock topic (out, lockstep only)'),
-        }
-        return {name: declare(self, name, d, desc)  # type: ignore[misc]
-                for name, (d, desc) in defaults.items()}
+    def _declare_parameters(self) -> tuple[PlantNodeParams, dict[str, str]]:
+        p = declare_dataclass(self, PlantNodeParams)
+        topics = {key: str(declare(self, f'topic.{key}', TOPICS[key], f'{key} topic ({io})'))
+                  for key, io in (('odometry', 'out'), ('command', 'in'), ('diagnostics', 'out'),
+                                  ('clock', 'out, lockstep only'))}
+        return p, topics
 
     # --- lockstep -------------------------------------------------------------------------
     def _lockstep_tick(self) -> None:

@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 import os
 from collections import OrderedDict
-from collections.abc import Callable
-from typing import Generic, TypeVar
+from collections.abc import Callable, Iterable
+from typing import Any, Generic, NoReturn, TypeVar
 
 import rclpy
 import rclpy.context
@@ -19,19 +19,24 @@ import rclpy.logging
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import (InvalidParameterValueException, ParameterException,
+                              ParameterUninitializedException)
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.parameter import Parameter
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
+from auv_dynamics.errors import ParameterError
 from auv_dynamics.frames import heading_to_quaternion, quaternion_to_heading
+from auv_dynamics.param_schema import ParamSpec, from_flat, param_specs
 from auv_dynamics.plant import VehicleState
 
 __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
     'stamp_to_ns', 'ns_to_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
-    'declare', 'make_executor', 'run_node', 'StampCache', 'is_finite', 'diagnostic',
+    'declare', 'declare_specs', 'declare_dataclass', 'unknown_parameters', 'make_executor',
+    'run_node', 'StampCache', 'is_finite', 'diagnostic',
 ]
 
 # Default topic names (each node takes them as parameters named topic.<key>).
@@ -125,10 +130,92 @@ def state_from_odometry(msg: Odometry) -> VehicleState:
 
 
 def declare(node: Node, name: str, default: object, description: str) -> object:
-    """Declare a parameter with a descriptor and return its value."""
-    node.declare_parameter(name, default, ParameterDescriptor(description=description))
+    """Declare a read-only parameter with a descriptor and return its value.
+
+    Every parameter of this project is read once, at start-up: read-only makes a later
+    ``set_parameters`` fail with a reason instead of being silently ignored.
+    """
+    node.declare_parameter(name, default,
+                           ParameterDescriptor(description=description, read_only=True))
     value = node.get_parameter(name).value
     return value if value is not None else default
+
+
+_TYPES = {'bool': Parameter.Type.BOOL, 'int': Parameter.Type.INTEGER,
+          'float': Parameter.Type.DOUBLE, 'str': Parameter.Type.STRING,
+          'float_array': Parameter.Type.DOUBLE_ARRAY}
+
+
+def _descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    d = ParameterDescriptor(description=spec.description(), read_only=True)
+    bounds = spec.closed_range()
+    if bounds is not None and spec.kind == 'float':
+        d.floating_point_range = [FloatingPointRange(from_value=bounds[0], to_value=bounds[1],
+                                                     step=0.0)]
+    elif bounds is not None and spec.kind == 'int':
+        big = 2**63 - 1
+        lo = -big if math.isinf(bounds[0]) else int(bounds[0])
+        hi = big if math.isinf(bounds[1]) else int(bounds[1])
+        d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+    return d
+
+
+def _refuse(spec: ParamSpec, value: Any) -> NoReturn:
+    unit = f' ({spec.unit})' if spec.unit else ''
+    raise ParameterError(f'parameter {spec.name} {spec.problem(value) or "invalid"}{unit}')
+
+
+def declare_specs(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
+    """Declare each spec (read-only, description with unit and range, range descriptor);
+    return ``{name: value}`` (None for an unset parameter without default, [] for an unset
+    double array).
+
+    Raises:
+        ParameterError: a value is out of its range (names the parameter and the range).
+    """
+    out: dict[str, Any] = {}
+    for spec in specs:
+        desc = _descriptor(spec)
+        empty = spec.default is None or (spec.kind == 'float_array' and not spec.default)
+        try:
+            node.declare_parameter(spec.name, _TYPES[spec.kind] if empty else spec.default,
+                                   desc)
+        except InvalidParameterValueException:
+            override = node._parameter_overrides.get(spec.name)  # rclpy: no public accessor
+            _refuse(spec, None if override is None else override.value)
+        try:
+            value = node.get_parameter(spec.name).value
+        except ParameterUninitializedException:
+            value = None
+        if value is not None and spec.problem(value) is not None:
+            _refuse(spec, value)  # NaN, inf at an infinite end, a bad enum value
+        if spec.kind == 'float_array':
+            value = [] if value is None else [float(v) for v in value]
+        out[spec.name] = value
+    return out
+
+
+def declare_dataclass(node: Node, default: Any, prefix: str = '', *,
+                      skip: frozenset[str] | set[str] = frozenset(), **fixed: Any) -> Any:
+    """Declare the parameters of dataclass ``default`` (a class or an instance giving the
+    defaults; see :mod:`auv_dynamics.param_schema`) and build it from the declared values;
+    ``fixed`` fields are given directly and not declared.
+
+    Raises:
+        ValueError: a value is out of range or the dataclass rejects it (names the field).
+    """
+    values = declare_specs(node, param_specs(default, prefix, skip=set(skip) | set(fixed)))
+    cls = default if isinstance(default, type) else type(default)
+    base = None if isinstance(default, type) else default
+    return from_flat(cls, {k: v for k, v in values.items() if v is not None}, prefix,
+                     base=base, **fixed)
+
+
+def unknown_parameters(node: Node) -> list[str]:
+    """Parameters given to ``node`` (a params file, ``-p``) that it did not declare."""
+    given = set(node._parameter_overrides)  # rclpy has no public accessor
+    return sorted(n for n in given if not node.has_parameter(n)
+                  and not n.startswith('qos_overrides.'))
 
 
 class StampCache(Generic[_T]):
@@ -186,11 +273,16 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
     """``main()`` of every node: init, build, spin, destroy, shut down (STYLE.md skeleton).
 
     Returns 0 after a shutdown (Ctrl-C, SIGTERM via rclpy's handler) and 2 when the node
-    cannot be built from its parameters (the error names the parameter).
+    cannot be built from its parameters or was given a parameter it does not declare (the
+    error names the parameter).
     """
     rclpy.init(args=args)
     try:
         node = factory()
+        unknown = unknown_parameters(node)
+        if unknown:
+            node.destroy_node()
+            raise ValueError(f'unknown parameter(s) {unknown}')
     except (ValueError, ParameterException) as exc:
         rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
         rclpy.try_shutdown()

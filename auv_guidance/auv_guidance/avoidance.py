@@ -28,12 +28,13 @@ are dimensionless), so ``k_scale_per_m2 = 0.05 / FT_TO_M**2`` gives the same pat
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, ft
 from auv_guidance.errors import GuidanceError
 
@@ -66,12 +67,19 @@ class AvoidanceParams:
             (SENSOR_M.M); applied by the path generator.
     """
 
-    sensor_range_m: float = ft(50.0)
-    avoid_range_m: float = ft(20.0)
-    k_scale_per_m2: float = THESIS_K_SCALE_PER_FT2 / FT_TO_M ** 2
-    mode: AvoidanceMode = AvoidanceMode.IMPROVED
-    saturation_margin_m: float = ft(1.0)
-    closing_only: bool = True
+    sensor_range_m: float = field(default=ft(50.0), metadata=meta(
+        'Rh_sensor: mines within this range are avoided (> avoid_range_m + '
+        'saturation_margin_m)', 'm', gt=0.0))
+    avoid_range_m: float = field(default=ft(20.0), metadata=meta(
+        'Rh_avoid: minimum allowed range to a mine', 'm', ge=0.0))
+    k_scale_per_m2: float = field(default=THESIS_K_SCALE_PER_FT2 / FT_TO_M ** 2, metadata=meta(
+        'Kscale of IV-24', '1/m^2', ge=0.0))
+    mode: AvoidanceMode = field(default=AvoidanceMode.IMPROVED, metadata=meta(
+        'avoidance formula (cottle1993: Appendix B as printed)'))
+    saturation_margin_m: float = field(default=ft(1.0), metadata=meta(
+        'range factor held at its value at Rh_avoid + margin', 'm', gt=0.0))
+    closing_only: bool = field(default=True, metadata=meta(
+        'avoid only mines whose range decreases (SENSOR_M.M)'))
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.avoid_range_m) and self.avoid_range_m >= 0.0):

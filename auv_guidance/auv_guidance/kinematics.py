@@ -16,12 +16,13 @@ Two modes:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.param_schema import meta
 from auv_dynamics.units import wrap_angle
 
 __all__ = ['KinematicsMode', 'PathState', 'Reference', 'advance', 'reference', 'with_terms']
@@ -40,10 +41,11 @@ class KinematicsMode(Enum):
 class PathState:
     """Pose of the generated path in ``map_ned`` (x north, y east, theta cw from north)."""
 
-    x_m: float
-    y_m: float
-    theta_rad: float
-    kappa_per_m: float = 0.0
+    x_m: float = field(metadata=meta('path start x (north)', 'm'))
+    y_m: float = field(metadata=meta('path start y (east)', 'm'))
+    theta_rad: float = field(metadata=meta(
+        'path start heading, clockwise from north', 'rad', name='heading_rad'))
+    kappa_per_m: float = field(default=0.0, metadata=meta('path start curvature', '1/m'))
     s_m: float = 0.0
     t_s: float = 0.0
 

@@ -33,6 +33,7 @@ from enum import Enum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.avoidance import AvoidanceParams, avoidance_dkds
 from auv_guidance.errors import GuidanceError
@@ -78,17 +79,29 @@ class PathGeneratorParams:
         stall_progress_m: progress that resets the stall timer.
     """
 
-    k_per_m: float = 0.1 / FT_TO_M
-    kappa_max_per_m: float = 0.05 / FT_TO_M
-    dkds_max_per_m2: float = 0.005 / FT_TO_M ** 2
-    dt_s: float = 0.1
-    kinematics: KinematicsMode = KinematicsMode.EXACT
+    k_per_m: float = field(default=0.1 / FT_TO_M, metadata=meta(
+        'maneuver sharpness k of IV-15', '1/m', gt=0.0))
+    kappa_max_per_m: float = field(default=0.05 / FT_TO_M, metadata=meta(
+        'curvature limit', '1/m', gt=0.0))
+    dkds_max_per_m2: float = field(default=0.005 / FT_TO_M ** 2, metadata=meta(
+        'dkappa/ds limit', '1/m^2', gt=0.0))
+    dt_s: float = field(default=0.1, metadata=meta(
+        'path step = real-time timer period', 's', gt=0.0))
+    kinematics: KinematicsMode = field(default=KinematicsMode.EXACT, metadata=meta(
+        'path kinematics (cottle1993: Appendix B / IV-19 as printed)'))
     avoidance: AvoidanceParams = field(default_factory=AvoidanceParams)
-    all_stop_range_m: float = 0.5 * 20.0 * FT_TO_M
-    steering: SteeringMode = SteeringMode.SATURATED
-    approach_angle_max_rad: float = math.radians(60.0)
-    stall_timeout_s: float = 300.0
-    stall_progress_m: float = 5.0 * FT_TO_M
+    all_stop_range_m: float = field(default=0.5 * 20.0 * FT_TO_M, metadata=meta(
+        'a closing mine this close latches ALL_STOP (0: never; <= avoidance.avoid_range_m)',
+        'm', ge=0.0))
+    steering: SteeringMode = field(default=SteeringMode.SATURATED, metadata=meta(
+        'steering law (saturated: nested saturation; linear: IV-13 as printed)'))
+    approach_angle_max_rad: float = field(default=math.radians(60.0), metadata=meta(
+        'saturated steering: largest approach angle to the track', 'rad', gt=0.0,
+        le=math.pi))
+    stall_timeout_s: float = field(default=300.0, metadata=meta(
+        'ALL_STOP when the along-track progress stalls this long (0: never)', 's', ge=0.0))
+    stall_progress_m: float = field(default=5.0 * FT_TO_M, metadata=meta(
+        'along-track progress that resets the stall timer', 'm', gt=0.0))
 
     def __post_init__(self) -> None:
         for name in ('k_per_m', 'kappa_max_per_m', 'dkds_max_per_m2', 'dt_s'):

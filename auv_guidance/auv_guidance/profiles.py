@@ -17,9 +17,10 @@ carries the analytic dkappa/ds(s) for its heading acceleration (IV-20).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from enum import Enum
 
+from auv_dynamics.param_schema import meta
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference, advance, reference
 
 __all__ = ['ProfileKind', 'CurvatureProfile', 'ProfileReferenceGenerator',
@@ -48,10 +49,13 @@ class CurvatureProfile:
     period ``wavelength_m`` with the same phase convention (0 at s = 0, rising).
     """
 
-    kind: ProfileKind
-    amplitude_per_m: float = 0.0
-    wavelength_m: float = 1.0
-    phase_rad: float = 0.0
+    kind: ProfileKind = field(metadata=meta('curvature profile kind'))
+    amplitude_per_m: float = field(default=0.0, metadata=meta(
+        'curvature amplitude A (> 0: starboard)', '1/m'))
+    wavelength_m: float = field(default=1.0, metadata=meta(
+        'sinusoid / sawtooth period in arc length', 'm', gt=0.0))
+    phase_rad: float = field(default=0.0, metadata=meta(
+        'sinusoid / sawtooth phase at s = 0', 'rad'))
 
     def __post_init__(self) -> None:
         if not isinstance(self.kind, ProfileKind):

@@ -20,9 +20,10 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import KW_ONLY, dataclass
+from dataclasses import KW_ONLY, dataclass, field
 from enum import Enum
 
+from auv_dynamics.param_schema import meta
 from auv_dynamics.units import ft
 from auv_guidance.errors import GuidanceError
 from auv_guidance.steering import Leg, along_track
@@ -58,12 +59,18 @@ class Track:
 
     waypoints: Sequence[Waypoint]
     _: KW_ONLY
-    speed_m_s: float
-    reached_radius_m: float
-    speed_min_m_s: float = ft(1.0)
-    speed_max_m_s: float = ft(2.3)  # Appendix A's Umax: ft/s at RPMmax
-    speed_rate_max_m_s2: float = ft(0.2)
-    criterion: ReachedCriterion = ReachedCriterion.RADIUS_OR_PERPENDICULAR
+    speed_m_s: float = field(metadata=meta('nominal path speed', 'm/s', gt=0.0))
+    reached_radius_m: float = field(metadata=meta(
+        'waypoint reached within this radius', 'm', gt=0.0))
+    speed_min_m_s: float = field(default=ft(1.0), metadata=meta(
+        'minimum scheduled speed', 'm/s', ge=0.0))
+    speed_max_m_s: float = field(default=ft(2.3), metadata=meta(  # Appendix A's Umax
+        'maximum scheduled speed', 'm/s', gt=0.0))
+    speed_rate_max_m_s2: float = field(default=ft(0.2), metadata=meta(
+        'path speed rate limit', 'm/s^2', gt=0.0))
+    criterion: ReachedCriterion = field(
+        default=ReachedCriterion.RADIUS_OR_PERPENDICULAR,
+        metadata=meta('waypoint reached criterion (module docstring)'))
 
     def __post_init__(self) -> None:
         wps = tuple(self.waypoints)

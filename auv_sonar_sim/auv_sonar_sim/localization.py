@@ -17,12 +17,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.param_schema import meta, validate_fields
 from auv_dynamics.units import ft
 from auv_sonar_sim.errors import SonarSimError
 from auv_sonar_sim.minefield import Minefield
@@ -45,28 +46,23 @@ class GateMode(Enum):
 class LocalizationParams:
     """Localizer parameters, SI; noise std should match the sonar's."""
 
-    gate_m: float = ft(10.0)
-    range_noise_std_m: float = 0.0
-    bearing_noise_std_rad: float = 0.0
-    min_detections_to_report: int = 1
-    position_noise_floor_m: float = 0.01
-    gate_mode: GateMode = GateMode.EUCLIDEAN
-    gate_chi2: float = 13.8  # chi-square 2 dof, p = 0.001
+    gate_m: float = field(default=ft(10.0), metadata=meta(
+        'association gate: max distance contact - estimate', 'm', gt=0.0))
+    range_noise_std_m: float = field(default=0.0, metadata=meta(
+        'sonar range noise std assumed by the filter', 'm', ge=0.0))
+    bearing_noise_std_rad: float = field(default=0.0, metadata=meta(
+        'sonar bearing noise std assumed by the filter', 'rad', ge=0.0))
+    min_detections_to_report: int = field(default=1, metadata=meta(
+        'contacts a track needs before it is published', ge=1))
+    position_noise_floor_m: float = field(default=0.01, metadata=meta(
+        'std floor added to every contact position', 'm', gt=0.0))
+    gate_mode: GateMode = field(default=GateMode.EUCLIDEAN, metadata=meta(
+        'association gate (mahalanobis: plus the chi-square test)'))
+    gate_chi2: float = field(default=13.8, metadata=meta(  # chi-square 2 dof, p = 0.001
+        'Mahalanobis gate threshold (chi-square, 2 dof)', gt=0.0))
 
     def __post_init__(self) -> None:
-        for name in ('gate_m', 'position_noise_floor_m', 'gate_chi2'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0.0):
-                raise SonarSimError(f'LocalizationParams.{name} must be finite and > 0, got {v}')
-        for name in ('range_noise_std_m', 'bearing_noise_std_rad'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise SonarSimError(f'LocalizationParams.{name} must be finite and >= 0, '
-                                    f'got {v}')
-        n = self.min_detections_to_report
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise SonarSimError(f'LocalizationParams.min_detections_to_report must be an '
-                                f'integer >= 1, got {n}')
+        validate_fields(self, SonarSimError)
         if not isinstance(self.gate_mode, GateMode):
             raise SonarSimError('LocalizationParams.gate_mode must be a GateMode')
 

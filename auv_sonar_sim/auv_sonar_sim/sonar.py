@@ -16,11 +16,12 @@ the same calls give the same detections.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.param_schema import meta, validate_fields
 from auv_dynamics.units import ft
 from auv_sonar_sim.errors import SonarSimError
 from auv_sonar_sim.minefield import Minefield
@@ -34,30 +35,24 @@ FloatArray = NDArray[np.float64]
 class SonarParams:
     """Sonar model parameters, SI (thesis: 50 ft range, omnidirectional, closing only)."""
 
-    range_max_m: float = ft(50.0)
-    fov_rad: float = 2.0 * math.pi
-    closing_only: bool = True
-    range_noise_std_m: float = 0.0
-    bearing_noise_std_rad: float = 0.0
-    detection_probability: float = 1.0
-    false_alarm_rate_per_scan: float = 0.0
-    seed: int = 0
+    range_max_m: float = field(default=ft(50.0), metadata=meta(
+        'sensor range R_sensor (thesis 50 ft)', 'm', gt=0.0))
+    fov_rad: float = field(default=2.0 * math.pi, metadata=meta(
+        'field of view, centred on the bow', 'rad', gt=0.0, le=2.0 * math.pi))
+    closing_only: bool = field(default=True, metadata=meta(
+        'report a mine only while its range decreases (SENSOR_M.M)'))
+    range_noise_std_m: float = field(default=0.0, metadata=meta(
+        'Gaussian range noise std', 'm', ge=0.0))
+    bearing_noise_std_rad: float = field(default=0.0, metadata=meta(
+        'Gaussian bearing noise std', 'rad', ge=0.0))
+    detection_probability: float = field(default=1.0, metadata=meta(
+        'probability of detecting a mine in view per scan', ge=0.0, le=1.0))
+    false_alarm_rate_per_scan: float = field(default=0.0, metadata=meta(
+        'Poisson mean of clutter contacts per scan', ge=0.0))
+    seed: int = field(default=0, metadata=meta('seed of the numpy random generator', ge=0))
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.range_max_m) and self.range_max_m > 0.0):
-            raise SonarSimError(f'SonarParams.range_max_m must be > 0 (m), '
-                                f'got {self.range_max_m}')
-        if not 0.0 < self.fov_rad <= 2.0 * math.pi:
-            raise SonarSimError(f'SonarParams.fov_rad must be in (0, 2 pi], got {self.fov_rad}')
-        for name in ('range_noise_std_m', 'bearing_noise_std_rad', 'false_alarm_rate_per_scan'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise SonarSimError(f'SonarParams.{name} must be finite and >= 0, got {v}')
-        if not 0.0 <= self.detection_probability <= 1.0:
-            raise SonarSimError('SonarParams.detection_probability must be in [0, 1], '
-                                f'got {self.detection_probability}')
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise SonarSimError(f'SonarParams.seed must be an integer >= 0, got {self.seed}')
+        validate_fields(self, SonarSimError)
 
 
 @dataclass(frozen=True)
