@@ -5,6 +5,7 @@ in rmw_destroy_node, DESIGN.md). Shared-memory files left by killed processes ar
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -12,7 +13,6 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-import contextlib
 
 REPO = Path(__file__).resolve().parents[1]
 VENV = Path(sys.prefix)

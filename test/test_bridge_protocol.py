@@ -1,6 +1,7 @@
 """AUV1 line protocol: exact round trip, strict parsing, fuzzing (auv_bridge.protocol)."""
 from __future__ import annotations
 
+import contextlib
 import math
 import random
 import struct
@@ -16,7 +17,6 @@ from auv_bridge.protocol import (INT_MAX, MAX_DATAGRAM_BYTES, WIRE_LIMITS, Comma
                                  parse_endpoint, signed_part)
 from fuzz_report import tried
 from test_bridge_support import PYTHON, ros_env
-import contextlib
 
 MAC = 'ab' * 32
 FUZZED = {'parse': 0}

@@ -6,6 +6,7 @@ source packages computed from the repo root (so the tests work before and after 
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -16,7 +17,6 @@ from pathlib import Path
 
 from auv_bridge.protocol import free_udp_ports  # noqa: F401  (re-exported for the tests)
 from typing import IO
-import contextlib
 
 ROOT = Path(__file__).resolve().parents[1]
 PYTHON = str(ROOT / '.venv' / 'bin' / 'python') if (ROOT / '.venv').exists() else sys.executable

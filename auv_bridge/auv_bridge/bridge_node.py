@@ -12,6 +12,7 @@ executor, so a STATE becomes odometry in ~0.2 ms (docs/bridge.md).
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import socket
 import sys
@@ -36,7 +37,6 @@ from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, ns_to_stamp,
                                      odometry_from_state, stamp_to_ns)
-import contextlib
 
 __all__ = ['VehicleBridge', 'command_is_valid', 'main']
 

@@ -8,6 +8,7 @@ process within a deadline, and writes the bag, ``metrics.json`` and the figures 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import secrets
@@ -24,7 +25,6 @@ from auv_bringup.graph_params import (
     ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
 from auv_bringup.offline import mission_meta
 from auv_bringup.scenario import Scenario, load_scenario
-import contextlib
 
 __all__ = ['main', 'run_mission', 'MissionResult']
 
