@@ -15,19 +15,17 @@ and the node keeps publishing that. See docs/nodes_guidance_sonar.md.
 from __future__ import annotations
 
 import math
-from enum import Enum
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
-from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp,
-                                     run_node, stamp_to_ns)
+from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, declare_dataclass,
+                                     ns_to_stamp, run_node, stamp_to_ns)
 from auv_dynamics.ros_input import (InputGuard, Problem, declare_float_array,
                                     declare_input_parameters, first_nonfinite, odometry_problem)
 from auv_dynamics.units import ft
-from auv_guidance.avoidance import AvoidanceParams
 from auv_guidance.kinematics import PathState, Reference
 from auv_guidance.path_generator import (GuidanceMode, GuidanceOutput, PathGenerator,
                                          PathGeneratorParams)
@@ -41,23 +39,9 @@ FloatArray = np.ndarray
 
 # Defaults: the AVOID2.M run (track (-50, -50) -> (50, 50) ft, U = 2 ft/s, heading pi/4).
 _THESIS_TRACK_M = [ft(-50.0), ft(50.0)]
-
-
-def _declare_fields(node: Node, prefix: str, defaults: object,
-                    fields: dict[str, str]) -> dict[str, object]:
-    """Declare ``prefix + name`` for fields of the dataclass instance ``defaults``; typed values.
-
-    Enum fields are string parameters holding the enum value; float fields are floats.
-    """
-    out: dict[str, object] = {}
-    for name, text in fields.items():
-        d = getattr(defaults, name)
-        if isinstance(d, Enum):
-            out[name] = type(d)(str(declare(node, prefix + name, d.value, text)))
-        else:
-            v = declare(node, prefix + name, d, text)
-            out[name] = float(v) if isinstance(d, float) else v  # type: ignore[arg-type]
-    return out
+_THESIS_START = PathState(x_m=ft(-50.0), y_m=ft(-50.0), theta_rad=math.pi / 4.0)
+_THESIS_TRACK = Track([Waypoint(ft(-50.0), ft(-50.0)), Waypoint(ft(50.0), ft(50.0))],
+                      speed_m_s=ft(2.0), reached_radius_m=ft(5.0))
 
 
 def _estimates_problem(msg: MineEstimates) -> Problem | None:
@@ -137,25 +121,15 @@ class PathGeneratorNode(Node):
         self._guard = InputGuard(self, diagnostics_topic=self._topics['diagnostics'],
                                  lockstep=self._lockstep, max_future_s=max_future_s,
                                  warn_throttle_s=throttle_s)
-        dt_s = float(declare(self, 'dt_s', 0.1, 'path step = real-time timer period [s]'))
-        start = PathState(
-            x_m=float(declare(self, 'start.x_m', ft(-50.0), 'path start x (north) [m]')),
-            y_m=float(declare(self, 'start.y_m', ft(-50.0), 'path start y (east) [m]')),
-            theta_rad=float(declare(self, 'start.heading_rad', math.pi / 4.0,
-                                    'path start heading, clockwise from north [rad]')),
-            kappa_per_m=float(declare(self, 'start.kappa_per_m', 0.0,
-                                      'path start curvature [1/m]')))
-        start_speed = float(declare(self, 'start.speed_m_s', -1.0,
-                                    'track mode: initial path speed [m/s]; < 0: start at the '
-                                    'desired speed'))
-        params = self._declare_generator_params(dt_s)
+        params: PathGeneratorParams = declare_dataclass(self, PathGeneratorParams)
+        dt_s = params.dt_s
+        start: PathState = declare_dataclass(self, _THESIS_START, 'start', skip={'s_m', 't_s'})
         track = self._declare_track()
         profile, profile_speed = self._declare_profile()
         self._gen: PathGenerator | None = None
         self._profile: ProfileReferenceGenerator | None = None
         if self._mode == 'track':
-            self._gen = PathGenerator(track, params, start=start,
-                                      start_speed_m_s=start_speed if start_speed >= 0.0 else None)
+            self._gen = PathGenerator(track, params, start=start)
         else:
             self._profile = ProfileReferenceGenerator(profile, start=start,
                                                       speed_m_s=profile_speed, dt_s=dt_s,
@@ -176,29 +150,6 @@ class PathGeneratorNode(Node):
         self.get_logger().info(f'path_generator: mode={self._mode}, lockstep={self._lockstep}, '
                                f'step_on={self._step_on if self._lockstep else "timer"}')
 
-    def _declare_generator_params(self, dt_s: float) -> PathGeneratorParams:
-        avoidance = AvoidanceParams(**_declare_fields(self, 'avoidance.', AvoidanceParams(), {
-            'sensor_range_m': 'Rh_sensor: mines within this range are avoided [m]',
-            'avoid_range_m': 'Rh_avoid: minimum allowed range to a mine [m]',
-            'k_scale_per_m2': 'Kscale of IV-24 [1/m^2]',
-            'mode': "'improved' or 'cottle1993' (Appendix B as printed)",
-            'saturation_margin_m': 'range factor held at its value at Rh_avoid + margin [m]',
-            'closing_only': 'avoid only mines whose range decreases (SENSOR_M.M)'}))
-        return PathGeneratorParams(dt_s=dt_s, avoidance=avoidance, **_declare_fields(
-            self, '', PathGeneratorParams(), {
-                'k_per_m': 'maneuver sharpness k of IV-15 [1/m]',
-                'kappa_max_per_m': 'curvature limit [1/m]',
-                'dkds_max_per_m2': 'dkappa/ds limit [1/m^2]',
-                'kinematics': "'exact' or 'cottle1993' (Appendix B / IV-19 as printed)",
-                'all_stop_range_m': 'a closing mine this close latches ALL_STOP [m] (0: never; '
-                                    '<= avoidance.avoid_range_m)',
-                'steering': "'saturated' (nested saturation) or 'linear' (IV-13 as printed)",
-                'approach_angle_max_rad': 'saturated steering: largest approach angle to the '
-                                          'track [rad]',
-                'stall_timeout_s': 'ALL_STOP when the along-track progress stalls this long [s] '
-                                   '(0: never)',
-                'stall_progress_m': 'along-track progress that resets the stall timer [m]'}))
-
     def _declare_track(self) -> Track:
         xs = declare_float_array(self, 'track.waypoints_x_m', 'waypoint x (north) [m], map_ned',
                                  default=_THESIS_TRACK_M)
@@ -213,23 +164,12 @@ class PathGeneratorNode(Node):
                              'must have the same length')
         wps = [Waypoint(x, y, times[i] if times and times[i] >= 0.0 else None)
                for i, (x, y) in enumerate(zip(xs, ys, strict=False))]
-        defaults = Track([Waypoint(0.0, 0.0), Waypoint(1.0, 0.0)], speed_m_s=ft(2.0),
-                         reached_radius_m=ft(5.0))
-        return Track(wps, **_declare_fields(self, 'track.', defaults, {  # type: ignore[arg-type]
-            'speed_m_s': 'nominal path speed [m/s]',
-            'reached_radius_m': 'waypoint reached within this radius [m]',
-            'speed_min_m_s': 'minimum scheduled speed [m/s]',
-            'speed_max_m_s': 'maximum scheduled speed [m/s]',
-            'speed_rate_max_m_s2': 'path speed rate limit [m/s^2]',
-            'criterion': "'radius_or_perpendicular' or 'radius'"}))
+        track: Track = declare_dataclass(self, _THESIS_TRACK, 'track', waypoints=wps)
+        return track
 
     def _declare_profile(self) -> tuple[CurvatureProfile, float]:
-        profile = CurvatureProfile(**_declare_fields(  # type: ignore[arg-type]
-            self, 'profile.', CurvatureProfile(ProfileKind.ZERO), {
-                'kind': "'zero', 'constant', 'sinusoid' or 'sawtooth'",
-                'amplitude_per_m': 'curvature amplitude A [1/m] (> 0: starboard)',
-                'wavelength_m': 'sinusoid / sawtooth period in arc length [m]',
-                'phase_rad': 'sinusoid / sawtooth phase at s = 0 [rad]'}))
+        profile: CurvatureProfile = declare_dataclass(self, CurvatureProfile(ProfileKind.ZERO),
+                                                      'profile')
         speed = float(declare(self, 'profile.speed_m_s', ft(2.0),
                               'profile mode: constant path speed [m/s]'))
         return profile, speed

@@ -20,28 +20,16 @@ from rclpy.node import Node
 
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, StampCache,
-                                     declare, ns_to_stamp, run_node, seconds_to_ns, stamp_to_ns,
-                                     state_from_odometry)
+                                     declare, declare_dataclass, ns_to_stamp, run_node,
+                                     seconds_to_ns, stamp_to_ns, state_from_odometry)
 from auv_dynamics.ros_input import (InputGuard, Problem, declare_input_parameters,
                                     first_nonfinite, odometry_problem)
 from auv_msgs.msg import MineEstimate as MineEstimateMsg
 from auv_msgs.msg import MineEstimates, SonarDetections
-from auv_sonar_sim.localization import (GateMode, LocalizationParams, MineEstimate,
-                                        MineLocalizer)
+from auv_sonar_sim.localization import LocalizationParams, MineEstimate, MineLocalizer
 from auv_sonar_sim.sonar import Detection
 
 __all__ = ['LocalizationNode', 'detections_from_msg', 'estimates_to_msg', 'main']
-
-# LocalizationParams fields exposed as parameters localization.<field>.
-_LOCALIZATION_FIELDS = {
-    'gate_m': 'association gate: max distance contact - estimate [m]',
-    'range_noise_std_m': 'sonar range noise std assumed by the filter [m]',
-    'bearing_noise_std_rad': 'sonar bearing noise std assumed by the filter [rad]',
-    'min_detections_to_report': 'contacts a track needs before it is published (integer >= 1)',
-    'position_noise_floor_m': 'std floor added to every contact position [m]',
-    'gate_mode': "association gate: 'euclidean' or 'mahalanobis' (plus the chi2 test)",
-    'gate_chi2': 'Mahalanobis gate threshold (chi-square, 2 dof)',
-}
 
 
 def detections_problem(msg: SonarDetections) -> Problem | None:
@@ -93,16 +81,8 @@ class LocalizationNode(Node):
         if not (math.isfinite(max_age_s) and max_age_s >= 0.0):
             raise ValueError(f'realtime.max_pose_age_s must be >= 0 (s), got {max_age_s}')
         self._max_age_ns = seconds_to_ns(max_age_s)
-        defaults = LocalizationParams()
-        values: dict[str, object] = {}
-        for name, text in _LOCALIZATION_FIELDS.items():
-            default = getattr(defaults, name)
-            if isinstance(default, GateMode):
-                values[name] = GateMode(str(declare(self, f'localization.{name}', default.value,
-                                                    text)))
-            else:
-                values[name] = declare(self, f'localization.{name}', default, text)
-        self._params = LocalizationParams(**values)  # type: ignore[arg-type]
+        self._params: LocalizationParams = declare_dataclass(self, LocalizationParams,
+                                                             'localization')
         self._localizer = MineLocalizer(self._params)
         self._guard = InputGuard(self, diagnostics_topic=self._topics['diagnostics'],
                                  lockstep=self._lockstep, max_future_s=max_future_s,

@@ -16,8 +16,8 @@ from collections.abc import Sequence
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
-from auv_dynamics.ros_common import (FRAME_BODY, QOS_STREAM, TOPICS, declare, ns_to_stamp,
-                                     run_node, stamp_to_ns, state_from_odometry)
+from auv_dynamics.ros_common import (FRAME_BODY, QOS_STREAM, TOPICS, declare, declare_dataclass,
+                                     ns_to_stamp, run_node, stamp_to_ns, state_from_odometry)
 from auv_dynamics.ros_input import (InputGuard, declare_float_array, declare_input_parameters,
                                     first_nonfinite, odometry_problem)
 from auv_msgs.msg import SonarDetection, SonarDetections
@@ -25,19 +25,6 @@ from auv_sonar_sim.minefield import Minefield, load_minefield
 from auv_sonar_sim.sonar import Detection, Sonar, SonarParams
 
 __all__ = ['SonarNode', 'detections_to_msg', 'main']
-
-# SonarParams fields exposed as parameters sonar.<field>, with their descriptions.
-_SONAR_FIELDS = {
-    'range_max_m': 'sensor range R_sensor [m] (thesis 50 ft)',
-    'fov_rad': 'field of view, centred on the bow [rad], (0, 2 pi]',
-    'closing_only': 'report a mine only while its range decreases (SENSOR_M.M)',
-    'range_noise_std_m': 'Gaussian range noise std [m]',
-    'bearing_noise_std_rad': 'Gaussian bearing noise std [rad]',
-    'detection_probability': 'probability of detecting a mine in view per scan [0, 1]',
-    'false_alarm_rate_per_scan': 'Poisson mean of clutter contacts per scan',
-    'seed': 'seed of the numpy random generator (integer >= 0)',
-}
-
 
 def detections_to_msg(detections: Sequence[Detection], stamp_ns: int,
                       range_max_m: float) -> SonarDetections:
@@ -62,10 +49,7 @@ class SonarNode(Node):
                                 'lockstep: inputs and outputs keyed by stamp (see CONTRACT.md)'))
         max_future_s, throttle_s = declare_input_parameters(self)
         self._minefield = self._load_minefield()
-        defaults = SonarParams()
-        values = {name: declare(self, f'sonar.{name}', getattr(defaults, name), text)
-                  for name, text in _SONAR_FIELDS.items()}
-        self._params = SonarParams(**values)  # type: ignore[arg-type]
+        self._params: SonarParams = declare_dataclass(self, SonarParams, 'sonar')
         self._sonar = Sonar(self._minefield, self._params)
         self._guard = InputGuard(self, diagnostics_topic=topics['diagnostics'],
                                  lockstep=lockstep, max_future_s=max_future_s,
