@@ -1,6 +1,7 @@
 """Scenario format: every thesis scenario loads; malformed files name the field."""
 from __future__ import annotations
 
+import contextlib
 import copy
 from pathlib import Path
 
@@ -68,7 +69,7 @@ def test_not_yaml_and_missing_file(tmp_path: Path) -> None:
     bad.write_text('name: [unclosed')
     with pytest.raises(ScenarioError, match='not valid YAML'):
         load_scenario(bad)
-    with pytest.raises(ScenarioError, match='missing.yaml'):
+    with pytest.raises(ScenarioError, match=r'missing\.yaml'):
         load_scenario(tmp_path / 'missing.yaml')
 
 
@@ -90,8 +91,6 @@ def test_fuzzed_scenarios_raise_only_scenario_errors(path: tuple[str, ...], valu
     for key in path[:-1]:
         node = node.setdefault(key, {})
     node[path[-1]] = value
-    try:
+    with contextlib.suppress(ScenarioError):
         scenario_from_dict(data)
-    except ScenarioError:
-        pass
 

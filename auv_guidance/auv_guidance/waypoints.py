@@ -17,11 +17,13 @@ than ``speed_rate_max_m_s2``.
 """
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import KW_ONLY, dataclass
+from dataclasses import KW_ONLY, dataclass, field
 from enum import Enum
 
+from auv_dynamics.param_schema import meta
 from auv_dynamics.units import ft
 from auv_guidance.errors import GuidanceError
 from auv_guidance.steering import Leg, along_track
@@ -57,12 +59,18 @@ class Track:
 
     waypoints: Sequence[Waypoint]
     _: KW_ONLY
-    speed_m_s: float
-    reached_radius_m: float
-    speed_min_m_s: float = ft(1.0)
-    speed_max_m_s: float = ft(2.3)  # Appendix A's Umax: ft/s at RPMmax
-    speed_rate_max_m_s2: float = ft(0.2)
-    criterion: ReachedCriterion = ReachedCriterion.RADIUS_OR_PERPENDICULAR
+    speed_m_s: float = field(metadata=meta('nominal path speed', 'm/s', gt=0.0))
+    reached_radius_m: float = field(metadata=meta(
+        'waypoint reached within this radius', 'm', gt=0.0))
+    speed_min_m_s: float = field(default=ft(1.0), metadata=meta(
+        'minimum scheduled speed', 'm/s', ge=0.0))
+    speed_max_m_s: float = field(default=ft(2.3), metadata=meta(  # Appendix A's Umax
+        'maximum scheduled speed', 'm/s', gt=0.0))
+    speed_rate_max_m_s2: float = field(default=ft(0.2), metadata=meta(
+        'path speed rate limit', 'm/s^2', gt=0.0))
+    criterion: ReachedCriterion = field(
+        default=ReachedCriterion.RADIUS_OR_PERPENDICULAR,
+        metadata=meta('waypoint reached criterion (module docstring)'))
 
     def __post_init__(self) -> None:
         wps = tuple(self.waypoints)
@@ -74,8 +82,8 @@ class Track:
             if math.hypot(b.x_m - a.x_m, b.y_m - a.y_m) <= 1e-9:
                 raise GuidanceError(f'Track.waypoints[{i + 1}] coincides with waypoints[{i}]')
         times = [(i, w.time_s) for i, w in enumerate(wps) if w.time_s is not None]
-        for (i0, t0), (i1, t1) in zip(times, times[1:]):
-            if not t1 > t0:  # type: ignore[operator]
+        for (i0, t0), (i1, t1) in itertools.pairwise(times):
+            if not t1 > t0:
                 raise GuidanceError(f'Track.waypoints[{i1}].time_s must be > waypoints[{i0}]'
                                     f'.time_s, got {t1} <= {t0}')
         if not (math.isfinite(self.reached_radius_m) and self.reached_radius_m > 0.0):
