@@ -406,7 +406,11 @@ def expected_problems(odom: Odometry, ref: GuidanceReference) -> set[str]:
               'pose.pose.orientation.z': q.z, 'pose.pose.orientation.w': q.w,
               'twist.twist.linear.x': tw.linear.x, 'twist.twist.linear.y': tw.linear.y,
               'twist.twist.angular.z': tw.angular.z}
-    out |= {'odometry.' + k for k, v in values.items() if not math.isfinite(v)}
+    bounds = {'pose.pose.position.x': 1e6, 'pose.pose.position.y': 1e6,
+              'twist.twist.linear.x': 100.0, 'twist.twist.linear.y': 100.0,
+              'twist.twist.angular.z': 100.0}  # docs: |position| <= 1e6 m, speeds <= 100
+    out |= {'odometry.' + k for k, v in values.items()
+            if not math.isfinite(v) or abs(v) > bounds.get(k, math.inf)}
     if all(math.isfinite(v) for v in (q.x, q.y, q.z, q.w)):
         norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
         if not abs(norm - 1.0) <= 1e-3:
@@ -417,7 +421,9 @@ def expected_problems(odom: Odometry, ref: GuidanceReference) -> set[str]:
         if m is not None and m.header.stamp.nanosec >= 10**9:
             out.add(f'{kind}.header.stamp.nanosec')
     if ref is not None:
-        out |= {'reference.' + k for k in REF_FIELDS if not math.isfinite(getattr(ref, k))}
+        ref_bounds = dict(zip(REF_FIELDS, (1e4, 1e6, 1e6, 100, 100, 100, 1e3, 1e3, 1e3)))
+        out |= {'reference.' + k for k in REF_FIELDS if not math.isfinite(getattr(ref, k))
+                or abs(getattr(ref, k)) > ref_bounds[k]}
     return out
 
 
@@ -488,7 +494,7 @@ def test_fuzz_lockstep(make_autopilot) -> None:
             fields = rejected_fields(c.diagnostics[n_diag:])
             if fields:
                 assert fields == [{'header.stamp'}]
-                assert stamp < 0 or (last is not None and not 0 <= stamp - last <= max_future)
+                assert stamp < 0 or not 0 <= stamp - (last or 0) <= max_future
             else:  # waiting for the other input of this step
                 assert c.node._odometry.get(stamp) is None \
                     or c.node._references.get(stamp) is None
@@ -522,15 +528,22 @@ def test_fuzz_realtime(make_autopilot) -> None:
 
     @FUZZ
     @given(odom=odometries(), ref=references(), send_ref=st.sampled_from([True] * 5 + [False]),
-           age_s=st.sampled_from([0.0, 0.0, 0.6, 0.6, 2.0]), stamp=RANDOM_STAMP)
+           age_s=st.sampled_from([0.0, 0.0, 0.6, 0.6, 2.0]), random=RANDOM_STAMP,
+           fresh=st.sampled_from([True] * 5 + [False]))
     def run(odom: Odometry, ref: GuidanceReference, send_ref: bool, age_s: float,
-            stamp: Time) -> None:
+            random: Time, fresh: bool) -> None:
+        # fresh: stamped by the clock (valid); else a random stamp: with overwhelming
+        # probability in the far future or older than the last accepted one (rejected)
+        stamp = c.node.get_clock().now().to_msg() if fresh else random
         odom.header.stamp = ref.header.stamp = stamp
+        c.node._invalid_safe_wall = -math.inf  # one call per example: no rate limit here
+        stamp_field = set() if fresh else {'odometry.header.stamp'}
         if send_ref:
             n_cmd, n_diag = len(c.commands), len(c.diagnostics)
             c.node._on_reference(ref)
             assert len(c.commands) == n_cmd  # a reference alone never commands
-            bad = expected_problems(odometry(0), ref)
+            bad = expected_problems(odometry(0), ref) | (set() if fresh
+                                                        else {'reference.header.stamp'})
             assert rejected_fields(c.diagnostics[n_diag:]) == ([bad] if bad else [])
             assert (c.node._last_ref is ref) == (not bad)
             tried('autopilot reference (real time)')
@@ -542,9 +555,10 @@ def test_fuzz_realtime(make_autopilot) -> None:
         c.node._on_odometry(odom)
         check_outputs(c, n_cmd)
         state, cmd = c.statuses[-1].state, as_command(c.commands[-1])
-        assert stamp_to_ns(c.commands[-1].header.stamp) == stamp_to_ns(stamp)
+        if fresh:  # a rejected stamp is never copied: the SAFE answer carries the clock
+            assert stamp_to_ns(c.commands[-1].header.stamp) == stamp_to_ns(stamp)
         fields = rejected_fields(c.diagnostics[n_diag:])
-        bad = expected_problems(odom, None)
+        bad = expected_problems(odom, None) | stamp_field
         if bad:
             assert state == SAFE_STATE and cmd == SAFE and fields == [bad]
         elif last_ref is None or age_s > safe_s:

@@ -23,7 +23,7 @@ from rclpy.parameter import Parameter
 from auv_dynamics.errors import ParameterError
 from auv_dynamics.params import ActuatorLimits, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
-from auv_dynamics.plant_node import COMMAND_FIELDS, PlantNode
+from auv_dynamics.plant_node import COMMAND_FIELDS, WATCHDOG_PERIOD_S, PlantNode
 from auv_dynamics.ros_common import QOS_STREAM, ns_to_stamp, seconds_to_ns, stamp_to_ns
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from builtin_interfaces.msg import Time
@@ -150,10 +150,13 @@ def test_lockstep_stops_at_duration_and_publishes_clock(make_plant) -> None:
 def test_realtime_nonfinite_command_is_safed_immediately(make_plant) -> None:
     c = make_plant(lockstep=False, **{'watchdog.safe_rpm': 30.0})
     assert c.node._clock_pub is None  # /clock belongs to lockstep only
+    def now() -> int:
+        return c.node.get_clock().now().nanoseconds
+
     c.node._realtime_tick()  # no command yet: safe, no watchdog trip
-    c.node._on_command(command_msg(CRUISE, 123))
+    c.node._on_command(command_msg(CRUISE, now()))
     c.node._realtime_tick()
-    c.node._on_command(command_msg(ActuatorCommand(math.nan, math.nan, 0.0), 456))
+    c.node._on_command(command_msg(ActuatorCommand(math.nan, math.nan, 0.0), now()))
     c.node._realtime_tick()
     safe = ActuatorCommand(30.0, 0.0, 0.0)
     assert [cmd for _, cmd in c.steps] == [safe, CRUISE, safe]
@@ -165,10 +168,11 @@ def test_watchdog_safes_within_timeout_plus_one_period(make_plant, capsys) -> No
     """Real time over DDS: commands at 20 Hz, then none; three trips of the default watchdog.
 
     Reaction = (wall time of the first plant step integrating the safe command) - (wall time
-    the last command was published). The node trips on the first tick (period dt_s) at which
-    the command's age exceeds timeout_s, so timeout < reaction <= timeout + dt_s + scheduling.
+    the last command was published). The node trips on the first tick (period
+    WATCHDOG_PERIOD_S) at which the command's age exceeds timeout_s, so
+    timeout < reaction <= timeout + WATCHDOG_PERIOD_S + scheduling.
     """
-    timeout_s, dt_s = 0.5, 0.1  # the node's defaults
+    timeout_s, dt_s = 0.5, WATCHDOG_PERIOD_S  # the node's default timeout; its check period
     margin_s = 0.1  # scheduling: one executor thread serves both nodes on a loaded 2-core box
     c = make_plant(lockstep=False, **{'watchdog.safe_rpm': 60.0})
     safe = ActuatorCommand(60.0, 0.0, 0.0)
@@ -188,7 +192,7 @@ def test_watchdog_safes_within_timeout_plus_one_period(make_plant, capsys) -> No
             # bursts of different lengths put the last command at different timer phases
             end = time.monotonic() + 0.3 + 0.025 * trip
             while time.monotonic() < end:
-                pub.publish(command_msg(CRUISE, 0))
+                pub.publish(command_msg(CRUISE, c.node.get_clock().now().nanoseconds))
                 t_last = time.monotonic()
                 spin_until(lambda: False, 0.05)
             n0 = len(c.steps)
@@ -207,7 +211,7 @@ def test_watchdog_safes_within_timeout_plus_one_period(make_plant, capsys) -> No
     assert len(watchdog) == TRIPS and all(s.level == DiagnosticStatus.WARN for s in watchdog)
     assert [status_value(s, 'trips') for s in watchdog] == [str(i + 1) for i in range(TRIPS)]
     with capsys.disabled():
-        print(f'\nplant watchdog reaction (timeout {timeout_s} s, dt {dt_s} s): '
+        print(f'\nplant watchdog reaction (timeout {timeout_s} s, check period {dt_s} s): '
               + ', '.join(f'{r:.3f}' for r in reactions) + f' s (max {max(reactions):.3f} s)')
     for r in reactions:
         assert timeout_s < r <= timeout_s + dt_s + margin_s
@@ -234,6 +238,7 @@ FUZZ = settings(max_examples=400, deadline=None, derandomize=True, database=None
 def fuzz_command(values: tuple[float, float, float], stamp: Time) -> ActuatorCommandMsg:
     m = ActuatorCommandMsg()
     m.header.stamp = stamp
+    m.header.frame_id = 'base_link_frd'
     m.propeller_rpm, m.bow_rudder_rad, m.stern_rudder_rad = values
     return m
 

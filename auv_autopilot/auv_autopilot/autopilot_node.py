@@ -40,8 +40,8 @@ from auv_autopilot.sliding_mode import SlidingModeController, SlidingModeOutput
 from auv_dynamics.params import ActuatorLimits, VehicleParams
 from auv_dynamics.plant import ActuatorCommand
 from auv_dynamics.ros_common import (
-    FRAME_BODY, QOS_STREAM, TOPICS, StampCache, declare, diagnostic, ns_to_stamp,
-    run_node, seconds_to_ns, stamp_to_ns, state_from_odometry)
+    QOS_STREAM, TOPICS, StampCache, declare, declare_frames, diagnostic, ns_to_stamp,
+    odometry_qos, run_node, seconds_to_ns, stamp_to_ns, state_from_odometry)
 
 __all__ = ['AutopilotNode', 'main', 'reference_arrays', 'STATE_NAMES']
 
@@ -66,7 +66,8 @@ _PARAMETERS: dict[str, tuple[object, str]] = {
     'stale.hold_after_s': (0.3, 'real time: reference age that holds the command [s]'),
     'stale.safe_after_s': (1.0, 'real time: input age that safes the command [s]'),
     'stale.check_period_s': (0.1, 'real time: period of the odometry-age timer [s]'),
-    'input.max_future_s': (1.0, 'lockstep: reject a stamp this far after the last step [s]'),
+    'input.max_future_s': (1.0, 'reject a stamp this far ahead [s] (lockstep: of the last step '
+                           'answered, or 0; real time: of the clock)'),
     'topic.odometry': (TOPICS['odometry'], 'odometry topic (in)'),
     'topic.reference': (TOPICS['reference'], 'guidance reference topic (in)'),
     'topic.command': (TOPICS['command'], 'actuator command topic (out)'),
@@ -120,12 +121,15 @@ class AutopilotNode(Node):
         self._hold_after_s = float(p['stale.hold_after_s'])
         self._safe_after_s = float(p['stale.safe_after_s'])
         self._max_future_ns = seconds_to_ns(p['input.max_future_s'])
+        self._frames = declare_frames(self)
+        odom_qos = odometry_qos(self, self._lockstep)
+        self._check_period_s = float(p['stale.check_period_s'])
         self._cmd_pub = self.create_publisher(ActuatorCommandMsg, p['topic.command'], QOS_STREAM)
         self._status_pub = self.create_publisher(SlidingModeStatus, p['topic.status'],
                                                  QOS_STREAM)
         self._diag_pub = self.create_publisher(DiagnosticArray, p['topic.diagnostics'],
                                                QOS_STREAM)
-        self.create_subscription(Odometry, p['topic.odometry'], self._on_odometry, QOS_STREAM)
+        self.create_subscription(Odometry, p['topic.odometry'], self._on_odometry, odom_qos)
         self.create_subscription(GuidanceReference, p['topic.reference'], self._on_reference,
                                  QOS_STREAM)
         self._odometry: StampCache[Odometry] = StampCache()
@@ -138,6 +142,10 @@ class AutopilotNode(Node):
         self._last_ref: GuidanceReference | None = None
         self._last_ref_wall = -math.inf
         self._last_odom_wall = time.monotonic()
+        # real time: last accepted stamps (at most the clock when accepted), last invalid SAFE
+        self._odom_ns: int | None = None
+        self._ref_ns: int | None = None
+        self._invalid_safe_wall = -math.inf
         if not self._lockstep:
             self.create_timer(float(p['stale.check_period_s']), self._stale_check)
 
@@ -148,12 +156,17 @@ class AutopilotNode(Node):
             self._odometry.put(stamp, msg)
             self._try_answer(stamp)
             return
-        problems = odometry_problems(msg)
+        stamp_bad = self._stamp_problems('odometry', stamp, self._odom_ns)
+        problems = stamp_bad + odometry_problems(msg, self._frames.map)
         if problems:
             self._reject(problems, 'commanding the safe output')
-            self._publish(stamp, self._safe, None, SlidingModeStatus.STATE_SAFE,
-                          'invalid odometry')
+            now = time.monotonic()
+            if now - self._invalid_safe_wall >= self._check_period_s:  # at the control rate
+                self._invalid_safe_wall = now
+                self._publish(self.get_clock().now().nanoseconds if stamp_bad else stamp,
+                              self._safe, None, SlidingModeStatus.STATE_SAFE, 'invalid odometry')
             return
+        self._odom_ns = min(stamp, self.get_clock().now().nanoseconds)
         now = time.monotonic()
         self._last_odom_wall = now
         age = now - self._last_ref_wall  # inf before the first valid reference
@@ -172,11 +185,27 @@ class AutopilotNode(Node):
             self._references.put(stamp, msg)
             self._try_answer(stamp)
             return
-        problems = reference_problems(msg)
+        problems = self._stamp_problems('reference', stamp, self._ref_ns) \
+            + reference_problems(msg, self._frames.map)
         if problems:
             self._reject(problems, 'reference ignored')
             return
+        self._ref_ns = min(stamp, self.get_clock().now().nanoseconds)
         self._last_ref, self._last_ref_wall = msg, time.monotonic()
+
+    def _stamp_problems(self, kind: str, stamp: int, last: int | None) -> list[Problem]:
+        """Real time: a stamp ahead of the clock by more than input.max_future_s, or older
+        than the last accepted one of its kind (counted as at most the clock then)."""
+        now = self.get_clock().now().nanoseconds
+        if stamp < 0:
+            why = f'negative ({stamp} ns)'
+        elif stamp - now > self._max_future_ns:
+            why = f'in the future: {stamp} ns is more than input.max_future_s after the clock'
+        elif last is not None and stamp < last:
+            why = f'stale: {stamp} ns is older than the last accepted stamp {last} ns'
+        else:
+            return []
+        return [(f'{kind}.header.stamp', why)]
 
     def _try_answer(self, stamp: int) -> None:
         cached = self._answers.get(stamp)
@@ -193,8 +222,9 @@ class AutopilotNode(Node):
             why = 'negative'
         elif last is not None and stamp < last:
             why = f'older than the last step answered ({last} ns)'
-        elif last is not None and stamp - last > self._max_future_ns:
-            why = f'more than input.max_future_s after the last step answered ({last} ns)'
+        elif stamp - (last or 0) > self._max_future_ns:
+            why = (f'more than input.max_future_s after the last step answered ({last} ns)'
+                   if last is not None else 'more than input.max_future_s after 0 (the start)')
         if why is not None:
             self._reject([('header.stamp', f'input stamp {stamp} ns is {why}')], 'not answered')
             return
@@ -207,7 +237,8 @@ class AutopilotNode(Node):
             self._publish(stamp, self._open_loop, None, SlidingModeStatus.STATE_ACTIVE,
                           'open loop')
             return
-        problems = odometry_problems(odom) + reference_problems(ref)
+        problems = odometry_problems(odom, self._frames.map) \
+            + reference_problems(ref, self._frames.map)
         if not problems:
             try:
                 state = state_from_odometry(odom)
@@ -222,8 +253,11 @@ class AutopilotNode(Node):
         self._publish(stamp, out.command, out, SlidingModeStatus.STATE_ACTIVE, 'inputs valid')
 
     def _stale_check(self) -> None:
-        age = time.monotonic() - self._last_odom_wall
-        if age > self._safe_after_s:
+        now = time.monotonic()
+        age = now - self._last_odom_wall
+        if age > self._safe_after_s and now - self._invalid_safe_wall >= 0.5 * \
+                self._check_period_s:  # one SAFE per period with invalid odometry coming
+            self._invalid_safe_wall = now
             self._publish(self.get_clock().now().nanoseconds, self._safe, None,
                           SlidingModeStatus.STATE_SAFE, f'no valid odometry for {age:.3f} s')
 
@@ -232,7 +266,7 @@ class AutopilotNode(Node):
                  state: int, reason: str) -> None:
         msg = ActuatorCommandMsg()
         msg.header.stamp = ns_to_stamp(stamp)
-        msg.header.frame_id = FRAME_BODY
+        msg.header.frame_id = self._frames.base_link
         msg.propeller_rpm = float(cmd.rpm)
         msg.bow_rudder_rad = float(cmd.bow_rudder_rad)
         msg.stern_rudder_rad = float(cmd.stern_rudder_rad)

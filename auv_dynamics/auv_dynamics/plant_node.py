@@ -9,17 +9,21 @@ Subscribes the actuator command, publishes ``nav_msgs/Odometry`` (``map_ned`` /
   ``lockstep.resend_timeout_s`` (recovers messages sent before discovery matched). A command
   stamped before step k is an answer to a re-send and is ignored; one stamped after step k
   (or negative) is rejected with a diagnostic. There is no watchdog: simulated time waits.
-- real time: integrates ``dt_s`` on a wall timer of period ``dt_s`` with the latest command
-  and stamps odometry with the node clock (no ``/clock``). Command watchdog: a tick that finds
-  the last command older than ``watchdog.timeout_s`` (arrival time, monotonic clock; stamps
-  are not compared with this computer's clock) integrates the safe command (rudders 0, rpm
-  ``watchdog.safe_rpm``) and publishes one WARN diagnostic per trip, so the plant is safe at
-  most ``timeout + dt_s`` (plus scheduling delay) after the last command. Before the first
-  command it integrates the safe command.
+- real time: integrates on a wall timer with the latest command, in ticks of at most
+  :data:`WATCHDOG_PERIOD_S` (``dt_s`` split evenly), publishes odometry stamped with the node
+  clock every ``dt_s`` (no ``/clock``). A command is applied only when its stamp is within
+  ``watchdog.timeout_s`` of the node clock (not older, not ahead) and not older than the last
+  applied one; others are dropped with a diagnostic (a burst of old commands after a link
+  outage is never applied). Command watchdog: a tick that finds the last command older than
+  ``watchdog.timeout_s`` (arrival time, monotonic clock) integrates the safe command
+  (rudders 0, rpm ``watchdog.safe_rpm``) and publishes one WARN diagnostic per trip, so the
+  plant is safe at most ``timeout + WATCHDOG_PERIOD_S`` (plus scheduling delay) after the
+  last command. Before the first command it integrates the safe command.
 
-In both modes a command with a NaN/inf field is never integrated: it is replaced by the safe
-command and diagnosed (WARN, value ``field`` naming the fields). Finite commands are clipped
-to the limits by :func:`auv_dynamics.plant.validate_command`.
+In both modes a command with a NaN/inf field, a field outside the limits (rpm in
+[0, limits.rpm_max], rudders within +-limits.rudder_limit_rad) or a frame id other than
+``frame.base_link`` is never integrated: it is replaced by the safe command and diagnosed
+(WARN, value ``field`` naming the fields).
 """
 from __future__ import annotations
 
@@ -37,13 +41,16 @@ from auv_dynamics.integrator import IntegratorMode
 from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.ros_common import (
-    QOS_CLOCK, QOS_STREAM, TOPICS, declare, diagnostic, ns_to_stamp, odometry_from_state,
-    run_node, seconds_to_ns, stamp_to_ns)
+    QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_frames, diagnostic, ns_to_stamp,
+    odometry_from_state, run_node, seconds_to_ns, stamp_to_ns)
 
-__all__ = ['PlantNode', 'main', 'COMMAND_FIELDS']
+__all__ = ['PlantNode', 'main', 'COMMAND_FIELDS', 'WATCHDOG_PERIOD_S']
 
 #: ActuatorCommand fields that must be finite (in the order diagnostics name them).
 COMMAND_FIELDS = ('propeller_rpm', 'bow_rudder_rad', 'stern_rudder_rad')
+#: Real time: longest integration tick, hence the watchdog's check period [s].
+WATCHDOG_PERIOD_S = 0.05
+_LIMIT_TOL = 1e-12  # relative slack of the limit checks (a law saturated exactly at the limit)
 
 
 def _check_parameters(p: dict[str, float | str | bool]) -> None:
@@ -84,6 +91,8 @@ class PlantNode(Node):
                                 psi_rad=p['initial.heading_rad'], x_m=p['initial.x_m'],
                                 y_m=p['initial.y_m']))
         self._lockstep = bool(p['lockstep'])
+        self._frames = declare_frames(self)
+        self._limits = self._plant.limits
         self._odom_pub = self.create_publisher(Odometry, p['topic.odometry'], QOS_STREAM)
         self._clock_pub = self.create_publisher(Clock, p['topic.clock'], QOS_CLOCK) \
             if self._lockstep else None
@@ -103,10 +112,14 @@ class PlantNode(Node):
         self._watchdog_timeout_s = p['watchdog.timeout_s']
         self._latest: ActuatorCommand | None = None
         self._latest_wall = -math.inf
+        self._applied_ns = -1  # real time: stamp of the last command taken
+        self._timeout_ns = seconds_to_ns(self._watchdog_timeout_s)
+        self._ticks_per_step = max(1, math.ceil(self._dt_s / WATCHDOG_PERIOD_S - 1e-9))
+        self._tick = 0
         if self._lockstep:
             self.create_timer(0.05, self._lockstep_tick)  # start check and re-send timeout
         else:
-            self.create_timer(self._dt_s, self._realtime_tick)
+            self.create_timer(self._dt_s / self._ticks_per_step, self._realtime_tick)
 
     def _declare_parameters(self) -> dict[str, float | str | bool]:
         defaults: dict[str, tuple[object, str]] = {
@@ -153,18 +166,55 @@ class PlantNode(Node):
         if not self._finished and now - self._last_sent > self._resend_timeout_s:
             self._publish_state()  # the command for this step has not come: re-send
 
+    def _command_problems(self, msg: ActuatorCommandMsg) -> list[tuple[str, str]]:
+        """Frame and range problems of a finite command (empty: it can be integrated)."""
+        out = []
+        if msg.header.frame_id != self._frames.base_link:
+            out.append(('header.frame_id', f"'{msg.header.frame_id}', expected "
+                        f"'{self._frames.base_link}'"))
+        rpm_max, rudder = self._limits.rpm_max, self._limits.rudder_limit_rad
+        if not -_LIMIT_TOL * rpm_max <= msg.propeller_rpm <= rpm_max * (1 + _LIMIT_TOL):
+            out.append(('propeller_rpm', f'{msg.propeller_rpm!r} outside [0, {rpm_max!r}]'))
+        for f in COMMAND_FIELDS[1:]:
+            if abs(getattr(msg, f)) > rudder * (1 + _LIMIT_TOL):
+                out.append((f, f'{getattr(msg, f)!r} outside +-{rudder!r} rad'))
+        return out
+
+    def _realtime_stamp_problem(self, stamp: int) -> str | None:
+        """Why a real-time command stamp is not taken (None: it is)."""
+        now = self.get_clock().now().nanoseconds
+        if stamp < self._applied_ns:
+            return f'{stamp} ns is older than the last applied command ({self._applied_ns} ns)'
+        if stamp < now - self._timeout_ns:
+            return (f'{stamp} ns is more than watchdog.timeout_s older than the clock '
+                    f'({now} ns)')
+        if stamp > now + self._timeout_ns:
+            return f'{stamp} ns is more than watchdog.timeout_s ahead of the clock ({now} ns)'
+        return None
+
     def _on_command(self, msg: ActuatorCommandMsg) -> None:
         stamp = stamp_to_ns(msg.header.stamp)
         bad = [f for f in COMMAND_FIELDS if not math.isfinite(getattr(msg, f))]
+        problems = [] if bad else self._command_problems(msg)
         if bad:
             self._reject(','.join(bad), 'not finite ('
                          + ', '.join(f'{f}={getattr(msg, f)}' for f in bad)
                          + f') in the command stamped {stamp} ns; using the safe command')
             cmd = self._safe
+        elif problems:
+            self._reject(','.join(f for f, _ in problems),
+                         '; '.join(f'{f}: {d}' for f, d in problems)
+                         + f' in the command stamped {stamp} ns; using the safe command')
+            cmd = self._safe
         else:
             cmd = ActuatorCommand(rpm=msg.propeller_rpm, bow_rudder_rad=msg.bow_rudder_rad,
                                   stern_rudder_rad=msg.stern_rudder_rad)
         if not self._lockstep:
+            why = self._realtime_stamp_problem(stamp)
+            if why is not None:
+                self._reject('header.stamp', f'command dropped: {why}')
+                return
+            self._applied_ns = stamp
             self._latest, self._latest_wall = cmd, time.monotonic()
             return
         expected = self._step * self._dt_ns
@@ -194,16 +244,19 @@ class PlantNode(Node):
                 {'timeout_s': self._watchdog_timeout_s, 'command_age_s': f'{age:.3f}',
                  'trips': self._watchdog_trips}))
             self._latest = self._safe  # one diagnostic per trip
-        self._advance(cmd)
-        self._step += 1
-        self._publish_state()
+        self._advance(cmd, self._dt_s / self._ticks_per_step)
+        self._tick += 1
+        if self._tick % self._ticks_per_step == 0:
+            self._step += 1
+            self._publish_state()
 
     # --- shared ---------------------------------------------------------------------------
-    def _advance(self, cmd: ActuatorCommand) -> None:
-        """Integrate dt_s under ``cmd``; the safe command if that fails; else hold the state."""
+    def _advance(self, cmd: ActuatorCommand, duration_s: float | None = None) -> None:
+        """Integrate ``duration_s`` (default dt_s) under ``cmd``; the safe command if that
+        fails; else hold the state."""
         for attempt in (cmd, self._safe):
             try:
-                self._plant.step(attempt, self._dt_s)
+                self._plant.step(attempt, self._dt_s if duration_s is None else duration_s)
                 return
             except DynamicsError as err:  # the state is left unchanged by Plant.step
                 self._reject('state', f'plant step under {attempt} failed ({err})')
@@ -215,7 +268,7 @@ class PlantNode(Node):
             self._clock_pub.publish(Clock(clock=ns_to_stamp(stamp_ns)))
         else:
             stamp_ns = self.get_clock().now().nanoseconds
-        self._odom_pub.publish(odometry_from_state(self._plant.state, stamp_ns))
+        self._odom_pub.publish(odometry_from_state(self._plant.state, stamp_ns, self._frames))
         self._last_sent = time.monotonic()
 
     def _reject(self, field: str, detail: str) -> None:

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 from collections import OrderedDict
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Generic, TypeVar
 
 import rclpy
@@ -30,19 +32,24 @@ from auv_dynamics.plant import VehicleState
 
 __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
+    'QOS_SENSOR', 'Frames', 'declare_frames', 'odometry_qos',
     'stamp_to_ns', 'ns_to_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
     'declare', 'make_executor', 'run_node', 'StampCache', 'is_finite', 'diagnostic',
 ]
 
-# Default topic names (each node takes them as parameters named topic.<key>).
+# Default topic names (each node takes them as parameters named topic.<key>). The graph's
+# topics are relative: with no namespace 'auv/odometry' resolves to /auv/odometry, under
+# ``--ros-args -r __ns:=/auv2`` to /auv2/auv/odometry, so two vehicles share a domain.
+# /clock and /diagnostics stay global (ROS convention; the mission runner moves /clock into
+# the namespace of a namespaced lockstep graph, see docs/CONTRACT.md).
 TOPICS = {
-    'odometry': '/auv/odometry',
-    'command': '/auv/actuator_command',
-    'reference': '/auv/guidance/reference',
-    'detections': '/auv/sonar/detections',
-    'estimates': '/auv/mines/estimates',
-    'status': '/auv/autopilot/status',
-    'truth': '/sim/mines_truth',
+    'odometry': 'auv/odometry',
+    'command': 'auv/actuator_command',
+    'reference': 'auv/guidance/reference',
+    'detections': 'auv/sonar/detections',
+    'estimates': 'auv/mines/estimates',
+    'status': 'auv/autopilot/status',
+    'truth': 'sim/mines_truth',
     'diagnostics': '/diagnostics',
     'clock': '/clock',
 }
@@ -60,6 +67,12 @@ QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 QOS_CLOCK = QOS_STREAM
+# Best-effort odometry input: matches reliable and best-effort publishers (vehicle drivers,
+# SensorDataQoS). A reliable reader matches only reliable writers.
+QOS_SENSOR = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                        reliability=ReliabilityPolicy.BEST_EFFORT,
+                        durability=DurabilityPolicy.VOLATILE)
+_RELIABILITY = ('auto', 'reliable', 'best_effort')
 
 _T = TypeVar('_T')
 
@@ -84,7 +97,46 @@ def is_finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-def odometry_from_state(state: VehicleState, stamp_ns: int) -> Odometry:
+@dataclass(frozen=True)
+class Frames:
+    """Frame ids a node checks and writes (parameters ``frame.map``, ``frame.base_link``)."""
+
+    map: str = FRAME_MAP
+    base_link: str = FRAME_BODY
+
+
+def declare_frames(node: Node) -> Frames:
+    """Declare ``frame.map`` and ``frame.base_link``; raise ValueError on an empty name."""
+    frames = Frames(
+        map=str(declare(node, 'frame.map', FRAME_MAP,
+                        'world frame id of poses (x north, y east, z down)')),
+        base_link=str(declare(node, 'frame.base_link', FRAME_BODY,
+                              'body frame id (x forward, y starboard, z down)')))
+    for name, value in (('frame.map', frames.map), ('frame.base_link', frames.base_link)):
+        if not value:
+            raise ValueError(f'{name} must be a non-empty frame id')
+    return frames
+
+
+def odometry_qos(node: Node, lockstep: bool) -> QoSProfile:
+    """Declare ``qos.odometry_reliability`` and return the odometry subscription's QoS.
+
+    ``auto`` (default): reliable in lockstep (a lost step would stall the loop until the
+    re-send), best effort in real time (matches reliable and best-effort publishers).
+    """
+    value = str(declare(node, 'qos.odometry_reliability', 'auto',
+                        "odometry subscription: 'auto' (reliable in lockstep, best_effort in "
+                        "real time), 'reliable' or 'best_effort'"))
+    if value not in _RELIABILITY:
+        raise ValueError(f'qos.odometry_reliability must be one of {list(_RELIABILITY)}, '
+                         f'got {value!r}')
+    if value == 'auto':
+        value = 'reliable' if lockstep else 'best_effort'
+    return QOS_STREAM if value == 'reliable' else QOS_SENSOR
+
+
+def odometry_from_state(state: VehicleState, stamp_ns: int,
+                        frames: Frames = Frames()) -> Odometry:
     """Vehicle state to nav_msgs/Odometry.
 
     Pose in ``map_ned`` (x north, y east, z down; yaw psi about z-down, clockwise from north
@@ -93,8 +145,8 @@ def odometry_from_state(state: VehicleState, stamp_ns: int) -> Odometry:
     """
     msg = Odometry()
     msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = FRAME_MAP
-    msg.child_frame_id = FRAME_BODY
+    msg.header.frame_id = frames.map
+    msg.child_frame_id = frames.base_link
     msg.pose.pose.position.x = state.x_m
     msg.pose.pose.position.y = state.y_m
     q = msg.pose.pose.orientation
@@ -185,25 +237,38 @@ def make_executor(context: rclpy.context.Context | None = None) -> Executor:
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
     """``main()`` of every node: init, build, spin, destroy, shut down (STYLE.md skeleton).
 
-    Returns 0 after a shutdown (Ctrl-C, SIGTERM via rclpy's handler) and 2 when the node
-    cannot be built from its parameters (the error names the parameter).
+    Returns 0 after a shutdown (Ctrl-C, SIGTERM via rclpy's handler, the context shut down)
+    and 2 when the node cannot be built from its parameters (the error names the parameter).
+    A normal shutdown leaves no traceback in the log: a signal that arrives while the node is
+    built or torn down ends the process quietly too.
     """
     rclpy.init(args=args)
+    node: Node | None = None
     try:
-        node = factory()
-    except (ValueError, ParameterException) as exc:
-        rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
-        rclpy.try_shutdown()
-        return 2
-    executor = make_executor()
-    executor.add_node(node)
-    try:
+        try:
+            node = factory()
+        except (ValueError, ParameterException) as exc:
+            rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
+            return 2
+        executor = make_executor()
+        executor.add_node(node)
         # spin_once in a loop: EventsExecutor.spin() of these wheels ignores signals.
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        _quiet_teardown(node)
     return 0
+
+
+def _quiet_teardown(node: Node | None) -> None:
+    """Destroy ``node`` and shut rclpy down, ignoring further SIGINT/SIGTERM meanwhile."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    try:
+        if node is not None:
+            node.destroy_node()
+    except Exception as exc:  # noqa: BLE001 - shutting down: report, never a traceback
+        rclpy.logging.get_logger('run_node').warning(f'destroy_node: {exc}')
+    rclpy.try_shutdown()

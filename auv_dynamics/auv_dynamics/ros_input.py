@@ -11,6 +11,7 @@ rejected-input warnings, ``diagnostic_msgs/DiagnosticArray`` reports). A problem
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Iterable
 from functools import reduce
 
@@ -23,9 +24,9 @@ from rclpy.parameter import Parameter
 
 from auv_dynamics.ros_common import FRAME_MAP, QOS_STREAM, declare, seconds_to_ns
 
-__all__ = ['Problem', 'ODOMETRY_FIELDS', 'InputGuard', 'declare_float_array',
-           'declare_input_parameters', 'first_nonfinite', 'odometry_problem',
-           'odometry_problems']
+__all__ = ['Problem', 'ODOMETRY_FIELDS', 'ODOMETRY_BOUNDS', 'MAX_CONTACTS', 'MAX_MINES',
+           'MAX_POSITION_M', 'InputGuard', 'declare_float_array', 'declare_input_parameters',
+           'first_nonfinite', 'first_unbounded', 'odometry_problem', 'odometry_problems']
 
 Problem = tuple[str, str]  # (field, what is wrong with it)
 
@@ -35,6 +36,18 @@ ODOMETRY_FIELDS = ('pose.pose.position.x', 'pose.pose.position.y', 'pose.pose.or
                    'pose.pose.orientation.w', 'twist.twist.linear.x', 'twist.twist.linear.y',
                    'twist.twist.angular.z')
 _QUATERNION_TOL = 1e-3  # |norm - 1|, as auv_dynamics.ros_common.state_from_odometry
+
+#: Largest plausible |coordinate| of a pose or mine [m] (1000 km): a finite 1e300 is refused.
+MAX_POSITION_M = 1e6
+#: Magnitude bounds of the odometry fields (the quaternion is bounded by its norm check):
+#: positions MAX_POSITION_M, body speeds 100 m/s, yaw rate 100 rad/s.
+ODOMETRY_BOUNDS = {'pose.pose.position.x': MAX_POSITION_M, 'pose.pose.position.y': MAX_POSITION_M,
+                   'twist.twist.linear.x': 100.0, 'twist.twist.linear.y': 100.0,
+                   'twist.twist.angular.z': 100.0}
+#: Cap on the contacts of one SonarDetections message (a larger message is rejected whole).
+MAX_CONTACTS = 256
+#: Cap on the mines of one MineEstimates message.
+MAX_MINES = 4096
 
 
 def declare_float_array(node: Node, name: str, description: str, *,
@@ -78,20 +91,31 @@ def first_nonfinite(fields: Iterable[tuple[str, float]]) -> Problem | None:
     return None
 
 
-def odometry_problems(msg: Odometry) -> list[Problem]:
+def first_unbounded(fields: Iterable[tuple[str, float, float]]) -> Problem | None:
+    """The first ``(field, reason)`` whose value is NaN, inf or beyond ``|bound|``, or None."""
+    for name, value, bound in fields:
+        if not math.isfinite(value):
+            return name, f'not finite ({value})'
+        if abs(value) > bound:
+            return name, f'|{value!r}| exceeds the bound {bound!r}'
+    return None
+
+
+def odometry_problems(msg: Odometry, frame_map: str = FRAME_MAP) -> list[Problem]:
     """Everything wrong with an odometry message, in order (empty: usable).
 
-    Order: ``header.frame_id`` (must be ``map_ned``), each of :data:`ODOMETRY_FIELDS` that is
-    NaN/inf, then ``pose.pose.orientation`` when the quaternion is finite but not of unit
-    norm (|norm - 1| > 1e-3).
+    Order: ``header.frame_id`` (must be ``frame_map``), each of :data:`ODOMETRY_FIELDS` that is
+    NaN/inf or beyond its :data:`ODOMETRY_BOUNDS`, then ``pose.pose.orientation`` when the
+    quaternion is finite but not of unit norm (|norm - 1| > 1e-3).
     """
     out: list[Problem] = []
-    if msg.header.frame_id != FRAME_MAP:
-        out.append(('header.frame_id', f"'{msg.header.frame_id}', expected '{FRAME_MAP}'"))
+    if msg.header.frame_id != frame_map:
+        out.append(('header.frame_id', f"'{msg.header.frame_id}', expected '{frame_map}'"))
     for path in ODOMETRY_FIELDS:
         value = float(reduce(getattr, path.split('.'), msg))
-        if not math.isfinite(value):
-            out.append((path, f'not finite ({value})'))
+        problem = first_unbounded([(path, value, ODOMETRY_BOUNDS.get(path, math.inf))])
+        if problem is not None:
+            out.append(problem)
     q = msg.pose.pose.orientation
     if all(math.isfinite(v) for v in (q.x, q.y, q.z, q.w)):
         norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
@@ -100,9 +124,9 @@ def odometry_problems(msg: Odometry) -> list[Problem]:
     return out
 
 
-def odometry_problem(msg: Odometry) -> Problem | None:
-    """The first of :func:`odometry_problems` (frame, NaN/inf, unit quaternion), or None."""
-    problems = odometry_problems(msg)
+def odometry_problem(msg: Odometry, frame_map: str = FRAME_MAP) -> Problem | None:
+    """The first of :func:`odometry_problems` (frame, NaN/inf/bounds, unit quaternion)."""
+    problems = odometry_problems(msg, frame_map)
     return problems[0] if problems else None
 
 
@@ -110,10 +134,13 @@ class InputGuard:
     """Stamp ordering checks and rejected-input reporting of one node.
 
     A stamp is *stale* when it is older than the last processed stamp and *in the future*
-    when it is more than ``max_future_s`` ahead of a reference: the last processed stamp in
-    lockstep (simulated time has no relation to the wall clock), the node's clock in real
-    time. Every rejection is counted, logged with a throttled warning and published as a
-    ``DiagnosticArray`` with one WARN status named ``'<node>: rejected input'``.
+    when it is more than ``max_future_s`` ahead of the graph's time: the last processed stamp
+    in lockstep (simulated time has no relation to the wall clock; before the first message,
+    stamp 0, where every lockstep run starts), the node's clock in real time. In real time a
+    processed stamp counts for the stale check as at most the clock at the moment it was
+    accepted, so one message stamped ahead (within ``max_future_s``) cannot make the next
+    honest input stale. Every rejection is counted, logged with a throttled warning and
+    published as a ``DiagnosticArray`` with one WARN status named ``'<node>: rejected input'``.
     """
 
     def __init__(self, node: Node, *, diagnostics_topic: str, lockstep: bool,
@@ -130,19 +157,31 @@ class InputGuard:
         self._throttle_s = warn_throttle_s
         self.rejected = 0
         self.errors = 0
+        self._accepted_at: OrderedDict[int, int] = OrderedDict()  # real time: stamp -> clock
 
     def stamp_problem(self, stamp_ns: int, last_ns: int | None) -> Problem | None:
-        """Why ``stamp_ns`` cannot be processed after ``last_ns`` (None: nothing yet)."""
+        """Why ``stamp_ns`` cannot be processed after ``last_ns`` (None: nothing yet).
+
+        None means the stamp is accepted (in real time the acceptance clock is remembered).
+        """
         if stamp_ns < 0:
             return 'header.stamp', f'negative ({stamp_ns} ns)'
-        if last_ns is not None and stamp_ns < last_ns:
+        now = None if self._lockstep else self._node.get_clock().now().nanoseconds
+        last = last_ns
+        if now is not None and last is not None:
+            last = min(last, self._accepted_at.get(last, last))
+        if last is not None and stamp_ns < last:
             return 'header.stamp', (f'stale: {stamp_ns} ns is older than the last processed '
-                                    f'stamp {last_ns} ns')
-        ref = last_ns if self._lockstep else self._node.get_clock().now().nanoseconds
-        if ref is not None and stamp_ns - ref > self._max_future_ns:
-            what = 'last processed stamp' if self._lockstep else 'clock'
+                                    f'stamp {last} ns')
+        ref = (last_ns or 0) if now is None else now
+        if stamp_ns - ref > self._max_future_ns:
+            what = 'last processed stamp' if now is None else 'clock'
             return 'header.stamp', (f'in the future: {stamp_ns} ns is more than '
                                     f'{self._max_future_ns} ns after the {what} {ref} ns')
+        if now is not None:
+            self._accepted_at[stamp_ns] = now
+            while len(self._accepted_at) > 64:
+                self._accepted_at.popitem(last=False)
         return None
 
     def reject(self, topic: str, problem: Problem) -> None:

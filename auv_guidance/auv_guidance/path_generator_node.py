@@ -22,10 +22,11 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
-from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp,
-                                     run_node, stamp_to_ns)
-from auv_dynamics.ros_input import (InputGuard, Problem, declare_float_array,
-                                    declare_input_parameters, first_nonfinite, odometry_problem)
+from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, declare_frames,
+                                     ns_to_stamp, odometry_qos, run_node, stamp_to_ns)
+from auv_dynamics.ros_input import (MAX_MINES, MAX_POSITION_M, InputGuard, Problem,
+                                    declare_float_array, declare_input_parameters,
+                                    first_unbounded, odometry_problem)
 from auv_dynamics.units import ft
 from auv_guidance.avoidance import AvoidanceParams
 from auv_guidance.kinematics import PathState, Reference
@@ -60,13 +61,21 @@ def _declare_fields(node: Node, prefix: str, defaults: object,
     return out
 
 
-def _estimates_problem(msg: MineEstimates) -> Problem | None:
-    if msg.header.frame_id != FRAME_MAP:
-        return 'header.frame_id', f"'{msg.header.frame_id}', expected '{FRAME_MAP}'"
+#: Bound of |covariance entry| of a mine estimate [m^2].
+MAX_COVARIANCE_M2 = 1e12
+
+
+def _estimates_problem(msg: MineEstimates, frame_map: str = FRAME_MAP) -> Problem | None:
+    if msg.header.frame_id != frame_map:
+        return 'header.frame_id', f"'{msg.header.frame_id}', expected '{frame_map}'"
+    if len(msg.mines) > MAX_MINES:
+        return 'mines', f'{len(msg.mines)} mines, more than the cap {MAX_MINES}'
     for i, m in enumerate(msg.mines):
         cov = [float(v) for v in m.covariance_m2]
-        bad = first_nonfinite([(f'mines[{i}].x_m', m.x_m), (f'mines[{i}].y_m', m.y_m)]
-                              + [(f'mines[{i}].covariance_m2', v) for v in cov])
+        bad = first_unbounded([(f'mines[{i}].x_m', m.x_m, MAX_POSITION_M),
+                               (f'mines[{i}].y_m', m.y_m, MAX_POSITION_M)]
+                              + [(f'mines[{i}].covariance_m2', v, MAX_COVARIANCE_M2)
+                                 for v in cov])
         if bad is not None:
             return bad
         if cov[0] < 0.0 or cov[3] < 0.0:
@@ -90,12 +99,12 @@ _REF_FIELDS = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s', 
 
 
 def reference_to_msg(ref: Reference, stamp_ns: int, *, mode: GuidanceMode, leg_index: int = 0,
-                     waypoints_reached: int = 0,
-                     nearest_mine_range_m: float = math.inf) -> GuidanceReference:
-    """Core reference (``map_ned``) to ``auv_msgs/GuidanceReference`` stamped ``stamp_ns``."""
+                     waypoints_reached: int = 0, nearest_mine_range_m: float = math.inf,
+                     frame_id: str = FRAME_MAP) -> GuidanceReference:
+    """Core reference (map frame ``frame_id``) to ``auv_msgs/GuidanceReference``."""
     msg = GuidanceReference()
     msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = FRAME_MAP
+    msg.header.frame_id = frame_id
     for name in _REF_FIELDS:
         setattr(msg, name, float(getattr(ref, name)))
     msg.nearest_mine_range_m = float(nearest_mine_range_m)
@@ -134,6 +143,8 @@ class PathGeneratorNode(Node):
         if self._step_on not in ('estimates', 'odometry'):
             raise ValueError(f"step_on must be 'estimates' or 'odometry', got {self._step_on!r}")
         max_future_s, throttle_s = declare_input_parameters(self)
+        self._frames = declare_frames(self)
+        odom_qos = odometry_qos(self, self._lockstep)
         self._guard = InputGuard(self, diagnostics_topic=self._topics['diagnostics'],
                                  lockstep=self._lockstep, max_future_s=max_future_s,
                                  warn_throttle_s=throttle_s)
@@ -171,7 +182,7 @@ class PathGeneratorNode(Node):
                                                self._on_estimates, QOS_STREAM)]
         if self._lockstep and self._step_on == 'odometry':
             self._subs.append(self.create_subscription(Odometry, self._topics['odometry'],
-                                                       self._on_odometry, QOS_STREAM))
+                                                       self._on_odometry, odom_qos))
         self._timer = None if self._lockstep else self.create_timer(dt_s, self._on_timer)
         self.get_logger().info(f'path_generator: mode={self._mode}, lockstep={self._lockstep}, '
                                f'step_on={self._step_on if self._lockstep else "timer"}')
@@ -259,7 +270,7 @@ class PathGeneratorNode(Node):
     def _on_estimates(self, msg: MineEstimates) -> None:
         try:
             topic = self._topics['estimates']
-            if self._guard.rejects(topic, _estimates_problem(msg)):
+            if self._guard.rejects(topic, _estimates_problem(msg, self._frames.map)):
                 return
             stamp = stamp_to_ns(msg.header.stamp)
             if self._lockstep and self._step_on == 'estimates':
@@ -275,7 +286,7 @@ class PathGeneratorNode(Node):
     def _on_odometry(self, msg: Odometry) -> None:
         try:
             topic = self._topics['odometry']
-            if self._guard.rejects(topic, odometry_problem(msg)):
+            if self._guard.rejects(topic, odometry_problem(msg, self._frames.map)):
                 return
             stamp = stamp_to_ns(msg.header.stamp)
             if self._republish_or_check(topic, stamp):
@@ -294,11 +305,13 @@ class PathGeneratorNode(Node):
             out = self._gen.step(mines_xy)
             msg = reference_to_msg(out.reference, stamp, mode=out.mode, leg_index=out.leg_index,
                                    waypoints_reached=out.waypoints_reached,
-                                   nearest_mine_range_m=out.nearest_mine_range_m)
+                                   nearest_mine_range_m=out.nearest_mine_range_m,
+                                   frame_id=self._frames.map)
             self._report(out)
         else:
             assert self._profile is not None
-            msg = reference_to_msg(self._profile.step(), stamp, mode=GuidanceMode.TRACKING)
+            msg = reference_to_msg(self._profile.step(), stamp, mode=GuidanceMode.TRACKING,
+                                   frame_id=self._frames.map)
         bad = _output_problem(msg)
         if bad is not None:
             raise ArithmeticError(f'guidance core produced a non-finite {bad}; not published')

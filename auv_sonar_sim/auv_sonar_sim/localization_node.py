@@ -20,10 +20,11 @@ from rclpy.node import Node
 
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, StampCache,
-                                     declare, ns_to_stamp, run_node, seconds_to_ns, stamp_to_ns,
-                                     state_from_odometry)
-from auv_dynamics.ros_input import (InputGuard, Problem, declare_input_parameters,
-                                    first_nonfinite, odometry_problem)
+                                     declare, declare_frames, ns_to_stamp, odometry_qos,
+                                     run_node, seconds_to_ns, stamp_to_ns, state_from_odometry)
+from auv_dynamics.ros_input import (MAX_CONTACTS, MAX_POSITION_M, InputGuard, Problem,
+                                    declare_input_parameters, first_nonfinite, first_unbounded,
+                                    odometry_problem)
 from auv_msgs.msg import MineEstimate as MineEstimateMsg
 from auv_msgs.msg import MineEstimates, SonarDetections
 from auv_sonar_sim.localization import (GateMode, LocalizationParams, MineEstimate,
@@ -44,15 +45,23 @@ _LOCALIZATION_FIELDS = {
 }
 
 
-def detections_problem(msg: SonarDetections) -> Problem | None:
-    """What is wrong with a detections message (frame, range_max, NaN/inf, negative), or None."""
-    if msg.header.frame_id != FRAME_BODY:
-        return 'header.frame_id', f"'{msg.header.frame_id}', expected '{FRAME_BODY}'"
-    if not (math.isfinite(msg.range_max_m) and msg.range_max_m > 0.0):
-        return 'range_max_m', f'must be finite and > 0, got {msg.range_max_m}'
+#: Bound of |bearing_rad| of a contact (bearings outside +-pi are used through cos/sin).
+MAX_BEARING_RAD = 1000.0
+
+
+def detections_problem(msg: SonarDetections, frame_id: str = FRAME_BODY) -> Problem | None:
+    """What is wrong with a detections message (frame, size, range_max, NaN/inf/bounds,
+    negative range), or None."""
+    if msg.header.frame_id != frame_id:
+        return 'header.frame_id', f"'{msg.header.frame_id}', expected '{frame_id}'"
+    if len(msg.detections) > MAX_CONTACTS:
+        return 'detections', f'{len(msg.detections)} contacts, more than the cap {MAX_CONTACTS}'
+    if not (math.isfinite(msg.range_max_m) and 0.0 < msg.range_max_m <= MAX_POSITION_M):
+        return 'range_max_m', f'must be finite and in (0, {MAX_POSITION_M}], got {msg.range_max_m}'
     for i, d in enumerate(msg.detections):
-        bad = first_nonfinite(((f'detections[{i}].range_m', d.range_m),
-                               (f'detections[{i}].bearing_rad', d.bearing_rad)))
+        bad = first_unbounded(((f'detections[{i}].range_m', d.range_m, MAX_POSITION_M),
+                               (f'detections[{i}].bearing_rad', d.bearing_rad,
+                                MAX_BEARING_RAD)))
         if bad is not None:
             return bad
         if d.range_m < 0.0:
@@ -65,11 +74,13 @@ def detections_from_msg(msg: SonarDetections) -> list[Detection]:
     return [Detection(float(d.range_m), float(d.bearing_rad)) for d in msg.detections]
 
 
-def estimates_to_msg(estimates: Sequence[MineEstimate], stamp_ns: int) -> MineEstimates:
-    """Core estimates to ``auv_msgs/MineEstimates`` (map_ned, covariance row-major)."""
+def estimates_to_msg(estimates: Sequence[MineEstimate], stamp_ns: int,
+                     frame_id: str = FRAME_MAP) -> MineEstimates:
+    """Core estimates to ``auv_msgs/MineEstimates`` (``frame_id``: the map frame; covariance
+    row-major)."""
     msg = MineEstimates()
     msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = FRAME_MAP
+    msg.header.frame_id = frame_id
     msg.mines = [MineEstimateMsg(
         id=int(e.id), x_m=float(e.x_m), y_m=float(e.y_m),
         covariance_m2=[float(v) for v in e.covariance_m2.reshape(4)],
@@ -87,6 +98,8 @@ class LocalizationNode(Node):
         self._lockstep = bool(declare(self, 'lockstep', True,
                                       'lockstep: inputs joined by stamp (see CONTRACT.md)'))
         max_future_s, throttle_s = declare_input_parameters(self)
+        self._frames = declare_frames(self)
+        odom_qos = odometry_qos(self, self._lockstep)
         max_age_s = float(declare(self, 'realtime.max_pose_age_s', 0.2,
                                   'real time only: pair a scan with the latest odometry at most '
                                   'this far from its stamp when no odometry has its stamp [s]'))
@@ -113,7 +126,7 @@ class LocalizationNode(Node):
         self._pub = self.create_publisher(MineEstimates, self._topics['estimates'], QOS_STREAM)
         self._subs = [
             self.create_subscription(Odometry, self._topics['odometry'], self._on_odometry,
-                                     QOS_STREAM),
+                                     odom_qos),
             self.create_subscription(SonarDetections, self._topics['detections'],
                                      self._on_detections, QOS_STREAM),
         ]
@@ -135,7 +148,7 @@ class LocalizationNode(Node):
     def _on_odometry(self, msg: Odometry) -> None:
         try:
             topic = self._topics['odometry']
-            problem = odometry_problem(msg)
+            problem = odometry_problem(msg, self._frames.map)
             stamp = stamp_to_ns(msg.header.stamp)
             if problem is None and stamp == self._last_ns:
                 return  # repeated odometry: the repeated detections trigger the republish
@@ -150,7 +163,7 @@ class LocalizationNode(Node):
     def _on_detections(self, msg: SonarDetections) -> None:
         try:
             topic = self._topics['detections']
-            if self._guard.rejects(topic, detections_problem(msg)):
+            if self._guard.rejects(topic, detections_problem(msg, self._frames.base_link)):
                 return
             stamp = stamp_to_ns(msg.header.stamp)
             if self._last is not None and stamp == self._last[0]:
@@ -166,9 +179,10 @@ class LocalizationNode(Node):
 
     def _try_step(self, stamp: int) -> bool:
         pose, scan = self._poses.get(stamp), self._scans.get(stamp)
-        if pose is None or scan is None or (self._last_ns is not None
-                                            and stamp <= self._last_ns):
-            return False
+        last = self._last_ns
+        if pose is None or scan is None or (last is not None and (
+                stamp == last or (self._lockstep and stamp < last))):
+            return False  # real time: the stamp checks of the callbacks decided the order
         self._step(stamp, pose, scan)
         return True
 
@@ -181,7 +195,7 @@ class LocalizationNode(Node):
 
     def _step(self, stamp: int, pose: VehicleState, scan: list[Detection]) -> None:
         estimates = self._localizer.update(scan, pose.x_m, pose.y_m, pose.psi_rad)
-        out = estimates_to_msg(estimates, stamp)
+        out = estimates_to_msg(estimates, stamp, self._frames.map)
         for i, m in enumerate(out.mines):
             bad = first_nonfinite([(f'mines[{i}].x_m', m.x_m), (f'mines[{i}].y_m', m.y_m)]
                                   + [(f'mines[{i}].covariance_m2', v) for v in m.covariance_m2])

@@ -16,8 +16,9 @@ from collections.abc import Sequence
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
-from auv_dynamics.ros_common import (FRAME_BODY, QOS_STREAM, TOPICS, declare, ns_to_stamp,
-                                     run_node, stamp_to_ns, state_from_odometry)
+from auv_dynamics.ros_common import (FRAME_BODY, QOS_STREAM, TOPICS, declare, declare_frames,
+                                     ns_to_stamp, odometry_qos, run_node, stamp_to_ns,
+                                     state_from_odometry)
 from auv_dynamics.ros_input import (InputGuard, declare_float_array, declare_input_parameters,
                                     first_nonfinite, odometry_problem)
 from auv_msgs.msg import SonarDetection, SonarDetections
@@ -40,11 +41,11 @@ _SONAR_FIELDS = {
 
 
 def detections_to_msg(detections: Sequence[Detection], stamp_ns: int,
-                      range_max_m: float) -> SonarDetections:
-    """Core detections to ``auv_msgs/SonarDetections`` (frame ``base_link_frd``)."""
+                      range_max_m: float, frame_id: str = FRAME_BODY) -> SonarDetections:
+    """Core detections to ``auv_msgs/SonarDetections`` (frame ``frame_id``, the body frame)."""
     msg = SonarDetections()
     msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = FRAME_BODY
+    msg.header.frame_id = frame_id
     msg.range_max_m = float(range_max_m)
     msg.detections = [SonarDetection(range_m=float(d.range_m), bearing_rad=float(d.bearing_rad))
                       for d in detections]
@@ -61,6 +62,8 @@ class SonarNode(Node):
         lockstep = bool(declare(self, 'lockstep', True,
                                 'lockstep: inputs and outputs keyed by stamp (see CONTRACT.md)'))
         max_future_s, throttle_s = declare_input_parameters(self)
+        self._frames = declare_frames(self)
+        odom_qos = odometry_qos(self, lockstep)
         self._minefield = self._load_minefield()
         defaults = SonarParams()
         values = {name: declare(self, f'sonar.{name}', getattr(defaults, name), text)
@@ -74,7 +77,7 @@ class SonarNode(Node):
         self._last: tuple[int, SonarDetections] | None = None
         self._pub = self.create_publisher(SonarDetections, topics['detections'], QOS_STREAM)
         self._sub = self.create_subscription(Odometry, topics['odometry'], self._on_odometry,
-                                             QOS_STREAM)
+                                             odom_qos)
         self.get_logger().info(f'sonar: {len(self._minefield)} mines, range '
                                f'{self._params.range_max_m:.2f} m, lockstep={lockstep}')
 
@@ -115,7 +118,7 @@ class SonarNode(Node):
 
     def _handle(self, msg: Odometry) -> None:
         topic = self._topics['odometry']
-        if self._guard.rejects(topic, odometry_problem(msg)):
+        if self._guard.rejects(topic, odometry_problem(msg, self._frames.map)):
             return
         stamp = stamp_to_ns(msg.header.stamp)
         if self._last is not None and stamp == self._last[0]:
@@ -126,7 +129,8 @@ class SonarNode(Node):
             return
         state = state_from_odometry(msg)
         detections = self._sonar.scan(state.x_m, state.y_m, state.psi_rad)
-        out = detections_to_msg(detections, stamp, self._params.range_max_m)
+        out = detections_to_msg(detections, stamp, self._params.range_max_m,
+                                self._frames.base_link)
         bad = first_nonfinite(
             [(f'detections[{i}].range_m', d.range_m) for i, d in enumerate(out.detections)]
             + [(f'detections[{i}].bearing_rad', d.bearing_rad)
