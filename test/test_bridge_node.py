@@ -125,6 +125,7 @@ def test_lockstep_bridge_equals_the_plant(tmp_path: Path, harness: Harness) -> N
         if k < n_steps:   # answer (again) with the same command k: lockstep idempotence
             out = CommandMsg()
             out.header.stamp = msg.header.stamp
+            out.header.frame_id = 'base_link_frd'
             out.propeller_rpm, out.bow_rudder_rad, out.stern_rudder_rad = command_for(k)
             sent_at.setdefault(k, time.perf_counter())
             pub.publish(out)
@@ -229,6 +230,7 @@ def test_realtime_bridge_rejects_bad_states_and_trips_its_watchdog(
         for i in range(12):             # ROS commands at ~20 Hz, one of them NaN
             out = CommandMsg()
             out.header.stamp = ns_to_stamp(30 * STEP_NS)
+            out.header.frame_id = 'base_link_frd'
             out.propeller_rpm = math.nan if i == 4 else 300.0
             out.bow_rudder_rad = 0.05
             pub.publish(out)

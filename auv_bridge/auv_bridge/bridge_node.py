@@ -2,9 +2,14 @@
 
 Publishes ``topic.odometry`` (and ``topic.clock`` in lockstep) from accepted STATE datagrams,
 stamped with their t_ns; forwards ``topic.command`` as CMD datagrams after validation (a NaN,
-inf or out-of-range command is never sent: the safe command goes instead). In real time a
-command watchdog sends the safe command while no valid ROS command came for
-``watchdog.timeout_s``. ``topic.diagnostics`` carries the link counters.
+inf or out-of-range command, or one in another frame than ``frame.base_link``, is never
+sent: the safe command goes instead). Command stamps are checked against the vehicle's time
+(the t_ns of the latest STATE): in lockstep a command must carry exactly that stamp; in real
+time one stamped more than ``input.max_future_s`` ahead of it, more than
+``watchdog.timeout_s`` behind it or before the last forwarded command is dropped and counted
+(``future_stamps``, ``old_commands``, ``unexpected_stamps``): it never moves the expected
+stamp. In real time a command watchdog sends the safe command while no valid ROS command came
+for ``watchdog.timeout_s``. ``topic.diagnostics`` carries the link counters.
 
 A receive thread blocks on the UDP socket and handles each datagram at once (verify, publish
 odometry) under a lock shared with the executor's callbacks: no polling and no hand-off to the
@@ -34,8 +39,9 @@ from auv_bridge.protocol import parse_endpoint
 from auv_bridge.security import Receiver, Sender, load_key
 from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, ns_to_stamp,
-                                     odometry_from_state, stamp_to_ns)
+from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_frames,
+                                     ns_to_stamp, odometry_from_state, quiet_teardown,
+                                     seconds_to_ns, stamp_to_ns)
 
 __all__ = ['VehicleBridge', 'command_is_valid', 'main']
 
@@ -105,6 +111,13 @@ class VehicleBridge(Node):
         self.allow_reverse = bool(d('limits.allow_reverse', False, 'allow rpm < 0'))
         safe_rpm = float(d('watchdog.safe_rpm', 0.0, 'rpm of the safe command'))
         diag_period_s = float(d('diagnostics.period_s', 1.0, 'diagnostics period [s]'))
+        max_future_s = float(d('input.max_future_s', 1.0, 'real time: drop a command stamped '
+                               'this far ahead of the vehicle time [s]'))
+        if not (math.isfinite(max_future_s) and max_future_s > 0.0):
+            raise ConfigError(f'input.max_future_s must be finite and > 0, got {max_future_s!r}')
+        self.max_future_ns = seconds_to_ns(max_future_s)
+        self.max_age_ns = seconds_to_ns(wd_timeout) if math.isfinite(wd_timeout) else 0
+        self.frames = declare_frames(self)
         if command_is_valid(safe_rpm, 0.0, 0.0, rpm_max=self.rpm_max,
                             rudder_limit_rad=self.rudder_limit_rad,
                             allow_reverse=self.allow_reverse):
@@ -120,7 +133,8 @@ class VehicleBridge(Node):
         self.counters = {k: 0 for k in (
             'states', 'state_resends', 'odometry_published', 'odometry_resends', 'commands',
             'commands_sent', 'invalid_commands', 'safe_commands', 'duplicate_commands',
-            'unexpected_stamps', 'early_commands', 'send_errors', 'watchdog_trips')}
+            'unexpected_stamps', 'future_stamps', 'old_commands', 'early_commands',
+            'send_errors', 'watchdog_trips')}
         self._latency_rx, self._latency_tx = _Latency(), _Latency()
         self._latest: StateMessage | None = None
         self._latest_odom: Odometry | None = None
@@ -188,7 +202,7 @@ class VehicleBridge(Node):
         self._latest = msg
         state = VehicleState(t_s=msg.t_ns * 1e-9, u_m_s=msg.u_m_s, v_m_s=msg.v_m_s,
                              r_rad_s=msg.r_rad_s, psi_rad=msg.psi_rad, x_m=msg.x_m, y_m=msg.y_m)
-        self._latest_odom = odometry_from_state(state, msg.t_ns)
+        self._latest_odom = odometry_from_state(state, msg.t_ns, self.frames)
         if self._started:
             self._publish_odometry()
             self._latency_rx.add(time.monotonic_ns() - t_rx_ns)
@@ -230,6 +244,8 @@ class VehicleBridge(Node):
         reason = command_is_valid(*command, rpm_max=self.rpm_max,
                                   rudder_limit_rad=self.rudder_limit_rad,
                                   allow_reverse=self.allow_reverse)
+        if not reason and msg.header.frame_id != self.frames.base_link:
+            reason = f"frame_id '{msg.header.frame_id}', expected '{self.frames.base_link}'"
         if self.lockstep:
             latest = self._latest
             if latest is None:
@@ -248,9 +264,15 @@ class VehicleBridge(Node):
                 self.counters['duplicate_commands'] += 1
                 return
             self._forwarded = (stamp, now)
-        elif stamp < self._last_cmd_t_ns:
-            self.counters['unexpected_stamps'] += 1
-            return
+        else:
+            dropped = self._realtime_stamp_problem(stamp)
+            if dropped:
+                self.counters[dropped] += 1
+                self.get_logger().warning(
+                    f'command stamped {stamp} ns dropped ({dropped}); vehicle time '
+                    f'{None if self._latest is None else self._latest.t_ns} ns',
+                    throttle_duration_sec=2.0)
+                return
         if reason:
             self._reject_command(reason)
             command = self.safe
@@ -259,6 +281,19 @@ class VehicleBridge(Node):
         self._last_cmd_t_ns = stamp
         self._send(stamp, command, safe=bool(reason))
         self._latency_tx.add(time.monotonic_ns() - t0)
+
+    def _realtime_stamp_problem(self, stamp: int) -> str:
+        """'' if a real-time command stamp may be forwarded, else the counter to bump."""
+        latest = self._latest
+        if latest is None:
+            return 'early_commands'  # no vehicle time yet to check the stamp against
+        if stamp > latest.t_ns + self.max_future_ns:
+            return 'future_stamps'
+        if stamp < self._last_cmd_t_ns:
+            return 'unexpected_stamps'
+        if stamp < latest.t_ns - self.max_age_ns:
+            return 'old_commands'
+        return ''
 
     def _reject_command(self, reason: str) -> None:
         self.counters['invalid_commands'] += 1
@@ -348,7 +383,7 @@ class VehicleBridge(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point of ``ros2 run auv_bridge vehicle_bridge``."""
+    """Entry point of ``ros2 run auv_bridge vehicle_bridge`` (2: invalid configuration)."""
     rclpy.init(args=args)
     node: VehicleBridge | None = None
     try:
@@ -360,9 +395,7 @@ def main(args: list[str] | None = None) -> int:
         print(f'vehicle_bridge: {exc}', file=sys.stderr, flush=True)
         return 2
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        quiet_teardown(node)
     return 0
 
 

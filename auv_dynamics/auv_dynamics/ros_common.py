@@ -34,7 +34,8 @@ __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
     'QOS_SENSOR', 'Frames', 'declare_frames', 'odometry_qos',
     'stamp_to_ns', 'ns_to_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
-    'declare', 'make_executor', 'run_node', 'StampCache', 'is_finite', 'diagnostic',
+    'declare', 'make_executor', 'run_node', 'quiet_teardown', 'StampCache', 'is_finite',
+    'diagnostic',
 ]
 
 # Default topic names (each node takes them as parameters named topic.<key>). The graph's
@@ -258,11 +259,11 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        _quiet_teardown(node)
+        quiet_teardown(node)
     return 0
 
 
-def _quiet_teardown(node: Node | None) -> None:
+def quiet_teardown(node: Node | None) -> None:
     """Destroy ``node`` and shut rclpy down, ignoring further SIGINT/SIGTERM meanwhile."""
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)

@@ -159,7 +159,7 @@ def _wait_line(child: Child, text: str, timeout_s: float) -> None:
 
 def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage: str = 'mcap',
                 plant: str = 'sim', figures: bool = True, stall_timeout_s: float = 20.0,
-                quiet: bool = False) -> MissionResult:
+                quiet: bool = False, namespace: str = '') -> MissionResult:
     """Run ``sc`` through the node graph; see the module docstring.
 
     Raises:
@@ -172,7 +172,9 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
     if bag.exists():
         raise MissionError(f'{bag} exists: choose a fresh --out directory (bags are never '
                            'overwritten)')
-    run = _Run(sc, out_dir, realtime=realtime, quiet=quiet, stall_timeout_s=stall_timeout_s)
+    namespace = _check_namespace(namespace)
+    run = _Run(sc, out_dir, realtime=realtime, quiet=quiet, stall_timeout_s=stall_timeout_s,
+               namespace=namespace)
     failure: MissionError | None = None
     try:
         run.start(bag, storage, plant)
@@ -185,7 +187,8 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
     finally:
         run.shutdown()
     try:
-        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime)
+        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime,
+                          namespace=namespace)
     except BringupError as err:
         if failure is None:
             raise
@@ -206,11 +209,12 @@ class _Run:
     """One mission's processes and the runner's own node (progress, truth, end of run)."""
 
     def __init__(self, sc: Scenario, out_dir: Path, *, realtime: bool, quiet: bool,
-                 stall_timeout_s: float) -> None:
+                 stall_timeout_s: float, namespace: str = '') -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         self.sc, self.out_dir, self.realtime, self.quiet = sc, out_dir, realtime, quiet
         self.stall_timeout_s = stall_timeout_s
+        self.namespace = namespace
         self.t0 = time.monotonic()
         self.startup_s = 0.0
         self.run_wall_s = 0.0
@@ -226,6 +230,8 @@ class _Run:
             (self.params['path_generator']['step_on'] == 'odometry')
         self.params['plant']['lockstep.min_subscribers'] = self.n_subs
         self.files = write_parameter_files(self.params, out_dir / 'params')
+        if namespace:
+            _namespace_parameter_files(self.files, namespace)
         self.graph = Graph(out_dir, env)
         # Always a context of its own: the default one may be in use by the caller, or shut down
         # by an earlier run (rclpy cannot init it twice).
@@ -236,7 +242,8 @@ class _Run:
         os.environ.update({k: env[k] for k in caller})
         try:
             rclpy.init(context=self.context)
-            self.node = rclpy.create_node('auv_mission', context=self.context)
+            self.node = rclpy.create_node('auv_mission', context=self.context,
+                                          namespace=namespace or None)
         finally:
             for k, v in caller.items():
                 os.environ.pop(k) if v is None else os.environ.update({k: v})
@@ -249,6 +256,11 @@ class _Run:
         self.first_wall: float | None = None
         self.finished_ns: int | None = None  # stamp of the first FINISHED reference
         self.command_ns = -1  # latest command stamp seen
+        self.dropped_stamps = 0  # odometry stamped outside the graph's time (ignored)
+        # A command or FINISHED reference counts once odometry of its stamp was seen: a forged
+        # stamp (1000 s) can never end the run. Stamps not matched yet wait here (bounded).
+        self.odometry_seen: set[int] = set()
+        self.pending: dict[str, set[int]] = {'command': set(), 'finished': set()}
 
     def start(self, bag: Path, storage: str, plant: str) -> None:
         """Start the recorder, then the nodes; wait until the graph is discovered."""
@@ -264,15 +276,18 @@ class _Run:
         meta_json.write_text(json.dumps(mission_meta(self.sc).to_dict()))
         recorder = self.graph.start('recorder', [str(Path(sys.prefix) / 'bin' / 'auv-record'),
                                                  '--out', str(bag), '--storage', storage,
-                                                 '--meta-json', str(meta_json)])
+                                                 '--meta-json', str(meta_json)]
+                                    + _recorder_topics(self.namespace))
+        ns_args = _namespace_args(self.namespace)
         for name in ('sonar', 'localization', 'path_generator', 'autopilot'):
             self.graph.start(name, executable(name) + ['--ros-args', '--params-file',
-                                                       str(self.files[name])])
+                                                       str(self.files[name])] + ns_args)
         if plant == 'sim':
             self.graph.start('plant', executable('plant') + ['--ros-args', '--params-file',
-                                                             str(self.files['plant'])])
+                                                             str(self.files['plant'])]
+                             + ns_args)
         else:
-            _start_bridge(self.graph, self.sc, self.params['plant'], self.out_dir)
+            _start_bridge(self.graph, self.sc, self.params['plant'], self.out_dir, ns_args)
         _wait_line(recorder, 'recorder ready', 30.0)
         expect = {TOPICS['odometry']: (1, self.n_subs - 1), TOPICS['command']: (1, 2),
                   TOPICS['reference']: (1, 2), TOPICS['detections']: (1, 2),
@@ -298,6 +313,13 @@ class _Run:
 
         def on_odometry(msg: Odometry) -> None:
             stamp = stamp_to_ns(msg.header.stamp)
+            if not self._plausible(stamp, max(self.stamp, 0)):
+                return
+            self.odometry_seen.add(stamp)
+            for kind in ('command', 'finished'):
+                if stamp in self.pending[kind]:
+                    self.pending[kind].discard(stamp)
+                    self._matched(kind, stamp)
             if self.first_wall is None:
                 self.first_wall = time.monotonic()
                 self.startup_s = self.first_wall - self.t0
@@ -306,10 +328,10 @@ class _Run:
 
         def on_reference(msg: GuidanceReference) -> None:
             if msg.mode == GuidanceReference.MODE_FINISHED and self.finished_ns is None:
-                self.finished_ns = stamp_to_ns(msg.header.stamp)
+                self._answer('finished', stamp_to_ns(msg.header.stamp))
 
         def on_command(msg: ActuatorCommand) -> None:
-            self.command_ns = max(self.command_ns, stamp_to_ns(msg.header.stamp))
+            self._answer('command', stamp_to_ns(msg.header.stamp))
         self.node.create_subscription(GuidanceReference, TOPICS['reference'], on_reference,
                                       QOS_STREAM)
         self.node.create_subscription(ActuatorCommand, TOPICS['command'], on_command,
@@ -335,6 +357,36 @@ class _Run:
                 print(f'  t = {sim_t:6.1f} / {self.sc.duration_s:.1f} s simulated, real-time '
                       f'factor {sim_t / max(now - self.first_wall, 1e-9):5.1f}x', flush=True)
         self.run_wall_s = time.monotonic() - (self.first_wall or self.t0)
+        if self.dropped_stamps and not self.quiet:
+            print(f'  ignored {self.dropped_stamps} runner inputs stamped outside the graph '
+                  'time', flush=True)
+
+    def _plausible(self, stamp: int, graph_ns: int) -> bool:
+        """Odometry stamp check of the runner: lockstep, at most 1 s after the latest step
+        (step 0 at 0); real time, at most 1 s ahead of the clock. Else counted and ignored,
+        so a forged stamp can neither end the run nor fake (or hide) progress."""
+        ref = graph_ns if not self.realtime else self.node.get_clock().now().nanoseconds
+        if 0 <= stamp <= ref + 1_000_000_000:
+            return True
+        self.dropped_stamps += 1
+        return False
+
+    def _answer(self, kind: str, stamp: int) -> None:
+        """A command or FINISHED reference stamped ``stamp``: counted once it answers an
+        odometry step the runner has seen (now or when that odometry arrives)."""
+        if stamp in self.odometry_seen:
+            self._matched(kind, stamp)
+            return
+        pending = self.pending[kind]
+        pending.add(stamp)
+        if len(pending) > 1000:
+            pending.discard(min(pending))
+
+    def _matched(self, kind: str, stamp: int) -> None:
+        if kind == 'command':
+            self.command_ns = max(self.command_ns, stamp)
+        elif self.finished_ns is None:
+            self.finished_ns = stamp
 
     def _check_alive(self) -> None:
         dead = self.graph.dead()
@@ -358,7 +410,47 @@ class _Run:
         rclpy.try_shutdown(context=self.context)
 
 
-def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path) -> None:
+def _check_namespace(namespace: str) -> str:
+    """'' or an absolute ROS namespace without a trailing slash ('/auv2')."""
+    import re
+    ns = namespace.rstrip('/')
+    if ns and not re.fullmatch(r'(/[A-Za-z][A-Za-z0-9_]*)+', ns):
+        raise MissionError(f'--namespace {namespace!r}: expected /name[/name...] (letters, '
+                           'digits, _)')
+    return ns
+
+
+def _namespace_args(namespace: str) -> list[str]:
+    """ROS arguments of a node in ``namespace``: the relative topics follow ``__ns``; the
+    lockstep /clock of this graph is moved into the namespace too (two lockstep graphs in one
+    domain have two simulated times); /diagnostics stays global."""
+    if not namespace:
+        return []
+    return ['-r', f'__ns:={namespace}', '-r', f'/clock:={namespace}/clock']
+
+
+def _namespace_parameter_files(files: dict[str, Path], namespace: str) -> None:
+    """Key each parameter file by the node's full name (``/auv2/plant``): a plain node name
+    matches only the node in the root namespace."""
+    import yaml
+    for path in files.values():
+        data = yaml.safe_load(path.read_text())
+        path.write_text(yaml.safe_dump({f'{namespace}/{node}': body
+                                        for node, body in data.items()}, sort_keys=True))
+
+
+def _recorder_topics(namespace: str) -> list[str]:
+    """auv-record arguments: the contract topics under ``namespace``, /diagnostics global."""
+    if not namespace:
+        return []
+    from auv_bringup.bag_io import DEFAULT_TOPICS, TOPIC_TYPES
+    names = [f'{namespace}{DEFAULT_TOPICS[k]}:{TOPIC_TYPES[k]}' for k in DEFAULT_TOPICS
+             if k != 'diagnostics']
+    return ['--topics', *names, f"{DEFAULT_TOPICS['diagnostics']}:{TOPIC_TYPES['diagnostics']}"]
+
+
+def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path,
+                  ns_args: list[str] | None = None) -> None:
     """The vehicle emulator behind the UDP link, and the bridge node in place of the plant."""
     from auv_bridge.protocol import free_udp_ports
     key = out_dir / 'params' / 'bridge.key'
@@ -379,7 +471,7 @@ def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_
     graph.start('vehicle_bridge', executable('vehicle_bridge') + [
         '--ros-args', '-p', f'key_file:={key}', '-p', 'lockstep:=true',
         '-p', f'link.bind:={bridge}', '-p', f'link.peer:={vehicle}',
-        '-p', f"lockstep.min_subscribers:={p['lockstep.min_subscribers']}"])
+        '-p', f"lockstep.min_subscribers:={p['lockstep.min_subscribers']}", *(ns_args or [])])
 
 
 def _dead_report(children: list[Child]) -> str:
@@ -392,16 +484,16 @@ def _dead_report(children: list[Child]) -> str:
 
 
 def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
-             figures: bool, *, realtime: bool = False) -> MissionResult:
+             figures: bool, *, realtime: bool = False, namespace: str = '') -> MissionResult:
     from auv_bringup.bag_io import read_mission
     from auv_bringup.metrics import compute_metrics, write_metrics
     from auv_bringup.offline import mission_rows
 
     meta = mission_meta(sc, run_wall_s)
     if realtime:  # stamps are wall-clock times: join each odometry with the latest inputs
-        record = read_mission(bag, join='latest', meta=meta)
+        record = read_mission(bag, join='latest', meta=meta, namespace=namespace)
     else:
-        record = mission_rows(read_mission(bag, meta=meta), sc)
+        record = mission_rows(read_mission(bag, meta=meta, namespace=namespace), sc)
     metrics = compute_metrics(record, wall_time_s=run_wall_s)
     write_metrics(out_dir / 'metrics.json', metrics)
     figs: list[Path] = []
@@ -421,13 +513,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--plant', choices=['sim', 'bridge'], default='sim',
                     help='simulated plant node, or vehicle_bridge + the vehicle emulator')
     ap.add_argument('--no-figures', action='store_true')
+    ap.add_argument('--namespace', default='', metavar='NS',
+                    help="ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in "
+                         "the same domain (default: none, topics /auv/...)")
     args = ap.parse_args(argv)
     try:
         sc = load_scenario(args.scenario)
         print(f'auv-mission: {sc.name} ({sc.duration_s:.0f} s simulated) -> {args.out}',
               flush=True)
         res = run_mission(sc, args.out, realtime=args.realtime, storage=args.storage,
-                          plant=args.plant, figures=not args.no_figures)
+                          plant=args.plant, figures=not args.no_figures,
+                          namespace=args.namespace)
     except BringupError as err:
         print(f'auv-mission: error: {err}', file=sys.stderr)
         return 130 if getattr(err, 'interrupted', False) else 1
