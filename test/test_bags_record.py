@@ -268,7 +268,8 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
 
 
 def test_default_topics_match_the_contract():
-    assert DEFAULT_TOPICS == TOPICS
+    # TOPICS are relative (namespaces); DEFAULT_TOPICS are their names in the root namespace
+    assert DEFAULT_TOPICS == {k: v if v.startswith('/') else '/' + v for k, v in TOPICS.items()}
 
 
 def _start_recorder(out: Path, *extra: str, timeout_s: float = 30.0) -> subprocess.Popen:
