@@ -61,7 +61,7 @@ TYPES = {'odometry': Odometry, 'reference': GuidanceReference, 'command': Actuat
 def namespace(monkeypatch):
     ns = f'/t{os.getpid()}_{next(_COUNTER)}'
     monkeypatch.setattr(sys.modules[__name__], 'NS', ns)
-    monkeypatch.setattr(sys.modules[__name__], 'TOP', {k: ns + v for k, v in TOPICS.items()})
+    monkeypatch.setattr(sys.modules[__name__], 'TOP', {k: ns + v for k, v in DEFAULT_TOPICS.items()})
     return ns
 
 
