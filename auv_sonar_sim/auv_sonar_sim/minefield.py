@@ -10,7 +10,10 @@ Positions are in ``map_ned`` (x north, y east), metres. YAML layout (one of thre
       # or random_uniform: {n: 20, x_range: [a, b], y_range: [a, b], seed: 1,
       #                     clearance: 0.0, min_spacing: 0.0, keep_clear: [[x, y], ...]}
 
-Lengths in the file are in ``units``. Malformed input raises ``MinefieldError`` naming the field.
+Lengths in the file are in ``units``. Malformed input raises ``MinefieldError`` naming the field;
+unknown keys are refused. At most :data:`MAX_MINES` mines (every source) and
+:data:`MAX_KEEP_CLEAR` keep-clear points; random placement makes at most ``max_tries`` draws and
+checks the spacing against a grid of cells (O(1) per draw), so its cost is bounded.
 """
 from __future__ import annotations
 
@@ -26,9 +29,30 @@ from numpy.typing import ArrayLike, NDArray
 from auv_dynamics.units import FT_TO_M
 from auv_sonar_sim.errors import MinefieldError
 
-__all__ = ['Minefield', 'load_minefield', 'minefield_from_dict']
+__all__ = ['Minefield', 'load_minefield', 'minefield_from_dict', 'MAX_MINES', 'MAX_KEEP_CLEAR']
 
 FloatArray = NDArray[np.float64]
+
+#: Most mines a minefield may hold (the sonar checks every mine each scan).
+MAX_MINES = 10_000
+#: Most keep-clear points of a random field (each is checked for every draw).
+MAX_KEEP_CLEAR = 1000
+_KEYS = {'units', 'mines', 'grid', 'random_uniform'}
+_SOURCE_KEYS = {'mines': {'x', 'y', 'id'}, 'grid': {'origin', 'spacing', 'rows', 'cols'},
+                'random_uniform': {'n', 'x_range', 'y_range', 'seed', 'clearance',
+                                   'min_spacing', 'keep_clear'}}
+
+
+def _check_count(n: int, where: str) -> None:
+    if n > MAX_MINES:
+        raise MinefieldError(f'{where}: at most {MAX_MINES} mines, got {n}')
+
+
+def _unknown(d: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    unknown = set(d) - allowed
+    if unknown:
+        raise MinefieldError(f'{where}: unknown key(s) {sorted(map(str, unknown))}; allowed: '
+                             f'{sorted(allowed)}')
 
 
 @dataclass(frozen=True)
@@ -75,6 +99,7 @@ class Minefield:
         if int(rows) != rows or int(cols) != cols or rows < 1 or cols < 1:
             raise MinefieldError(f'Minefield.grid: rows, cols must be integers >= 1, '
                                  f'got {rows}, {cols}')
+        _check_count(int(rows) * int(cols), 'Minefield.grid: rows * cols')
         r, c = np.meshgrid(np.arange(int(rows)), np.arange(int(cols)), indexing='ij')
         pos = o + spacing_m * np.column_stack([r.ravel(), c.ravel()]).astype(np.float64)
         return cls.explicit(pos)
@@ -91,32 +116,63 @@ class Minefield:
         """
         if int(n) != n or n < 0:
             raise MinefieldError(f'Minefield.random_uniform: n must be an integer >= 0, got {n}')
+        _check_count(int(n), 'Minefield.random_uniform: n')
         for name, rng_ in (('x_range_m', x_range_m), ('y_range_m', y_range_m)):
             if len(rng_) != 2 or not (math.isfinite(rng_[0]) and math.isfinite(rng_[1])
                                       and rng_[1] > rng_[0]):
                 raise MinefieldError(f'Minefield.random_uniform: {name} must be (lo, hi) with '
                                      f'hi > lo, got {rng_}')
-        if clearance_m < 0.0 or min_spacing_m < 0.0:
+        if not (math.isfinite(clearance_m) and math.isfinite(min_spacing_m)
+                and clearance_m >= 0.0 and min_spacing_m >= 0.0):
             raise MinefieldError('Minefield.random_uniform: clearance_m and min_spacing_m '
-                                 'must be >= 0')
+                                 'must be finite and >= 0')
         kc = np.zeros((0, 2)) if keep_clear is None else \
             np.asarray(keep_clear, dtype=np.float64).reshape(-1, 2)
+        if kc.shape[0] > MAX_KEEP_CLEAR:
+            raise MinefieldError(f'Minefield.random_uniform: keep_clear: at most '
+                                 f'{MAX_KEEP_CLEAR} points, got {kc.shape[0]}')
         gen = np.random.default_rng(seed)
         pts: list[FloatArray] = []
+        cells = _Cells(min_spacing_m)
         tries = 0
         while len(pts) < n:
             tries += 1
             if tries > max_tries:
                 raise MinefieldError(f'Minefield.random_uniform: could not place {n} mines '
                                      f'with clearance_m={clearance_m}, '
-                                     f'min_spacing_m={min_spacing_m}')
+                                     f'min_spacing_m={min_spacing_m} in {max_tries} draws')
             p = np.array([gen.uniform(*x_range_m), gen.uniform(*y_range_m)])
             if kc.size and np.min(np.hypot(*(kc - p).T)) < clearance_m:
                 continue
-            if pts and np.min(np.hypot(*(np.array(pts) - p).T)) < min_spacing_m:
+            if cells.too_close(p):
                 continue
             pts.append(p)
+            cells.add(p)
         return cls.explicit(np.array(pts).reshape(-1, 2))
+
+
+class _Cells:
+    """Placed points in square cells of side ``spacing``: a spacing check looks at 3 x 3 cells
+    (same accept/reject decisions as comparing with every point, in O(1) per draw)."""
+
+    def __init__(self, spacing_m: float) -> None:
+        self.spacing_m = spacing_m
+        self._cells: dict[tuple[int, int], list[FloatArray]] = {}
+
+    def _key(self, p: FloatArray) -> tuple[int, int]:
+        return (math.floor(p[0] / self.spacing_m), math.floor(p[1] / self.spacing_m))
+
+    def add(self, p: FloatArray) -> None:
+        if self.spacing_m > 0.0:
+            self._cells.setdefault(self._key(p), []).append(p)
+
+    def too_close(self, p: FloatArray) -> bool:
+        if self.spacing_m <= 0.0:
+            return False
+        cx, cy = self._key(p)
+        near = [q for dx in (-1, 0, 1) for dy in (-1, 0, 1)
+                for q in self._cells.get((cx + dx, cy + dy), ())]
+        return bool(near) and bool(np.min(np.hypot(*(np.array(near) - p).T)) < self.spacing_m)
 
 
 def _num(d: Mapping[str, Any], key: str, where: str) -> float:
@@ -156,9 +212,11 @@ def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
     if not isinstance(d, Mapping):
         raise MinefieldError(f'minefield: must be a mapping, got {type(d).__name__}')
     if 'minefield' in d:
+        _unknown(d, {'minefield'}, 'minefield file')
         d = d['minefield']
         if not isinstance(d, Mapping):
             raise MinefieldError('minefield: must be a mapping')
+    _unknown(d, _KEYS, 'minefield')
     units = d.get('units', 'm')
     if units not in ('m', 'ft'):
         raise MinefieldError(f"minefield.units: must be 'm' or 'ft', got {units!r}")
@@ -172,11 +230,13 @@ def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
         mines = d['mines']
         if not isinstance(mines, list):
             raise MinefieldError('minefield.mines: must be a list')
+        _check_count(len(mines), 'minefield.mines')
         pts, ids = [], []
         for i, m in enumerate(mines):
             where = f'minefield.mines[{i}]'
             if not isinstance(m, Mapping):
                 raise MinefieldError(f'{where}: must be a mapping with x, y')
+            _unknown(m, _SOURCE_KEYS['mines'], where)
             pts.append((s * _num(m, 'x', where), s * _num(m, 'y', where)))
             ids.append(_int(m, 'id', where, 0) if 'id' in m else i)
         if len(set(ids)) != len(ids):
@@ -186,6 +246,7 @@ def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
     where = f'minefield.{src}'
     if not isinstance(g, Mapping):
         raise MinefieldError(f'{where}: must be a mapping')
+    _unknown(g, _SOURCE_KEYS[src], where)
     if src == 'grid':
         ox, oy = _pair(g, 'origin', where)
         spacing = _num(g, 'spacing', where)
@@ -197,6 +258,9 @@ def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
     kc = g.get('keep_clear', [])
     if not isinstance(kc, list):
         raise MinefieldError(f'{where}.keep_clear: must be a list of [x, y]')
+    if len(kc) > MAX_KEEP_CLEAR:
+        raise MinefieldError(f'{where}.keep_clear: at most {MAX_KEEP_CLEAR} points, got '
+                             f'{len(kc)}')
     kcp = [_pair_v(p, f'{where}.keep_clear[{i}]') for i, p in enumerate(kc)]
     clearance = _num(g, 'clearance', where) if 'clearance' in g else 0.0
     spacing = _num(g, 'min_spacing', where) if 'min_spacing' in g else 0.0
@@ -209,12 +273,11 @@ def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
 
 def load_minefield(path: str | Path) -> Minefield:
     """Load a minefield YAML file (module docstring); errors name the file and field."""
-    import yaml
+    from auv_dynamics.safe_yaml import YamlLimitError, read_yaml_file
 
     try:
-        text = Path(path).read_text(encoding='utf-8')
-        data = yaml.safe_load(text)
-    except (OSError, yaml.YAMLError) as exc:
+        data = read_yaml_file(Path(path))
+    except (OSError, YamlLimitError) as exc:
         raise MinefieldError(f'{path}: cannot read minefield: {exc}') from exc
     try:
         return minefield_from_dict(data)

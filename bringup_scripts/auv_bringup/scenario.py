@@ -15,11 +15,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
 from auv_dynamics.integrator import IntegratorMode
 from auv_dynamics.params import ActuatorLimits, Current
+from auv_dynamics.safe_yaml import YamlLimitError, read_yaml_file
 from auv_guidance.avoidance import AvoidanceParams
 from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import PathGeneratorParams
@@ -31,7 +30,29 @@ from auv_sonar_sim.sonar import SonarParams
 
 from auv_bringup.errors import ScenarioError
 
-__all__ = ['Scenario', 'GuidanceKind', 'load_scenario', 'scenario_from_dict']
+__all__ = ['Scenario', 'GuidanceKind', 'load_scenario', 'scenario_from_dict', 'MAX_STEPS',
+           'MAX_SUBSTEPS', 'MAX_WAYPOINTS', 'RANGES']
+
+#: Bounds on the work a scenario may ask for (docs/reliability.md, "File limits").
+MAX_STEPS = 100_000          # duration_s / dt_s (10 000 s at 10 Hz)
+MAX_SUBSTEPS = 1000          # dt_s / integration_step_s
+MAX_WAYPOINTS = 10_000       # guidance.track.waypoints
+#: Allowed ranges [lo, hi] of scenario fields (SI), beyond the dataclasses' own checks.
+RANGES: dict[str, tuple[float, float]] = {
+    'dt_s': (1e-3, 1.0),
+    'vehicle.initial.u_m_s': (-5.0, 5.0),
+    'vehicle.initial.v_m_s': (-5.0, 5.0),
+    'vehicle.initial.r_rad_s': (-2.0, 2.0),
+    'vehicle.initial.offset_x_m': (-1e4, 1e4),
+    'vehicle.initial.offset_y_m': (-1e4, 1e4),
+    'vehicle.current.x_m_s': (-5.0, 5.0),
+    'vehicle.current.y_m_s': (-5.0, 5.0),
+    'autopilot.min_speed_m_s': (0.0, 5.0),
+    'guidance.speed_m_s': (1e-3, 5.0),
+    'guidance.start.x_m': (-1e6, 1e6),
+    'guidance.start.y_m': (-1e6, 1e6),
+    'sonar.false_alarm_rate_per_scan': (0.0, 100.0),
+}
 
 _TOP_KEYS = {'name', 'description', 'figure', 'duration_s', 'dt_s', 'integrator',
              'integration_step_s', 'vehicle', 'autopilot', 'guidance', 'minefield', 'sonar',
@@ -210,6 +231,7 @@ def _guidance(d: Mapping[str, Any]) -> dict[str, Any]:
     speed = _coerce(g.pop('speed_m_s', 0.6096), float, 'guidance.speed_m_s')
     if speed <= 0.0:
         raise ScenarioError(f'guidance.speed_m_s: must be > 0 (m/s), got {speed}')
+    _check_range('guidance.speed_m_s', speed)
     avoidance = _build(AvoidanceParams, g.pop('avoidance', None), 'guidance.avoidance')
     track_d = g.pop('track', None)
     profile_d = g.pop('profile', None)
@@ -248,8 +270,63 @@ def _pair_waypoint(w: Any, where: str) -> dict[str, Any]:
     return out
 
 
+def _check_range(field_name: str, value: float | None) -> None:
+    lo, hi = RANGES[field_name]
+    if value is not None and not lo <= value <= hi:
+        raise ScenarioError(f'{field_name}: must be in [{lo:g}, {hi:g}] (SI), got {value!r}')
+
+
+def _check_bounds(sc: Scenario) -> None:
+    """The limits of :data:`RANGES`, :data:`MAX_STEPS` and friends; a mine on the start."""
+    values = {
+        'dt_s': sc.dt_s, 'vehicle.initial.u_m_s': sc.initial.u_m_s,
+        'vehicle.initial.v_m_s': sc.initial.v_m_s, 'vehicle.initial.r_rad_s': sc.initial.r_rad_s,
+        'vehicle.initial.offset_x_m': sc.initial.offset_x_m,
+        'vehicle.initial.offset_y_m': sc.initial.offset_y_m,
+        'vehicle.current.x_m_s': sc.current.x_m_s, 'vehicle.current.y_m_s': sc.current.y_m_s,
+        'autopilot.min_speed_m_s': sc.min_speed_m_s, 'guidance.speed_m_s': sc.speed_m_s,
+        'guidance.start.x_m': sc.start.x_m, 'guidance.start.y_m': sc.start.y_m,
+        'sonar.false_alarm_rate_per_scan': sc.sonar.false_alarm_rate_per_scan}
+    for name, value in values.items():
+        _check_range(name, value)
+    steps = sc.duration_s / sc.dt_s
+    if steps > MAX_STEPS:
+        raise ScenarioError(f'duration_s / dt_s: at most {MAX_STEPS} steps, got {steps:.3g} '
+                            f'({sc.duration_s!r} s / {sc.dt_s!r} s)')
+    sub = sc.dt_s / sc.integration_step_s
+    if sub > MAX_SUBSTEPS:
+        raise ScenarioError(f'dt_s / integration_step_s: at most {MAX_SUBSTEPS} substeps per '
+                            f'step, got {sub:.3g}')
+    if sc.track is not None and len(sc.track.waypoints) > MAX_WAYPOINTS:
+        raise ScenarioError(f'guidance.track.waypoints: at most {MAX_WAYPOINTS}, got '
+                            f'{len(sc.track.waypoints)}')
+    # A mine on the start point: the mission would begin in all-stop range (docs/reliability.md).
+    clear = max(sc.path_params.all_stop_range_m, MINE_ON_START_M)
+    if len(sc.minefield):
+        for what, (x, y) in (('the vehicle start', sc.initial_pose[:2]),
+                             ('guidance.start', (sc.start.x_m, sc.start.y_m))):
+            d = sc.minefield.positions_m - (x, y)
+            dist = (d[:, 0] ** 2 + d[:, 1] ** 2) ** 0.5
+            i = int(dist.argmin())
+            if dist[i] < clear:
+                raise ScenarioError(
+                    f'minefield: mine {sc.minefield.ids[i]} is {dist[i]:.3g} m from {what} '
+                    f'({x:.3f}, {y:.3f}); it must be at least {clear:.3g} m away '
+                    '(guidance.all_stop_range_m, at least 1 m)')
+
+
+#: Least distance of a mine from the start point [m] (about half the AUV II's 2.23 m length).
+MINE_ON_START_M = 1.0
+
+
 def scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
     """Validate a parsed scenario mapping; raises ScenarioError naming the field."""
+    sc = _scenario_from_dict(d, source_name=source_name)
+    _check_bounds(sc)
+    return sc
+
+
+def _scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
     if not isinstance(d, Mapping):
         raise ScenarioError(f'scenario: must be a mapping, got {type(d).__name__}')
     unknown = set(d) - _TOP_KEYS
@@ -271,11 +348,17 @@ def scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
         raise ScenarioError(f'vehicle: unknown key(s) {sorted(unknown)}; allowed: initial, '
                             'current, limits')
     gains, min_speed, open_loop = _gains(d)
+    _check_range('autopilot.min_speed_m_s', min_speed)  # before the gains use it
     mf = d.get('minefield')
     try:
         minefield = Minefield.explicit([]) if mf is None else minefield_from_dict(mf)
     except ValueError as err:
         raise ScenarioError(str(err)) from err
+    wps = _section(d, 'guidance').get('track')
+    if isinstance(wps, Mapping) and isinstance(wps.get('waypoints'), list) and \
+            len(wps['waypoints']) > MAX_WAYPOINTS:  # before building each one
+        raise ScenarioError(f'guidance.track.waypoints: at most {MAX_WAYPOINTS}, got '
+                            f"{len(wps['waypoints'])}")
     return Scenario(
         name=_coerce(d.get('name', source_name or 'scenario'), str, 'name'),
         description=_coerce(d.get('description', ''), str, 'description'),
@@ -296,11 +379,9 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario YAML file."""
     p = Path(path)
     try:
-        text = p.read_text()
+        data = read_yaml_file(p)
     except OSError as err:
-        raise ScenarioError(f'scenario file {p}: {err.strerror}') from err
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise ScenarioError(f'scenario file {p}: not valid YAML ({err})') from err
+        raise ScenarioError(f'scenario file {p}: {err.strerror or err}') from err
+    except YamlLimitError as err:
+        raise ScenarioError(f'scenario file {p}: {err}') from err
     return scenario_from_dict(data, source_name=p.stem)
