@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import secrets
 import signal
 import subprocess
 import sys
@@ -24,8 +23,17 @@ from auv_bringup.graph_params import (
     ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
 from auv_bringup.offline import mission_meta
 from auv_bringup.scenario import Scenario, load_scenario
+from auv_bringup.supervise import Stopped, StopSignals, child_preexec
 
-__all__ = ['main', 'run_mission', 'MissionResult']
+__all__ = ['main', 'run_mission', 'MissionResult', 'END_REASONS']
+
+#: Lockstep: how far past the graph's own time a stamp may be before the runner ignores it.
+LOCKSTEP_SLACK_NS = 1_000_000_000
+
+#: ``end_reason`` in metrics.json: the first two complete a run (``run_status: complete``),
+#: every other one cuts it short (``run_status: cut_short``, non-zero exit).
+END_REASONS = ('duration', 'finished', 'stalled', 'node_exited', 'plant_step_failed',
+               'signal', 'startup_failed', 'error')
 
 EXECUTABLES = {'plant': ('auv_dynamics', 'plant'), 'autopilot': ('auv_autopilot', 'autopilot'),
                'path_generator': ('auv_guidance', 'path_generator'),
@@ -111,9 +119,13 @@ class Graph:
 
     def start(self, name: str, argv: list[str]) -> Child:
         log = self.out_dir / 'logs' / f'{name}.log'
-        popen = subprocess.Popen(argv, env=self.env, stdin=subprocess.DEVNULL,
-                                 stdout=open(log, 'wb'), stderr=subprocess.STDOUT,  # noqa: SIM115
-                                 start_new_session=True)
+        # When this process dies, however (even SIGKILL), the kernel signals the child: the
+        # recorder SIGTERM (it closes the bag), the others SIGKILL.
+        death = signal.SIGTERM if name == 'recorder' else signal.SIGKILL
+        with open(log, 'wb') as out:
+            popen = subprocess.Popen(argv, env=self.env, stdin=subprocess.DEVNULL, stdout=out,
+                                     stderr=subprocess.STDOUT, start_new_session=True,
+                                     preexec_fn=child_preexec(death))
         child = Child(name, popen, log)
         self.children.append(child)
         return child
@@ -172,21 +184,33 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
     if bag.exists():
         raise MissionError(f'{bag} exists: choose a fresh --out directory (bags are never '
                            'overwritten)')
-    run = _Run(sc, out_dir, realtime=realtime, quiet=quiet, stall_timeout_s=stall_timeout_s)
-    failure: MissionError | None = None
+    with StopSignals() as signals:
+        run = _Run(sc, out_dir, realtime=realtime, quiet=quiet, stall_timeout_s=stall_timeout_s)
+        failure: MissionError | None = None
+        try:
+            run.start(bag, storage, plant)
+            run.fly()
+        except MissionError as err:
+            failure = err
+        except (Stopped, KeyboardInterrupt) as err:
+            signum = err.signum if isinstance(err, Stopped) else signal.SIGINT
+            failure = _stopped(signum)
+        except Exception as err:  # the runner's own crash: the children still go, below
+            failure = MissionError(f'auv-mission failed: {type(err).__name__}: {err}')
+            failure.end_reason = 'error'  # type: ignore[attr-defined]
+            raise
+        finally:
+            with signals.shield():  # a second Ctrl-C must not leave a child behind
+                run.shutdown()
+        if failure is None and signals.first is not None:
+            failure = _stopped(signals.first)
+    status = _end_status(failure, run)
     try:
-        run.start(bag, storage, plant)
-        run.fly()
-    except MissionError as err:
-        failure = err
-    except KeyboardInterrupt:
-        failure = MissionError('interrupted (Ctrl-C)')
-        failure.interrupted = True  # type: ignore[attr-defined]
-    finally:
-        run.shutdown()
-    try:
-        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime)
+        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime,
+                          status=status)
     except BringupError as err:
+        from auv_bringup.metrics import write_metrics
+        write_metrics(out_dir / 'metrics.json', status)
         if failure is None:
             raise
         raise MissionError(f'{failure}; no complete step was recorded ({err})') from failure
@@ -200,6 +224,24 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
               f'{result.metrics.get("real_time_factor"):.1f}x), start-up to the first step '
               f'{run.startup_s:.2f} s', flush=True)
     return result
+
+
+def _stopped(signum: int) -> MissionError:
+    name = signal.Signals(signum).name
+    err = MissionError(f'interrupted ({name})' + (' (Ctrl-C)' if signum == signal.SIGINT else ''))
+    err.interrupted = True  # type: ignore[attr-defined]
+    err.exit_code = 128 + signum  # type: ignore[attr-defined]
+    err.end_reason = 'signal'  # type: ignore[attr-defined]
+    return err
+
+
+def _end_status(failure: MissionError | None, run: _Run) -> dict[str, Any]:
+    """``run_status``, ``end_reason`` and ``end_detail`` for metrics.json."""
+    if failure is None:
+        return {'run_status': 'complete', 'end_reason': run.end_reason or 'duration',
+                'end_detail': ''}
+    reason = getattr(failure, 'end_reason', None) or run.end_reason or 'error'
+    return {'run_status': 'cut_short', 'end_reason': reason, 'end_detail': str(failure)}
 
 
 class _Run:
@@ -249,6 +291,10 @@ class _Run:
         self.first_wall: float | None = None
         self.finished_ns: int | None = None  # stamp of the first FINISHED reference
         self.command_ns = -1  # latest command stamp seen
+        self.first_stamp: int | None = None  # real time: the first odometry stamp
+        self.end_reason = ''  # END_REASONS
+        self.ignored_stamps = 0  # odometry / command / reference stamps the runner refused
+        self.plant_failure = ''
 
     def start(self, bag: Path, storage: str, plant: str) -> None:
         """Start the recorder, then the nodes; wait until the graph is discovered."""
@@ -272,7 +318,8 @@ class _Run:
             self.graph.start('plant', executable('plant') + ['--ros-args', '--params-file',
                                                              str(self.files['plant'])])
         else:
-            _start_bridge(self.graph, self.sc, self.params['plant'], self.out_dir)
+            _start_bridge(self.graph, self.sc, self.params['plant'], self.out_dir,
+                          realtime=self.realtime)
         _wait_line(recorder, 'recorder ready', 30.0)
         expect = {TOPICS['odometry']: (1, self.n_subs - 1), TOPICS['command']: (1, 2),
                   TOPICS['reference']: (1, 2), TOPICS['detections']: (1, 2),
@@ -283,64 +330,120 @@ class _Run:
             self.executor.spin_once(timeout_sec=0.05)
             self._check_alive()
             if time.monotonic() > end:
-                raise MissionError('the graph did not come up within 30 s: '
-                                   + _dead_report(self.graph.children))
+                raise _failed('startup_failed', 'the graph did not come up within 30 s: '
+                              + _dead_report(self.graph.children))
         settle = time.monotonic() + 0.3  # let every participant match what it discovered
         while time.monotonic() < settle:
             self.executor.spin_once(timeout_sec=0.05)
 
+    def _plausible(self, stamp: int, latest_ns: int) -> bool:
+        """Whether a stamp can be the graph's own time (docs/reliability.md, "Supervision").
+
+        Lockstep: odometry k+1 only follows command k, and command k only follows odometry
+        k, so a stamp more than :data:`LOCKSTEP_SLACK_NS` past ``latest_ns`` (the latest
+        command + dt for odometry, the latest odometry for a command or reference) is refused;
+        the slack covers the two topics arriving in either order. Real time: within
+        [-5 s, +1 s] of the wall clock.
+        """
+        if self.realtime:
+            return -5_000_000_000 <= stamp - time.time_ns() <= 1_000_000_000
+        return 0 <= stamp <= latest_ns + LOCKSTEP_SLACK_NS
+
     def fly(self) -> None:
         """Complete the plant's subscriber count (step 0 starts) and run to the end."""
         from auv_msgs.msg import ActuatorCommand, GuidanceReference
+        from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
 
         from auv_dynamics.ros_common import QOS_STREAM, TOPICS, stamp_to_ns
+        dt_ns = int(round(self.sc.dt_s * 1e9))
 
         def on_odometry(msg: Odometry) -> None:
             stamp = stamp_to_ns(msg.header.stamp)
+            if not self._plausible(stamp, max(self.command_ns, 0) + dt_ns):
+                self.ignored_stamps += 1
+                return
             if self.first_wall is None:
                 self.first_wall = time.monotonic()
                 self.startup_s = self.first_wall - self.t0
+                self.first_stamp = stamp
             if stamp > self.stamp:
                 self.stamp, self.stamp_wall = stamp, time.monotonic()
 
         def on_reference(msg: GuidanceReference) -> None:
+            stamp = stamp_to_ns(msg.header.stamp)
             if msg.mode == GuidanceReference.MODE_FINISHED and self.finished_ns is None:
-                self.finished_ns = stamp_to_ns(msg.header.stamp)
+                if self._plausible(stamp, self.stamp):
+                    self.finished_ns = stamp
+                else:
+                    self.ignored_stamps += 1
 
         def on_command(msg: ActuatorCommand) -> None:
-            self.command_ns = max(self.command_ns, stamp_to_ns(msg.header.stamp))
+            stamp = stamp_to_ns(msg.header.stamp)
+            if self._plausible(stamp, self.stamp):
+                self.command_ns = max(self.command_ns, stamp)
+            else:
+                self.ignored_stamps += 1
+
+        def on_diagnostics(msg: DiagnosticArray) -> None:
+            for st in msg.status:  # the plant could not integrate, even the safe command
+                fields = {kv.key: kv.value for kv in st.values}
+                if st.name == 'plant' and fields.get('field') == 'state':
+                    self.plant_failure = self.plant_failure or st.message
         self.node.create_subscription(GuidanceReference, TOPICS['reference'], on_reference,
                                       QOS_STREAM)
         self.node.create_subscription(ActuatorCommand, TOPICS['command'], on_command,
                                       QOS_STREAM)
+        self.node.create_subscription(DiagnosticArray, TOPICS['diagnostics'], on_diagnostics,
+                                      QOS_STREAM)
         self.node.create_subscription(Odometry, TOPICS['odometry'], on_odometry, QOS_STREAM)
         self.stamp_wall = last_print = time.monotonic()
         end_ns = int(round(self.sc.duration_s * 1e9))
-        if self.realtime:
-            end_wall = time.monotonic() + self.sc.duration_s
-        # Lockstep ends once the last step (the duration, or the first FINISHED reference) is
-        # answered by a command, so the bag holds that step complete.
-        while (time.monotonic() < end_wall) if self.realtime else \
-                self.command_ns < min(end_ns, self.finished_ns or end_ns):
+        end_wall = time.monotonic() + self.sc.duration_s
+
+        def done() -> bool:
+            if self.realtime:  # the duration on the wall clock, or the track FINISHED
+                if self.finished_ns is not None and self.command_ns >= self.finished_ns:
+                    self.end_reason = 'finished'
+                elif time.monotonic() >= end_wall:
+                    self.end_reason = 'duration'
+                return bool(self.end_reason)
+            # Lockstep ends once the last step (the duration, or the first FINISHED
+            # reference) is answered by a command, so the bag holds that step complete.
+            last = min(end_ns, self.finished_ns if self.finished_ns is not None else end_ns)
+            if self.command_ns >= last and self.stamp >= last:
+                self.end_reason = 'finished' if last < end_ns else 'duration'
+            return bool(self.end_reason)
+
+        while not done():
             self.executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
             self._check_alive()
+            if self.plant_failure:
+                raise _failed('plant_step_failed', f'the plant step failed at t = '
+                              f'{self._sim_time_s():.1f} s: {self.plant_failure}')
             if now - self.stamp_wall > self.stall_timeout_s:
-                raise MissionError(f'the run stalled at t = {max(self.stamp, 0) * 1e-9:.1f} s '
-                                   f'(no odometry for {self.stall_timeout_s:.0f} s)')
+                raise _failed('stalled', f'the run stalled at t = {self._sim_time_s():.1f} s '
+                              f'(no odometry for {self.stall_timeout_s:.0f} s)')
             if not self.quiet and now - last_print > 2.0 and self.first_wall is not None:
                 last_print = now
-                sim_t = max(self.stamp, 0) * 1e-9
+                sim_t = self._sim_time_s()
                 print(f'  t = {sim_t:6.1f} / {self.sc.duration_s:.1f} s simulated, real-time '
                       f'factor {sim_t / max(now - self.first_wall, 1e-9):5.1f}x', flush=True)
         self.run_wall_s = time.monotonic() - (self.first_wall or self.t0)
 
+    def _sim_time_s(self) -> float:
+        """Simulated time of the latest odometry (real time: since the first one)."""
+        if self.stamp < 0:
+            return 0.0
+        origin = (self.first_stamp or 0) if self.realtime else 0
+        return (self.stamp - origin) * 1e-9
+
     def _check_alive(self) -> None:
         dead = self.graph.dead()
         if dead:
-            raise MissionError(f'node {", ".join(c.name for c in dead)} exited: '
-                               + _dead_report(dead))
+            raise _failed('node_exited', f'node {", ".join(c.name for c in dead)} exited: '
+                          + _dead_report(dead))
 
     def shutdown(self) -> None:
         """Stop the nodes (deadline 5 s), then the recorder (it closes the bag), then rclpy."""
@@ -358,26 +461,40 @@ class _Run:
         rclpy.try_shutdown(context=self.context)
 
 
-def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path) -> None:
-    """The vehicle emulator behind the UDP link, and the bridge node in place of the plant."""
+def _failed(reason: str, text: str) -> MissionError:
+    err = MissionError(text)
+    err.end_reason = reason  # type: ignore[attr-defined]
+    return err
+
+
+def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path, *,
+                  realtime: bool = False) -> None:
+    """The vehicle emulator behind the UDP link, and the bridge node in place of the plant.
+
+    In real time both run on the wall clock (``--realtime``, ``lockstep:=false``); the
+    emulator's stamps start at the wall clock, as the plant node's do.
+    """
     from auv_bridge.protocol import free_udp_ports
+    from auv_bridge.security import write_key_file
     key = out_dir / 'params' / 'bridge.key'
-    key.write_bytes(secrets.token_hex(32).encode())
-    key.chmod(0o600)
+    write_key_file(key)  # created 0600 (never readable by others, even for a moment)
     vehicle_port, bridge_port = free_udp_ports(2)
     vehicle, bridge = f'127.0.0.1:{vehicle_port}', f'127.0.0.1:{bridge_port}'
     p = plant_params
     graph.start('vehicle_emulator', [
         str(Path(sys.prefix) / 'bin' / 'auv-vehicle-emulator'), '--key-file', str(key),
-        '--bind', vehicle, '--peer', bridge, '--lockstep', '--initial', ','.join(
+        '--bind', vehicle, '--peer', bridge, '--realtime' if realtime else '--lockstep',
+        '--initial', ','.join(
             repr(float(v)) for v in (p['initial.u_m_s'], p['initial.v_m_s'],
                                      p['initial.r_rad_s'], p['initial.heading_rad'],
                                      p['initial.x_m'], p['initial.y_m'])),
         '--current', f"{p['current.x_m_s']!r},{p['current.y_m_s']!r}",
         '--integrator', p['integrator'], '--dt', repr(p['integration_step_s']),
-        '--duration', repr(sc.duration_s)])
+        # real time: the emulator integrates from its start, before the graph is up; the
+        # runner ends the run after duration_s of wall time once the graph flies
+        '--duration', repr(0.0 if realtime else sc.duration_s)])
     graph.start('vehicle_bridge', executable('vehicle_bridge') + [
-        '--ros-args', '-p', f'key_file:={key}', '-p', 'lockstep:=true',
+        '--ros-args', '-p', f'key_file:={key}', '-p', f'lockstep:={str(not realtime).lower()}',
         '-p', f'link.bind:={bridge}', '-p', f'link.peer:={vehicle}',
         '-p', f"lockstep.min_subscribers:={p['lockstep.min_subscribers']}"])
 
@@ -392,7 +509,8 @@ def _dead_report(children: list[Child]) -> str:
 
 
 def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
-             figures: bool, *, realtime: bool = False) -> MissionResult:
+             figures: bool, *, realtime: bool = False,
+             status: dict[str, Any] | None = None) -> MissionResult:
     from auv_bringup.bag_io import read_mission
     from auv_bringup.metrics import compute_metrics, write_metrics
     from auv_bringup.offline import mission_rows
@@ -403,6 +521,7 @@ def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
     else:
         record = mission_rows(read_mission(bag, meta=meta), sc)
     metrics = compute_metrics(record, wall_time_s=run_wall_s)
+    metrics.update(status or {})
     write_metrics(out_dir / 'metrics.json', metrics)
     figs: list[Path] = []
     if figures:
@@ -430,7 +549,7 @@ def main(argv: list[str] | None = None) -> int:
                           plant=args.plant, figures=not args.no_figures)
     except BringupError as err:
         print(f'auv-mission: error: {err}', file=sys.stderr)
-        return 130 if getattr(err, 'interrupted', False) else 1
+        return int(getattr(err, 'exit_code', 1))
     except KeyboardInterrupt:
         print('auv-mission: interrupted', file=sys.stderr)
         return 130
