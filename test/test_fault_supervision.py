@@ -1,0 +1,144 @@
+"""Faults of the mission runner: signals, SIGKILL of auv-mission, a plant that cannot step, a
+rogue command stamp. After each, no child process is left (checked by pid), the bag is
+readable with rosbags' AnyReader and metrics.json says why the run ended
+(docs/reliability.md, "Supervision")."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from rosbags.highlevel import AnyReader
+
+from auv_bringup.errors import MissionError
+from auv_bringup.mission import run_mission
+from auv_bringup.scenario import scenario_from_dict
+from ros_harness import wait_until
+
+REPO = Path(__file__).resolve().parents[1]
+V2 = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
+
+
+def _start(tmp_path: Path, env: dict[str, str], duration_s: float = 100.0) -> tuple[
+        subprocess.Popen[str], Path]:
+    scenario = tmp_path / 'scenario.yaml'
+    scenario.write_text(yaml.safe_dump(dict(V2, duration_s=duration_s)))
+    out = tmp_path / 'out'
+    proc = subprocess.Popen([str(Path(sys.prefix) / 'bin' / 'auv-mission'), str(scenario),
+                             '--out', str(out), '--no-figures'], env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    return proc, out
+
+
+def _wait_progress(proc: subprocess.Popen[str]) -> None:
+    assert proc.stdout is not None
+    end = time.monotonic() + 60
+    while time.monotonic() < end:
+        line = proc.stdout.readline()
+        if re.search(r't =\s+[1-9]', line):
+            return
+        if not line and proc.poll() is not None:
+            break
+    raise AssertionError('auv-mission showed no progress')
+
+
+def _children(out: Path) -> list[int]:
+    """Pids of the mission's children: every one has the output directory on its command line
+    (parameter files, the bag, the key file)."""
+    found = subprocess.run(['pgrep', '-f', str(out)], capture_output=True, text=True)
+    return [int(p) for p in found.stdout.split()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return False
+    return state not in ('Z', 'X')  # a zombie has ended; only its parent may reap it
+
+
+def _bag_messages(bag: Path) -> int:
+    with AnyReader([bag]) as reader:
+        return sum(1 for _ in reader.messages())
+
+
+@pytest.mark.parametrize('signals', [
+    [signal.SIGTERM], [signal.SIGINT, signal.SIGINT], [signal.SIGHUP], [signal.SIGKILL]],
+    ids=['SIGTERM', 'SIGINTx2', 'SIGHUP', 'SIGKILL'])
+def test_a_stopped_runner_leaves_no_child_and_a_readable_bag(tmp_path: Path, ros_env,  # type: ignore[no-untyped-def]
+                                                             signals: list[int]) -> None:
+    proc, out = _start(tmp_path, ros_env)
+    try:
+        _wait_progress(proc)
+        pids = _children(out)
+        assert len(pids) >= 6, pids  # recorder, 4 nodes, plant (+ the runner's helpers)
+        for i, sig in enumerate(signals):
+            if i:
+                time.sleep(0.3)  # a double Ctrl-C, 0.3 s apart
+            proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    expected = -signal.SIGKILL if signals[0] == signal.SIGKILL else 128 + signals[0]
+    assert proc.returncode == expected, err
+    # every child ends (SIGKILL: the kernel's parent-death signal), the recorder after
+    # closing the bag; the deadline is generous for a loaded machine
+    assert wait_until(lambda: not any(_alive(p) for p in pids), 30.0), \
+        [p for p in pids if _alive(p)]
+    assert _bag_messages(out / 'bag') > 100
+    if signals[0] != signal.SIGKILL:
+        metrics = json.loads((out / 'metrics.json').read_text())
+        assert metrics['run_status'] == 'cut_short'
+        assert metrics['end_reason'] == 'signal'
+        assert signal.Signals(signals[0]).name in metrics['end_detail']
+
+
+def test_a_plant_that_cannot_step_ends_the_run_with_an_error(tmp_path: Path) -> None:
+    # u = 1e6 is refused by the scenario validation; here it is forced past it to fail the
+    # plant step itself (every step, even under the safe command).
+    sc = scenario_from_dict(dict(V2, duration_s=10.0))
+    sc = dataclasses.replace(sc, initial=dataclasses.replace(sc.initial, u_m_s=1e6))
+    with pytest.raises(MissionError, match='plant step failed'):
+        run_mission(sc, tmp_path / 'out', figures=False, quiet=True)
+    metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    assert metrics['run_status'] == 'cut_short'
+    assert metrics['end_reason'] == 'plant_step_failed'
+
+
+def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # type: ignore[no-untyped-def]
+                                                     rclpy_context) -> None:
+    import rclpy
+    from auv_msgs.msg import ActuatorCommand
+
+    from auv_dynamics.ros_common import QOS_STREAM, TOPICS, ns_to_stamp
+    proc, out = _start(tmp_path, ros_env, duration_s=60.0)
+    node = rclpy.create_node('rogue_commander')
+    try:
+        pub = node.create_publisher(ActuatorCommand, TOPICS['command'], QOS_STREAM)
+        _wait_progress(proc)
+        rogue = ActuatorCommand(propeller_rpm=0.0)
+        rogue.header.stamp = ns_to_stamp(1000 * 10**9)  # 1000 s: far past the end (60 s)
+        for _ in range(20):
+            pub.publish(rogue)
+            time.sleep(0.05)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        node.destroy_node()
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 0, err
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['run_status'] == 'complete'
+    assert metrics['end_reason'] in ('duration', 'finished')
+    # the whole mission was flown: 60 s, or the track finished (V-2 does not within 60 s)
+    assert metrics['sim_time_s'] == pytest.approx(60.0, abs=0.05)
