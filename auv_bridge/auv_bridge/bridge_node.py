@@ -8,12 +8,13 @@ command watchdog sends the safe command while no valid ROS command came for
 
 A receive thread blocks on the UDP socket and handles each datagram at once (verify, publish
 odometry) under a lock shared with the executor's callbacks: no polling and no hand-off to the
-executor, so a STATE becomes odometry in ~0.2 ms (docs/bridge.md).
+executor, so a STATE becomes odometry in ~0.2 ms (docs/bridge.md). The socket is a
+:class:`~auv_bridge.link.LinkSocket`: the vehicle's datagrams come first and a flood from other
+sources costs a bounded amount of work (docs/reliability.md, "Link under flood").
 """
 from __future__ import annotations
 
 import math
-import socket
 import sys
 import threading
 import time
@@ -29,9 +30,9 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from auv_bridge.errors import BridgeError, ConfigError
-from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage, open_udp_socket
-from auv_bridge.protocol import parse_endpoint
-from auv_bridge.security import Receiver, Sender, load_key
+from auv_bridge.link import LinkSocket
+from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage, parse_endpoint
+from auv_bridge.security import Receiver, RejectReason, Sender, load_key
 from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, ns_to_stamp,
@@ -143,8 +144,8 @@ class VehicleBridge(Node):
         self.create_subscription(ActuatorCommandMsg, topics['command'], self._on_command,
                                  QOS_STREAM)
         self._lock = threading.RLock()  # receive thread vs executor callbacks
-        self._sock = open_udp_socket(bind)
-        self._sock.settimeout(0.1)
+        self._link = LinkSocket(bind, self.peer)
+        self._foreign_seen = 0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._receive_loop, name='udp_rx', daemon=True)
         self._thread.start()
@@ -157,25 +158,26 @@ class VehicleBridge(Node):
     # ---- UDP side -------------------------------------------------------------------------
     def _receive_loop(self) -> None:
         while not self._stop.is_set():
-            try:
-                data, source = self._sock.recvfrom(4096)
-            except (TimeoutError, BlockingIOError):
-                continue
-            except OSError:
-                if self._stop.is_set():
-                    return
-                time.sleep(0.01)
-                continue
+            self._link.wait(0.1)
+            if self._stop.is_set():
+                return
+            items = self._link.receive()
             t_rx_ns = time.monotonic_ns()
+            foreign = self._link.counters['foreign']
+            if not items and foreign == self._foreign_seen:
+                continue
             with self._lock:
-                try:
-                    msg = self.receiver.accept(data, source)
-                except BridgeError as exc:
-                    self.get_logger().warning(f'dropped datagram from {source}: {exc}',
-                                              throttle_duration_sec=5.0)
-                    continue
-                assert isinstance(msg, StateMessage)
-                self._on_state(msg, t_rx_ns)
+                self.receiver.count(RejectReason.WRONG_SOURCE, foreign - self._foreign_seen)
+                self._foreign_seen = foreign
+                for data, source in items:
+                    try:
+                        msg = self.receiver.accept(data, source)
+                    except BridgeError as exc:
+                        self.get_logger().warning(f'dropped datagram from {source}: {exc}',
+                                                  throttle_duration_sec=5.0)
+                        continue
+                    assert isinstance(msg, StateMessage)
+                    self._on_state(msg, t_rx_ns)
 
     def _on_state(self, msg: StateMessage, t_rx_ns: int) -> None:
         self.counters['states'] += 1
@@ -208,7 +210,7 @@ class VehicleBridge(Node):
     def _send(self, t_ns: int, command: tuple[float, float, float], *, safe: bool) -> None:
         try:
             data = self._sender.seal(CommandMessage(0, t_ns, *command))
-            self._sock.sendto(data, self.peer)
+            self._link.send(data)
         except (BridgeError, OSError) as exc:
             self.counters['send_errors'] += 1
             self.get_logger().error(f'command not sent: {exc}')
@@ -301,6 +303,8 @@ class VehicleBridge(Node):
         """Every counter and latency summary reported in the diagnostics."""
         out: dict[str, Any] = {**self.counters}
         out.update({f'rx_{k}': v for k, v in self.receiver.counters.items()})
+        out.update({f'link_{k}': v for k, v in self._link.counters.items()})
+        out['link_foreign_sources'] = len(self._link.sources)
         out.update({f'state_to_odometry_{k}': v for k, v in self._latency_rx.summary().items()})
         out.update({f'command_to_datagram_{k}': v for k, v in self._latency_tx.summary().items()})
         out['watchdog_expired'] = (not self.lockstep) and self.watchdog.tripped
@@ -338,12 +342,8 @@ class VehicleBridge(Node):
     def destroy_node(self) -> None:
         """Stop the receive thread and close the socket, then destroy the node."""
         self._stop.set()
-        try:
-            self._sock.shutdown(socket.SHUT_RDWR)
-        except OSError:
-            pass
         self._thread.join(timeout=1.0)
-        self._sock.close()
+        self._link.close()
         super().destroy_node()
 
 

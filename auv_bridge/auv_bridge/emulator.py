@@ -13,7 +13,9 @@ Stands in for a real vehicle so that the bridge can be tested end to end. No ROS
   no fresh authenticated command for ``watchdog_timeout_s`` the rudders go to 0 and the rpm
   to ``safe_rpm`` until a command comes, so it reacts within timeout + one tick.
 
-Forged, replayed, out-of-order, stale and malformed datagrams change nothing but counters.
+Forged, replayed, out-of-order, stale and malformed datagrams change nothing but counters. The
+UDP endpoint is a :class:`~auv_bridge.link.LinkSocket`: a flood from other sources neither
+delays the bridge's datagrams nor costs more than a bounded drain (docs/reliability.md).
 """
 from __future__ import annotations
 
@@ -22,7 +24,6 @@ import json
 import logging
 import math
 import signal
-import socket
 import sys
 import time
 from dataclasses import dataclass
@@ -32,9 +33,9 @@ from types import FrameType
 from typing import Any
 
 from auv_bridge.errors import BridgeError, ConfigError, ProtocolError
-from auv_bridge.protocol import (CommandMessage, MessageKind, StateMessage, open_udp_socket,
-                                 parse_endpoint)
-from auv_bridge.security import Receiver, Sender, load_key
+from auv_bridge.link import LinkSocket
+from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage, parse_endpoint
+from auv_bridge.security import Receiver, RejectReason, Sender, load_key
 from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.errors import DynamicsError
 from auv_dynamics.integrator import IntegratorMode
@@ -292,7 +293,7 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _serve(emu: VehicleEmulator, sock: socket.socket, peer: tuple[str, int]) -> None:
+def _serve(emu: VehicleEmulator, link: LinkSocket) -> None:
     stop: list[int] = []
 
     def on_signal(signum: int, _frame: FrameType | None) -> None:
@@ -304,22 +305,20 @@ def _serve(emu: VehicleEmulator, sock: socket.socket, peer: tuple[str, int]) -> 
     def send(datagrams: list[bytes]) -> None:
         for data in datagrams:
             try:
-                sock.sendto(data, peer)
+                link.send(data)
             except OSError as exc:
                 _LOG.debug('send failed: %s', exc)
 
     send(emu.start(time.monotonic()))
+    foreign_seen = 0
     while not stop:
         wait = emu.next_deadline_s() - time.monotonic()
-        sock.settimeout(min(max(wait, 0.0), 0.2))
-        try:
-            data, source = sock.recvfrom(4096)
-        except (TimeoutError, BlockingIOError):
-            pass
-        except OSError as exc:
-            _LOG.debug('receive failed: %s', exc)
-        else:
+        link.wait(min(max(wait, 0.0), 0.2))
+        for data, source in link.receive():
             send(emu.on_datagram(data, source, time.monotonic()))
+        foreign = link.counters['foreign']
+        emu.receiver.count(RejectReason.WRONG_SOURCE, foreign - foreign_seen)
+        foreign_seen = foreign
         send(emu.poll(time.monotonic()))
 
 
@@ -351,18 +350,19 @@ def main(argv: list[str] | None = None) -> int:
                       state0=VehicleState(t_s=t0_ns * 1e-9, u_m_s=u, v_m_s=v, r_rad_s=r,
                                           psi_rad=psi, x_m=x, y_m=y))
         emu = VehicleEmulator(plant, key, config, peer=peer)
-        sock = open_udp_socket(bind)
+        link = LinkSocket(bind, peer)
     except (BridgeError, DynamicsError, OSError) as exc:
         print(f'auv-vehicle-emulator: {exc}', file=sys.stderr)
         return 2
-    host, port = sock.getsockname()[:2]
+    host, port = link.address
     print(f'READY {host}:{port}', flush=True)
     _LOG.info('%s mode, bound %s:%d, peer %s:%d', config.mode.value, host, port, *peer)
     try:
-        _serve(emu, sock, peer)
+        _serve(emu, link)
     finally:
-        sock.close()
-        print(json.dumps(emu.stats()), flush=True)
+        link.close()
+        print(json.dumps({**emu.stats(), 'link': dict(link.counters),
+                          'link_foreign_sources': len(link.sources)}), flush=True)
     return 0
 
 

@@ -182,6 +182,11 @@ class Receiver:
         self.counters: dict[str, int] = {'accepted': 0, 'missing': 0, 'resyncs': 0}
         self.counters.update({r.value: 0 for r in RejectReason})
 
+    def count(self, reason: RejectReason, n: int = 1) -> None:
+        """Count ``n`` datagrams dropped before they reached :meth:`accept` (e.g. the foreign
+        datagrams a :class:`~auv_bridge.link.LinkSocket` discarded unparsed)."""
+        self.counters[reason.value] += max(0, int(n))
+
     @property
     def rejected(self) -> int:
         """Total datagrams dropped for any reason."""

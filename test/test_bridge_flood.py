@@ -1,0 +1,97 @@
+"""Link under flood: a lockstep mission over the bridge while garbage floods both UDP ports
+(from several loopback sources, as fast as one process sends, for 5 s). The mission must
+finish with the trajectory of the simulation, no datagram of the link may be lost, and the
+flood must be counted by both ends (docs/reliability.md, "Link under flood")."""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+from rosbags.highlevel import AnyReader
+
+from auv_bringup.bag_io import read_mission
+from auv_bringup.mission import run_mission
+from auv_bringup.offline import mission_rows, run_offline
+from auv_bringup.scenario import scenario_from_dict
+
+REPO = Path(__file__).resolve().parents[1]
+V2 = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
+FLOOD_S = 5.0
+SOURCES = 4
+
+
+def _ports(logs: Path, timeout_s: float) -> list[int]:
+    """The emulator's and the bridge's bound UDP ports, from their logs."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        emu = (logs / 'vehicle_emulator.log').read_text(errors='replace') \
+            if (logs / 'vehicle_emulator.log').exists() else ''
+        bridge = (logs / 'vehicle_bridge.log').read_text(errors='replace') \
+            if (logs / 'vehicle_bridge.log').exists() else ''
+        a = re.search(r'READY 127\.0\.0\.1:(\d+)', emu)
+        b = re.search(r'bound 127\.0\.0\.1:(\d+)', bridge)
+        if a and b:
+            return [int(a.group(1)), int(b.group(1))]
+        time.sleep(0.05)
+    raise AssertionError('the link did not come up')
+
+
+def _flood(logs: Path, report: dict[str, object]) -> None:
+    ports = _ports(logs, 60.0)
+    out = subprocess.run([sys.executable, str(REPO / 'test' / 'udp_flood.py'), str(FLOOD_S),
+                          str(SOURCES), *map(str, ports)], capture_output=True, text=True,
+                         timeout=60)
+    report.update(json.loads(out.stdout))
+
+
+def _bridge_counters(bag: Path) -> dict[str, str]:
+    last: dict[str, str] = {}
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/diagnostics']
+        for conn, _, raw in reader.messages(connections=conns):
+            for st in reader.deserialize(raw, conn.msgtype).status:
+                if st.name == 'vehicle_bridge: link':
+                    last = {kv.key: kv.value for kv in st.values}
+    return last
+
+
+def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path) -> None:
+    sc = scenario_from_dict(dict(V2, duration_s=160.0))
+    out = tmp_path / 'out'
+    report: dict[str, object] = {}
+    flooder = threading.Thread(target=_flood, args=(out / 'logs', report), daemon=True)
+    flooder.start()
+    result = run_mission(sc, out, plant='bridge', figures=False, quiet=True)
+    flooder.join(timeout=60)
+    assert report.get('sent', 0) > 10_000, report  # the flood did run, during the mission
+    print(f'flood: {report}')
+    # same trajectory and commands as the simulation, step for step
+    graph = mission_rows(read_mission(result.bag), sc)
+    offline = run_offline(sc)
+    assert graph.n_steps == offline.n_steps
+    for name in ('x_m', 'y_m', 'u_m_s', 'v_m_s', 'r_rad_s', 'rpm', 'bow_rudder_rad',
+                 'stern_rudder_rad'):
+        np.testing.assert_array_equal(getattr(graph, name), getattr(offline, name),
+                                      err_msg=name)
+    assert result.metrics['run_status'] == 'complete'
+    # the emulator's exit statistics: the flood counted, no command of the bridge lost
+    emu_log = (out / 'logs' / 'vehicle_emulator.log').read_text()
+    stats = json.loads(emu_log.strip().splitlines()[-1])
+    foreign = stats['link']['foreign'] + stats['link']['foreign_kernel_drops']
+    assert stats['receiver']['wrong_source'] == stats['link']['foreign'] > 0
+    assert foreign > 1000, stats
+    assert stats['receiver']['missing'] == 0 and stats['link']['peer_kernel_drops'] == 0
+    assert stats['receiver']['accepted'] >= offline.n_steps - 1
+    # the bridge's last diagnostics: the flood counted, no state of the vehicle lost
+    bridge = _bridge_counters(result.bag)
+    assert int(bridge['rx_wrong_source']) > 0, bridge
+    assert int(bridge['link_foreign']) + int(bridge['link_foreign_kernel_drops']) > 1000
+    assert int(bridge['rx_missing']) == 0 and int(bridge['link_peer_kernel_drops']) == 0
+    assert int(bridge['link_foreign_sources']) >= SOURCES
