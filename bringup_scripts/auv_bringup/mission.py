@@ -213,7 +213,8 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
         write_metrics(out_dir / 'metrics.json', status)
         if failure is None:
             raise
-        raise MissionError(f'{failure}; no complete step was recorded ({err})') from failure
+        failure.args = (f'{failure}; no complete step was recorded ({err})',)
+        raise failure from err
     result.startup_s = run.startup_s
     if failure is not None:
         failure.args = (f'{failure}; the bag up to that point is in {bag}, its metrics in '
@@ -251,6 +252,7 @@ class _Run:
                  stall_timeout_s: float) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
         self.sc, self.out_dir, self.realtime, self.quiet = sc, out_dir, realtime, quiet
         self.stall_timeout_s = stall_timeout_s
         self.t0 = time.monotonic()
@@ -277,7 +279,9 @@ class _Run:
         caller = {k: os.environ.get(k) for k in (FASTDDS_PROFILE_ENV,) if k in env}
         os.environ.update({k: env[k] for k in caller})
         try:
-            rclpy.init(context=self.context)
+            # No rclpy signal handlers: StopSignals owns SIGINT/SIGTERM (rclpy's would shut the
+            # context down under the executor, racing the runner's own stop).
+            rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
             self.node = rclpy.create_node('auv_mission', context=self.context)
         finally:
             for k, v in caller.items():
