@@ -47,7 +47,7 @@ def _flood(logs: Path, report: dict[str, object]) -> None:
     ports = _ports(logs, 60.0)
     out = subprocess.run([sys.executable, str(REPO / 'test' / 'udp_flood.py'), str(FLOOD_S),
                           str(SOURCES), *map(str, ports)], capture_output=True, text=True,
-                         timeout=60)
+                         timeout=60, check=True)
     report.update(json.loads(out.stdout))
 
 
@@ -87,11 +87,13 @@ def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path
     foreign = stats['link']['foreign'] + stats['link']['foreign_kernel_drops']
     assert stats['receiver']['wrong_source'] == stats['link']['foreign'] > 0
     assert foreign > 1000, stats
-    assert stats['receiver']['missing'] == 0 and stats['link']['peer_kernel_drops'] == 0
+    assert stats['receiver']['missing'] == 0
+    assert stats['link']['peer_kernel_drops'] == 0
     assert stats['receiver']['accepted'] >= offline.n_steps - 1
     # the bridge's last diagnostics: the flood counted, no state of the vehicle lost
     bridge = _bridge_counters(result.bag)
     assert int(bridge['rx_wrong_source']) > 0, bridge
     assert int(bridge['link_foreign']) + int(bridge['link_foreign_kernel_drops']) > 1000
-    assert int(bridge['rx_missing']) == 0 and int(bridge['link_peer_kernel_drops']) == 0
+    assert int(bridge['rx_missing']) == 0
+    assert int(bridge['link_peer_kernel_drops']) == 0
     assert int(bridge['link_foreign_sources']) >= SOURCES

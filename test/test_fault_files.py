@@ -3,6 +3,7 @@ MinefieldError naming the field or the limit, fast and without a traceback or a 
 allocation (docs/reliability.md, "File limits")."""
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import time
@@ -11,16 +12,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from fuzz_report import tried
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from auv_bringup.errors import ScenarioError
 from auv_bringup.scenario import MAX_STEPS, MAX_WAYPOINTS, load_scenario, scenario_from_dict
-from auv_dynamics.safe_yaml import (MAX_ALIASES, MAX_DEPTH, MAX_FILE_BYTES, YamlLimitError,
-                                    load_yaml_text)
+from auv_dynamics.safe_yaml import (
+    MAX_ALIASES,
+    MAX_DEPTH,
+    MAX_FILE_BYTES,
+    YamlLimitError,
+    load_yaml_text,
+)
 from auv_sonar_sim.errors import MinefieldError
-from auv_sonar_sim.minefield import MAX_MINES, Minefield, load_minefield, minefield_from_dict
-from fuzz_report import tried
+from auv_sonar_sim.minefield import MAX_MINES, Minefield, load_minefield
 
 REPO = Path(__file__).resolve().parents[1]
 V2_TEXT = (REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text()
@@ -38,9 +44,9 @@ def _write(tmp_path: Path, text: str | bytes, name: str = 'f.yaml') -> Path:
     return p
 
 
-@pytest.mark.parametrize('loader,error', [(load_scenario, ScenarioError),
+@pytest.mark.parametrize(('loader', 'error'), [(load_scenario, ScenarioError),
                                           (load_minefield, MinefieldError)])
-@pytest.mark.parametrize('content,match', [
+@pytest.mark.parametrize(('content', 'match'), [
     (BOMB, 'aliases expand'),
     ('a: &a [1]\n' + 'b: [' + ', '.join(['*a'] * (MAX_ALIASES + 1)) + ']\n', 'aliases'),
     ('a: &a [*a]\n', 'recursive'),
@@ -129,7 +135,8 @@ def test_every_limit_is_just_allowed_at_its_bound() -> None:
                 autopilot={'min_speed_m_s': 0.0})
     data.setdefault('vehicle', {}).update(initial={'u_m_s': 5.0})
     sc = scenario_from_dict(data)
-    assert sc.steps <= MAX_STEPS and sc.initial_u_m_s == 5.0
+    assert sc.steps <= MAX_STEPS
+    assert sc.initial_u_m_s == 5.0
 
 
 def test_random_placement_is_bounded_and_unchanged() -> None:
@@ -151,8 +158,8 @@ def test_random_placement_is_bounded_and_unchanged() -> None:
             assert np.hypot(*(q[j] - q[i])) >= 5.0
             j += 1
     # the grid of cells makes the same decisions as the all-pairs check it replaced
-    kw = dict(n=300, x_range_m=(-50.0, 50.0), y_range_m=(0.0, 80.0), seed=7, clearance_m=6.0,
-              keep_clear=[[0.0, 0.0]], min_spacing_m=3.0)
+    kw = {'n': 300, 'x_range_m': (-50.0, 50.0), 'y_range_m': (0.0, 80.0), 'seed': 7,
+          'clearance_m': 6.0, 'keep_clear': [[0.0, 0.0]], 'min_spacing_m': 3.0}
     np.testing.assert_array_equal(Minefield.random_uniform(**kw).positions_m,  # type: ignore[arg-type]
                                   _all_pairs_placement(**kw))  # type: ignore[arg-type]
     with pytest.raises(MinefieldError, match='in 1000 draws'):
@@ -201,8 +208,6 @@ def test_fuzzed_files_raise_only_the_loaders_errors(tmp_path: Path, content: byt
     path = tmp_path / 'fuzz.yaml'
     path.write_bytes(content)
     for loader, error in ((load_scenario, ScenarioError), (load_minefield, MinefieldError)):
-        try:
+        with contextlib.suppress(error):
             loader(path)
-        except error:
-            pass
     os.unlink(path)

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import pytest
 import yaml
+from ros_harness import wait_until
 from rosbags.highlevel import AnyReader
 
 from auv_bringup.errors import MissionError
 from auv_bringup.mission import run_mission
 from auv_bringup.scenario import scenario_from_dict
-from ros_harness import wait_until
 
 REPO = Path(__file__).resolve().parents[1]
 V2 = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
@@ -54,7 +54,8 @@ def _wait_progress(proc: subprocess.Popen[str]) -> None:
 def _children(out: Path) -> list[int]:
     """Pids of the mission's children: every one has the output directory on its command line
     (parameter files, the bag, the key file)."""
-    found = subprocess.run(['pgrep', '-f', str(out)], capture_output=True, text=True)
+    found = subprocess.run(['pgrep', '-f', str(out)], capture_output=True, text=True,
+                           check=False)
     return [int(p) for p in found.stdout.split()]
 
 
@@ -118,9 +119,9 @@ def test_a_plant_that_cannot_step_ends_the_run_with_an_error(tmp_path: Path) -> 
 def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # type: ignore[no-untyped-def]
                                                      rclpy_context) -> None:
     import rclpy
-    from auv_msgs.msg import ActuatorCommand
 
     from auv_dynamics.ros_common import QOS_STREAM, TOPICS, ns_to_stamp
+    from auv_msgs.msg import ActuatorCommand
     proc, out = _start(tmp_path, ros_env, duration_s=60.0)
     node = rclpy.create_node('rogue_commander')
     try:

@@ -18,6 +18,7 @@ Datagrams from the peer that reach the intake (before ``connect``) are passed on
 """
 from __future__ import annotations
 
+import contextlib
 import select
 import socket
 import struct
@@ -35,10 +36,8 @@ def _udp(bind: tuple[str, int], rcvbuf_bytes: int) -> socket.socket:
     try:
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEPORT, 1)
         sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, rcvbuf_bytes)
-        try:
+        with contextlib.suppress(OSError):
             sock.setsockopt(socket.SOL_SOCKET, _SO_RXQ_OVFL, 1)
-        except OSError:
-            pass
         sock.bind(bind)
     except OSError:
         sock.close()
@@ -159,8 +158,6 @@ class LinkSocket:
     def close(self) -> None:
         """Close both sockets (a thread blocked in :meth:`wait` returns)."""
         for sock in (self._sock, self._intake):
-            try:
+            with contextlib.suppress(OSError):
                 sock.shutdown(socket.SHUT_RDWR)
-            except OSError:
-                pass
             sock.close()

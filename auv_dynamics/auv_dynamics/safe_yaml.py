@@ -21,8 +21,15 @@ import yaml
 from yaml.events import AliasEvent
 from yaml.nodes import MappingNode, Node, SequenceNode
 
-__all__ = ['MAX_FILE_BYTES', 'MAX_ALIASES', 'MAX_EXPANDED_NODES', 'MAX_DEPTH', 'YamlLimitError',
-           'load_yaml_text', 'read_yaml_file']
+__all__ = [
+    'MAX_ALIASES',
+    'MAX_DEPTH',
+    'MAX_EXPANDED_NODES',
+    'MAX_FILE_BYTES',
+    'YamlLimitError',
+    'load_yaml_text',
+    'read_yaml_file',
+]
 
 MAX_FILE_BYTES = 1 << 20
 MAX_ALIASES = 100
@@ -30,12 +37,12 @@ MAX_EXPANDED_NODES = 1_000_000
 MAX_DEPTH = 64
 
 _FLOAT_TAG = 'tag:yaml.org,2002:float'
-_FLOAT_RE = re.compile(r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+_FLOAT_RE = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
     |[-+]?(?:[0-9][0-9_]*)[eE][-+]?[0-9]+
     |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
     |[-+]?[0-9][0-9_]*(?::[0-5]?[0-9])+\.[0-9_]*
     |[-+]?\.(?:inf|Inf|INF)
-    |\.(?:nan|NaN|NAN))$''', re.X)
+    |\.(?:nan|NaN|NAN))$""", re.X)
 
 
 class YamlLimitError(ValueError):
@@ -137,6 +144,6 @@ def read_yaml_file(path: str | Path) -> Any:
     try:
         text = data.decode('utf-8')
     except UnicodeDecodeError as err:
-        raise YamlLimitError(f'not UTF-8 text (byte {err.start}: {data[err.start:err.start + 1]!r})'
-                             ) from err
+        bad = data[err.start:err.start + 1]
+        raise YamlLimitError(f'not UTF-8 text (byte {err.start}: {bad!r})') from err
     return load_yaml_text(text)

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from auv_dynamics.units import FT_TO_M
 from auv_sonar_sim.errors import MinefieldError
 
-__all__ = ['Minefield', 'load_minefield', 'minefield_from_dict', 'MAX_MINES', 'MAX_KEEP_CLEAR']
+__all__ = ['MAX_KEEP_CLEAR', 'MAX_MINES', 'Minefield', 'load_minefield', 'minefield_from_dict']
 
 FloatArray = NDArray[np.float64]
 

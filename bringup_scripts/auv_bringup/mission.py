@@ -20,12 +20,16 @@ from typing import Any
 
 from auv_bringup.errors import BringupError, MissionError
 from auv_bringup.graph_params import (
-    ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
+    ODOMETRY_SUBSCRIBERS,
+    node_parameters,
+    write_minefield,
+    write_parameter_files,
+)
 from auv_bringup.offline import mission_meta
 from auv_bringup.scenario import Scenario, load_scenario
 from auv_bringup.supervise import Stopped, StopSignals, child_preexec
 
-__all__ = ['main', 'run_mission', 'MissionResult', 'END_REASONS']
+__all__ = ['END_REASONS', 'MissionResult', 'main', 'run_mission']
 
 #: Lockstep: how far past the graph's own time a stamp may be before the runner ignores it.
 LOCKSTEP_SLACK_NS = 1_000_000_000
@@ -123,9 +127,10 @@ class Graph:
         # recorder SIGTERM (it closes the bag), the others SIGKILL.
         death = signal.SIGTERM if name == 'recorder' else signal.SIGKILL
         with open(log, 'wb') as out:
-            popen = subprocess.Popen(argv, env=self.env, stdin=subprocess.DEVNULL, stdout=out,
-                                     stderr=subprocess.STDOUT, start_new_session=True,
-                                     preexec_fn=child_preexec(death))
+            popen = subprocess.Popen(
+                argv, env=self.env, stdin=subprocess.DEVNULL, stdout=out,
+                stderr=subprocess.STDOUT, start_new_session=True,
+                preexec_fn=child_preexec(death))  # noqa: PLW1509 - only prctl
         child = Child(name, popen, log)
         self.children.append(child)
         return child
@@ -302,9 +307,8 @@ class _Run:
 
     def start(self, bag: Path, storage: str, plant: str) -> None:
         """Start the recorder, then the nodes; wait until the graph is discovered."""
-        from auv_msgs.msg import MineEstimate, MineEstimates
-
         from auv_dynamics.ros_common import FRAME_MAP, QOS_LATCHED, TOPICS
+        from auv_msgs.msg import MineEstimate, MineEstimates
         truth = MineEstimates()
         truth.header.frame_id = FRAME_MAP
         truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
@@ -355,12 +359,12 @@ class _Run:
 
     def fly(self) -> None:
         """Complete the plant's subscriber count (step 0 starts) and run to the end."""
-        from auv_msgs.msg import ActuatorCommand, GuidanceReference
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
 
         from auv_dynamics.ros_common import QOS_STREAM, TOPICS, stamp_to_ns
-        dt_ns = int(round(self.sc.dt_s * 1e9))
+        from auv_msgs.msg import ActuatorCommand, GuidanceReference
+        dt_ns = round(self.sc.dt_s * 1e9)
 
         def on_odometry(msg: Odometry) -> None:
             stamp = stamp_to_ns(msg.header.stamp)

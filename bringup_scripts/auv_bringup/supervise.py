@@ -19,14 +19,14 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
-__all__ = ['STOP_SIGNALS', 'Stopped', 'StopSignals', 'child_preexec']
+__all__ = ['STOP_SIGNALS', 'StopSignals', 'Stopped', 'child_preexec']
 
 STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
 _PR_SET_PDEATHSIG = 1
 _LIBC: Any = ctypes.CDLL(None, use_errno=True) if sys.platform.startswith('linux') else None
 
 
-class Stopped(BaseException):  # noqa: N818 - like KeyboardInterrupt, not an error
+class Stopped(BaseException):
     """A stop signal arrived; ``signum`` is it (exit code 128 + signum)."""
 
     def __init__(self, signum: int) -> None:
