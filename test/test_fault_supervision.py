@@ -7,7 +7,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -18,6 +17,7 @@ import pytest
 import yaml
 from ros_harness import wait_until
 from rosbags.highlevel import AnyReader
+from test_mission import _wait_progress
 
 from auv_bringup.errors import MissionError
 from auv_bringup.mission import run_mission
@@ -37,18 +37,6 @@ def _start(tmp_path: Path, env: dict[str, str], duration_s: float = 100.0) -> tu
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=True)
     return proc, out
-
-
-def _wait_progress(proc: subprocess.Popen[str]) -> None:
-    assert proc.stdout is not None
-    end = time.monotonic() + 60
-    while time.monotonic() < end:
-        line = proc.stdout.readline()
-        if re.search(r't =\s+[1-9]', line):
-            return
-        if not line and proc.poll() is not None:
-            break
-    raise AssertionError('auv-mission showed no progress')
 
 
 def _children(out: Path) -> list[int]:
@@ -79,7 +67,7 @@ def test_a_stopped_runner_leaves_no_child_and_a_readable_bag(tmp_path: Path, ros
                                                              signals: list[int]) -> None:
     proc, out = _start(tmp_path, ros_env)
     try:
-        _wait_progress(proc)
+        _wait_progress(proc, 60)
         pids = _children(out)
         assert len(pids) >= 6, pids  # recorder, 4 nodes, plant (+ the runner's helpers)
         for i, sig in enumerate(signals):
@@ -126,7 +114,7 @@ def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # 
     node = rclpy.create_node('rogue_commander')
     try:
         pub = node.create_publisher(ActuatorCommand, TOPICS['command'], QOS_STREAM)
-        _wait_progress(proc)
+        _wait_progress(proc, 60)
         rogue = ActuatorCommand(propeller_rpm=0.0)
         rogue.header.stamp = ns_to_stamp(1000 * 10**9)  # 1000 s: far past the end (60 s)
         for _ in range(20):
