@@ -25,11 +25,29 @@ from enum import Enum
 from pathlib import Path
 
 from auv_bridge.errors import ConfigError, KeyFileError, ProtocolError, SecurityError
-from auv_bridge.protocol import (INT_MAX, WIRE_LIMITS, Message, MessageKind, WireLimits,
-                                 encode_body, format_datagram, parse_datagram, signed_part)
+from auv_bridge.protocol import (
+    INT_MAX,
+    WIRE_LIMITS,
+    Message,
+    MessageKind,
+    WireLimits,
+    encode_body,
+    format_datagram,
+    parse_datagram,
+    signed_part,
+)
 
-__all__ = ['MIN_KEY_BYTES', 'KeyFileWarning', 'load_key', 'write_key_file', 'mac_hex',
-           'RejectReason', 'Sender', 'Receiver', 'keygen_main']
+__all__ = [
+    'MIN_KEY_BYTES',
+    'KeyFileWarning',
+    'Receiver',
+    'RejectReason',
+    'Sender',
+    'keygen_main',
+    'load_key',
+    'mac_hex',
+    'write_key_file',
+]
 
 MIN_KEY_BYTES = 16
 MAX_KEY_FILE_BYTES = 4096
@@ -181,6 +199,11 @@ class Receiver:
         self.last_t_ns: int | None = None
         self.counters: dict[str, int] = {'accepted': 0, 'missing': 0, 'resyncs': 0}
         self.counters.update({r.value: 0 for r in RejectReason})
+
+    def count(self, reason: RejectReason, n: int = 1) -> None:
+        """Count ``n`` datagrams dropped before they reached :meth:`accept` (e.g. the foreign
+        datagrams a :class:`~auv_bridge.link.LinkSocket` discarded unparsed)."""
+        self.counters[reason.value] += max(0, int(n))
 
     @property
     def rejected(self) -> int:
