@@ -31,6 +31,7 @@ from rosgraph_msgs.msg import Clock
 
 from auv_bringup.bag_io import DEFAULT_TOPICS, read_mission
 from auv_bringup.errors import BagError
+from auv_bringup.bag_viz import VIZ_TOPICS
 from auv_bringup.record import Recorder, contract_topics
 from auv_dynamics.ros_common import QOS_LATCHED, QOS_STREAM, TOPICS, ns_to_stamp
 
@@ -256,7 +257,8 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
     assert counts == expected
     assert recorder.hash_mismatches == {}
     with AnyReader([tmp_path / 'bag']) as reader:
-        digests = {c.topic: c.digest for c in reader.connections}
+        digests = {c.topic: c.digest for c in reader.connections
+                   if c.topic not in VIZ_TOPICS}  # the derived ones: test_bags_viz
         truth_qos = next(c for c in reader.connections if c.topic == TOP['truth'])
         assert truth_qos.ext.offered_qos_profiles[0].durability.name == 'TRANSIENT_LOCAL'
     assert digests == live  # rosbags' computed RIHS01 equals the live publishers' hash
@@ -340,7 +342,8 @@ def test_mcap_cut_mid_record_recovers_a_prefix(ros, tmp_path):
     """A file cut at any byte keeps every complete chunk (flushes) before the cut, exactly."""
     rec_node, pub_node, executor = ros.node('recorder'), ros.node('publisher'), ros.executor
     recorder = Recorder(rec_node, tmp_path / 'bag', flush_period_s=0.0,
-                        topics=contract_topics(namespace=NS))
+                        topics=contract_topics(namespace=NS), viz=False,
+                        compress=False)  # the cut fractions assume plain chunks
     pubs = {k: pub_node.create_publisher(TYPES[k], TOP[k], QOS_STREAM)
             for k in ('odometry', 'reference', 'command')}
     spin_until(executor, lambda: all(p.get_subscription_count() for p in pubs.values()))

@@ -2,9 +2,18 @@
 
 ``auv-record --out BAG_DIR [--storage mcap|sqlite3] [--topics ...] [--meta-json FILE]``
 subscribes (``raw=True``) to every contract topic, prints ``recorder ready`` once its
-subscriptions exist, writes each message's CDR bytes as it arrives (log time = receive wall
-time, kept non-decreasing) and closes the bag on SIGINT/SIGTERM *before* destroying its node
-(FastDDS may hang in destroy). Each connection carries rosbags' message definition and
+subscriptions exist, writes each message's CDR bytes as it arrives and closes the bag on
+SIGINT/SIGTERM *before* destroying its node (FastDDS may hang in destroy).
+
+Log time (``log_time='stamp'``, the default) is the graph's clock: the message's header stamp
+(simulated in lockstep, wall-clock in real time). The graph clock is the latest ``/clock`` or
+odometry stamp; a message without a stamp, with a zero stamp, or stamped more than
+``STAMP_TOLERANCE_NS`` away from the graph clock is logged at the graph clock; messages that
+arrive before the first graph-clock stamp are held and logged at it. ``log_time='receive'``
+is the receive wall time. MCAP chunks are zstd-compressed (``compress=True``). TF, markers and
+the generated path are derived from the recorded messages (:mod:`auv_bringup.bag_viz`) and
+written beside them; they are also published live where their message types import (the
+PyPI install has no tf2_msgs: no live /tf there). Each connection carries rosbags' message definition and
 RIHS01 hash; the hash reported by the live publisher is compared with it (they agree for
 every contract type on Jazzy; a mismatch is reported on stderr and the computed hash, the
 one consistent with the stored definition, is written).
@@ -38,10 +47,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, WriterError
 
 from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
                                 auv_typestore)
+from auv_bringup.bag_viz import ROUTE_TOPIC, VIZ_TOPICS, VizDeriver
 from auv_bringup.errors import BringupError
 from auv_bringup.record_types import MissionMeta
 
@@ -54,12 +64,17 @@ def contract_topics(names: Mapping[str, str] | None = None, *,
                     namespace: str = '') -> dict[str, str]:
     """Topic name -> message type of every contract topic.
 
+    The planned route (``/auv/guidance/route``, ``nav_msgs/Path``) is included: it is
+    recorded when a planner publishes it.
+
     Args:
         names: Topic names by contract key, overriding the defaults.
         namespace: Prefix of every name (e.g. '/auv2' for a second vehicle), '' for none.
     """
     merged = {**DEFAULT_TOPICS, **dict(names or {})}
-    return {namespace.rstrip('/') + merged[k]: TOPIC_TYPES[k] for k in DEFAULT_TOPICS}
+    out = {namespace.rstrip('/') + merged[k]: TOPIC_TYPES[k] for k in DEFAULT_TOPICS}
+    out[namespace.rstrip('/') + ROUTE_TOPIC] = 'nav_msgs/msg/Path'  # recorded when published
+    return out
 
 
 def message_class(type_name: str) -> Any:
@@ -87,6 +102,33 @@ def _rosbags_qos(p: QoSProfile) -> Qos:
                bool(p.avoid_ros_namespace_conventions))
 
 
+#: A stamp farther than this from the graph clock is logged at the graph clock [ns].
+STAMP_TOLERANCE_NS = 10_000_000_000
+#: Messages held before the first graph-clock stamp (beyond: logged at their receive time).
+PENDING_MAX = 10_000
+WALL_SPAN_KEY = 'auv_bringup.receive_wall_span_s'  # custom_data: first..last receive [s]
+_STAMPED = ('std_msgs/msg/Header', 'builtin_interfaces/msg/Time')
+_DERIVE_FROM = ('odometry', 'reference', 'truth', 'estimates', 'detections')
+LogTime = Literal['stamp', 'receive']
+
+
+def _live_publishers(node: Node, topics: Mapping[str, str]) -> dict[str, Any]:
+    """Publishers of the derived topics whose message types import (raw CDR is published)."""
+    out = {}
+    for topic, type_name in topics.items():
+        try:
+            cls = message_class(type_name)
+        except (ImportError, AttributeError):
+            continue  # e.g. tf2_msgs is not in the PyPI install
+        latched = topic == '/tf_static'
+        out[topic] = node.create_publisher(cls, topic, QoSProfile(
+            history=HistoryPolicy.KEEP_LAST, depth=1 if latched else 100,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+            else DurabilityPolicy.VOLATILE))
+    return out
+
+
 class Recorder:
     """Records topics of ``node`` into a new bag; usable in-process with any executor.
 
@@ -105,21 +147,31 @@ class Recorder:
             Python is busy (a chunk flush, a GC pause). What it cannot cover: a sample the
             publisher's own history (QOS_STREAM: 10) overwrites before it was delivered.
         flush_period_s: Chunk close / commit period (crash safety); 0 disables the timer.
+        log_time: 'stamp' (the graph's clock, see the module docstring) or 'receive'.
+        compress: zstd chunk compression of an MCAP bag.
+        viz: Derive and write TF, markers and the path (:mod:`auv_bringup.bag_viz`).
+        live_viz: Also publish the derived messages whose types import.
+        namespace: Prefix of the default contract names (when ``topics`` is not given).
     """
 
     def __init__(self, node: Node, out_dir: str | Path, *, storage: Storage = 'mcap',
                  topics: Mapping[str, str] | None = None,
                  meta: MissionMeta | Mapping[str, Any] | None = None,
                  latched: Sequence[str] | None = None, depth: int = 1000,
-                 flush_period_s: float = 0.5) -> None:
+                 flush_period_s: float = 0.5, log_time: LogTime = 'stamp',
+                 compress: bool = True, viz: bool = True, live_viz: bool = True,
+                 namespace: str = '') -> None:
         if storage not in ('mcap', 'sqlite3'):
             raise BringupError(f"Recorder.storage must be 'mcap' or 'sqlite3', got {storage!r}")
+        if log_time not in ('stamp', 'receive'):
+            raise BringupError(f"Recorder.log_time must be 'stamp' or 'receive', got {log_time!r}")
         if depth < 1 or not flush_period_s >= 0.0:
             raise BringupError('Recorder.depth must be >= 1 and flush_period_s >= 0')
         self.node = node
         self.path = Path(out_dir)
         self.storage = storage
-        self.topics = dict(topics or contract_topics())
+        self.log_time = log_time
+        self.topics = dict(topics or contract_topics(namespace=namespace))
         try:
             classes = {t: message_class(ty) for t, ty in self.topics.items()}
         except (ImportError, AttributeError, ValueError) as err:
@@ -129,18 +181,35 @@ class Recorder:
         self._typestore = auv_typestore()
         if unknown := sorted(set(self.topics.values()) - set(self._typestore.fielddefs)):
             raise BringupError(f'Recorder.topics: types unknown to the bag typestore: {unknown}')
+        self._stamped = {t: self._typestore.fielddefs[ty][1][:1] != [] and
+                         self._typestore.fielddefs[ty][1][0][1][1] in _STAMPED
+                         for t, ty in self.topics.items()}
+        # contract key of each topic: the default name it ends with (any namespace)
+        self._keys = {t: k for t in self.topics for k, name in DEFAULT_TOPICS.items()
+                      if t == name or t.endswith(name) and t[-len(name) - 1:-len(name)] != '_'}
+        self._clock_topics = {t for t, k in self._keys.items() if k in ('clock', 'odometry')}
+        self._viz = VizDeriver(self._typestore, self._keys, avoid_range_m=meta_obj.avoid_range_m,
+                               sensor_range_m=meta_obj.sensor_range_m) if viz else None
         self._writer = Writer(self.path, version=Writer.VERSION_LATEST,
                               storage_plugin=StoragePlugin[storage.upper()])
+        if compress and storage == 'mcap':
+            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self._writer.set_custom_data(META_KEY, meta_json)
         self._writer.open()
         (self.path / META_FILE).write_text(meta_json)
         self._lock = threading.Lock()
         self._conns: dict[str, Any] = {}
-        self.counts: dict[str, int] = dict.fromkeys(self.topics, 0)
+        # messages per topic (the optional route only once it has been received)
+        self.counts: dict[str, int] = {t: 0 for t in self.topics if not t.endswith(ROUTE_TOPIC)}
+        self.derived_counts: dict[str, int] = {}
         self.hash_mismatches: dict[str, list[str]] = {}
-        self._last_ns = 0
+        self.restamped = 0  # messages logged at the graph clock instead of their own stamp
+        self._graph_ns: int | None = None
+        self._pending: list[tuple[str, bytes, int | None]] = []
+        self._wall_span: list[int] = []
         self._closed = False
         self._t_open = time.monotonic()
+        self._live = _live_publishers(node, VIZ_TOPICS) if viz and live_viz else {}
         if latched is None:
             latched = [t for t in self.topics if t.endswith(DEFAULT_TOPICS['truth'])]
         for topic in self.topics:
@@ -154,30 +223,95 @@ class Recorder:
         self._timer = (node.create_timer(flush_period_s, self.flush)
                        if flush_period_s > 0.0 else None)
 
-    def _connection(self, topic: str) -> Any:
-        type_name = self.topics[topic]
+    def _connection(self, topic: str, type_name: str | None = None) -> Any:
+        derived = type_name is not None
+        type_name = type_name or self.topics[topic]
         computed = self._typestore.hash_rihs01(type_name)
-        infos = self.node.get_publishers_info_by_topic(topic)
-        live = sorted({str(i.topic_type_hash) for i in infos} - {'INVALID'})
-        if live and live != [computed]:
-            self.hash_mismatches[topic] = live
-            print(f'auv-record: {topic}: publisher type hash {live} != computed {computed}; '
-                  'writing the computed one (it matches the stored definition)', file=sys.stderr)
-        qos = list(dict.fromkeys(_rosbags_qos(i.qos_profile) for i in infos))
+        if derived:
+            durability = (QosDurability.TRANSIENT_LOCAL if topic == '/tf_static'
+                          else QosDurability.VOLATILE)
+            qos = [Qos(QosHistory.KEEP_LAST, 1 if topic == '/tf_static' else 100,
+                       QosReliability.RELIABLE, durability, QosTime(0, 0), QosTime(0, 0),
+                       QosLiveliness.AUTOMATIC, QosTime(0, 0), False)]
+        else:
+            infos = self.node.get_publishers_info_by_topic(topic)
+            live = sorted({str(i.topic_type_hash) for i in infos} - {'INVALID'})
+            if live and live != [computed]:
+                self.hash_mismatches[topic] = live
+                print(f'auv-record: {topic}: publisher type hash {live} != computed '
+                      f'{computed}; writing the computed one (it matches the stored '
+                      'definition)', file=sys.stderr)
+            qos = list(dict.fromkeys(_rosbags_qos(i.qos_profile) for i in infos))
         msgdef, _ = self._typestore.generate_msgdef(type_name, ros_version=2)
         return self._writer.add_connection(topic, type_name, msgdef=msgdef, rihs01=computed,
                                            offered_qos_profiles=qos)
+
+    def _stamp_of(self, topic: str, data: bytes) -> int | None:
+        """Header stamp (or Clock time) at CDR offset 4 of a stamped type; None otherwise."""
+        if not self._stamped[topic] or len(data) < 12:
+            return None
+        sec = int.from_bytes(data[4:8], 'little', signed=True)
+        ns = sec * 1_000_000_000 + int.from_bytes(data[8:12], 'little')
+        return ns if ns >= 0 else None
 
     def _on_message(self, topic: str, data: bytes) -> None:
         with self._lock:
             if self._closed:
                 return
+            wall = time.time_ns()
+            self._wall_span = [self._wall_span[0] if self._wall_span else wall, wall]
+            if self.log_time == 'receive':
+                self._write(topic, data, wall)
+                return
+            stamp = self._stamp_of(topic, data)
+            if topic in self._clock_topics and stamp is not None:
+                self._graph_ns = max(stamp, self._graph_ns or 0)
+                if self._pending:
+                    self._write_pending()
+            elif stamp == 0:
+                stamp = None  # unstamped (e.g. the latched truth): the graph clock
+            elif stamp is not None and self._graph_ns is not None and \
+                    abs(stamp - self._graph_ns) > STAMP_TOLERANCE_NS:
+                stamp = None
+                self.restamped += 1
+            if self._graph_ns is None:
+                if len(self._pending) < PENDING_MAX:
+                    self._pending.append((topic, data, stamp))
+                else:
+                    self._write(topic, data, stamp or wall)
+                return
+            self._write(topic, data, stamp if stamp is not None else self._graph_ns)
+
+    def _write_pending(self) -> None:
+        held, self._pending = self._pending, []
+        for topic, data, _ in held:
+            self._write(topic, data, self._graph_ns or 0)
+
+    def _write(self, topic: str, data: bytes, log_ns: int) -> None:
+        conn = self._conns.get(topic)
+        if conn is None:
+            conn = self._conns[topic] = self._connection(topic)
+        self._writer.write(conn, log_ns, data)
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+        if self._viz is not None and self._keys.get(topic) in _DERIVE_FROM:
+            try:
+                msg = self._typestore.deserialize_cdr(data, self.topics[topic])
+            except Exception as err:  # noqa: BLE001 - a malformed sample must not stop recording
+                print(f'auv-record: {topic}: not derived ({err})', file=sys.stderr)
+                return
+            self._write_derived(self._viz.derive(topic, log_ns, msg))
+
+    def _write_derived(self, items: list[tuple[str, int, Any]]) -> None:
+        for topic, log_ns, msg in items:
+            type_name = VIZ_TOPICS[topic]
+            data = self._typestore.serialize_cdr(msg, type_name)
             conn = self._conns.get(topic)
             if conn is None:
-                conn = self._conns[topic] = self._connection(topic)
-            self._last_ns = max(time.time_ns(), self._last_ns)
-            self._writer.write(conn, self._last_ns, data)
-            self.counts[topic] += 1
+                conn = self._conns[topic] = self._connection(topic, type_name)
+            self._writer.write(conn, log_ns, data)
+            self.derived_counts[topic] = self.derived_counts.get(topic, 0) + 1
+            if topic in self._live:
+                self._live[topic].publish(bytes(data))
 
     def flush(self) -> None:
         """Make everything received so far survive a crash (rosbags storage internals)."""
@@ -199,6 +333,15 @@ class Recorder:
                 self._closed = True
                 if self._timer is not None:
                     self._timer.cancel()
+                if self._pending:  # no graph clock ever came: log at the stamps (or 0)
+                    held, self._pending = self._pending, []
+                    for topic, data, stamp in held:
+                        self._write(topic, data, stamp or 0)
+                if self._viz is not None:
+                    self._write_derived(self._viz.finish(self._graph_ns or 0))
+                if self._wall_span:
+                    span = (self._wall_span[-1] - self._wall_span[0]) * 1e-9
+                    self._writer.set_custom_data(WALL_SPAN_KEY, repr(span))
                 self._writer.close()
         return dict(self.counts)
 
@@ -206,26 +349,51 @@ class Recorder:
         """One line: total, duration and messages per topic."""
         total = sum(self.counts.values())
         per = ' '.join(f'{t}={n}' for t, n in self.counts.items())
+        derived = ' '.join(f'{t}={n}' for t, n in self.derived_counts.items())
         return (f'recorded {total} messages in {time.monotonic() - self._t_open:.1f} s '
-                f'to {self.path}: {per}')
+                f'to {self.path}: {per}; derived: {derived or "none"}; '
+                f'logged at the graph clock: {self.restamped}')
+
+
+_EXAMPLES = """examples:
+  auv-record --out out/run1/bag                  # every contract topic, MCAP + zstd
+  auv-record --out bag --namespace /auv2 --storage sqlite3
+  auv-record --out bag --topics /auv/odometry /my/topic:std_msgs/msg/String
+"""
 
 
 def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(prog='auv-record', description=__doc__.splitlines()[0])
-    ap.add_argument('--out', required=True, type=Path, help='new bag directory')
-    ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    ap = argparse.ArgumentParser(prog='auv-record', description=__doc__.splitlines()[0],
+                                 epilog=_EXAMPLES,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--out', required=True, type=Path,
+                    help='new bag directory (must not exist)')
+    ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap',
+                    help='bag storage (default mcap: Foxglove, PlotJuggler, ros2 bag read it)')
     ap.add_argument('--topics', nargs='+', metavar='TOPIC[:TYPE]',
                     help='topics to record (default: every contract topic); a non-contract '
                          'topic needs its type, e.g. /foo:std_msgs/msg/String')
     ap.add_argument('--namespace', default='', metavar='NS',
                     help="prefix of the contract topic names (default '')")
-    ap.add_argument('--meta-json', type=Path, help='JSON file with the mission meta')
+    ap.add_argument('--meta-json', type=Path, metavar='FILE',
+                    help='JSON file with the mission meta (R_avoid, limits, track) stored in '
+                         'the bag for auv-analyze')
     ap.add_argument('--flush-period', type=float, default=0.5, metavar='S',
                     help='crash-safety flush period [s] (default 0.5)')
     ap.add_argument('--depth', type=int, default=1000,
                     help='reader queue depth per topic (default 1000)')
     ap.add_argument('--executor', choices=('events', 'single'), default='events',
                     help='events (default, ~10x faster) or single-threaded')
+    ap.add_argument('--log-time', choices=('stamp', 'receive'), default='stamp',
+                    help="log time of each message: 'stamp' (default: the graph's clock, "
+                         "simulated in lockstep) or 'receive' (wall-clock receive time)")
+    ap.add_argument('--no-compression', action='store_true',
+                    help='write uncompressed MCAP chunks (default: zstd)')
+    ap.add_argument('--no-viz', action='store_true',
+                    help='do not derive /tf, /tf_static, /viz/* markers and /viz/path')
+    ap.add_argument('--no-live-viz', action='store_true',
+                    help='write the derived messages into the bag only (default: also '
+                         'publish those whose types import; the PyPI install lacks tf2_msgs)')
     return ap.parse_args(argv)
 
 
@@ -264,7 +432,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     executor.add_node(node)  # before the subscriptions exist (see the module docstring)
     try:
         recorder = Recorder(node, args.out, storage=args.storage, topics=topics, meta=meta,
-                            flush_period_s=args.flush_period, depth=args.depth)
+                            flush_period_s=args.flush_period, depth=args.depth,
+                            log_time=args.log_time, compress=not args.no_compression,
+                            viz=not args.no_viz, live_viz=not args.no_live_viz,
+                            namespace=args.namespace)
     except (OSError, ValueError, WriterError) as err:
         print(f'auv-record: {err}', file=sys.stderr)
         node.destroy_node()
