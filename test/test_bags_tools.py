@@ -84,6 +84,7 @@ def write_bag(path: Path, n_steps: int, *, storage: str = 'mcap',
         for k in range(n_steps):
             stamp = divmod(k * DT_NS, 1_000_000_000)
             odo = Odometry()
+            odo.header.frame_id = 'map_ned'
             odo.header.stamp.sec, odo.header.stamp.nanosec = stamp
             odo.pose.pose.position.x, odo.pose.pose.position.y = 0.07 * k, OFFSET_M
             odo.pose.pose.orientation.w = 1.0
@@ -177,6 +178,7 @@ def test_analyze_writes_metrics_and_figures(tmp_path):
 @pytest.mark.parametrize('case, message', [
     ('missing', 'bag not found'),
     ('garbage', 'cannot read bag'),
+    ('no_odometry', 'no valid odometry'),
     ('no_step', 'no complete step'),
 ])
 def test_analyze_fails_clearly_on_bad_bags(tmp_path, capsys, case, message):
@@ -184,8 +186,10 @@ def test_analyze_fails_clearly_on_bad_bags(tmp_path, capsys, case, message):
     if case == 'garbage':
         bag.mkdir()
         (bag / 'bag.mcap').write_bytes(b'not an mcap file at all')
-    elif case == 'no_step':
-        write_bag(bag, 5, topics=('odometry', 'truth'))
+    elif case == 'no_odometry':
+        write_bag(bag, 5, topics=('reference', 'command', 'truth'))
+    elif case == 'no_step':  # a reference but no command: not trajectory-only, no row
+        write_bag(bag, 5, topics=('odometry', 'reference', 'truth'))
     code = analyze_main([str(bag), '--out', str(tmp_path / 'out'), '--no-figures',
                          '--namespace', NS])
     assert code == 2
@@ -199,8 +203,11 @@ def test_read_mission_joins_latest_for_real_time_runs(tmp_path):
     from auv_bringup.errors import BagError
     write_bag(tmp_path / 'bag', 10, ref_delay_ns=50_000_000)
     with pytest.raises(BagError, match='no complete step'):
-        read_mission(tmp_path / 'bag', namespace=NS)  # no stamp has all three
+        read_mission(tmp_path / 'bag', namespace=NS, join='stamp')  # no stamp has all three
     record = read_mission(tmp_path / 'bag', namespace=NS, join='latest')
+    auto = read_mission(tmp_path / 'bag', namespace=NS)  # the default finds the real-time join
+    np.testing.assert_array_equal(auto.t_s, record.t_s)
+    assert auto.mission_meta.extra['join'] == 'latest'
     k = np.arange(1, 10)  # odometry 0 precedes every reference: dropped
     np.testing.assert_array_equal(record.t_s, k * 0.1)
     np.testing.assert_array_equal(record.x_m, 0.07 * k)

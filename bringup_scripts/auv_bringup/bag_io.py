@@ -35,7 +35,8 @@ from auv_bringup.errors import BagError
 from auv_bringup.record_types import MissionMeta, MissionRecord
 
 __all__ = ['DEFAULT_TOPICS', 'TOPIC_TYPES', 'META_KEY', 'META_FILE', 'auv_msg_dir',
-           'auv_typestore', 'open_bag', 'read_bag_meta', 'read_mission']
+           'NED_FRAMES', 'WALL_SPAN_KEY', 'auv_typestore', 'open_bag', 'read_bag_meta',
+           'read_custom_data', 'read_mission']
 
 #: Contract topic names (the defaults of auv_dynamics.ros_common.TOPICS, without its rclpy).
 DEFAULT_TOPICS: dict[str, str] = {
@@ -53,6 +54,7 @@ TOPIC_TYPES: dict[str, str] = {
 }
 META_KEY = 'auv_bringup.meta'  # metadata.yaml custom_data key (JSON of MissionMeta.to_dict)
 META_FILE = 'auv_meta.json'  # the same JSON, written when the bag is opened (survives a crash)
+WALL_SPAN_KEY = 'auv_bringup.receive_wall_span_s'  # custom_data: first..last receive time [s]
 _MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
@@ -148,15 +150,22 @@ def open_bag(bag_path: str | Path) -> Iterator[tuple[AnyReader, str | None]]:
             reader.close()
 
 
-def read_bag_meta(bag_path: str | Path) -> MissionMeta:
-    """MissionMeta stored by the recorder (metadata.yaml custom_data, else auv_meta.json)."""
+def read_custom_data(bag_path: str | Path) -> dict[str, str]:
+    """``custom_data`` of the bag's metadata.yaml ({} when absent or unreadable)."""
     path = Path(bag_path)
     directory = path if path.is_dir() else path.parent
     try:
         info = yaml.safe_load((directory / 'metadata.yaml').read_text())
-        text = (info['rosbag2_bagfile_information'].get('custom_data') or {}).get(META_KEY)
-    except (OSError, KeyError, TypeError, yaml.YAMLError):
-        text = None
+        return dict(info['rosbag2_bagfile_information'].get('custom_data') or {})
+    except (OSError, KeyError, TypeError, AttributeError, yaml.YAMLError):
+        return {}
+
+
+def read_bag_meta(bag_path: str | Path) -> MissionMeta:
+    """MissionMeta stored by the recorder (metadata.yaml custom_data, else auv_meta.json)."""
+    path = Path(bag_path)
+    directory = path if path.is_dir() else path.parent
+    text = read_custom_data(bag_path).get(META_KEY)
     if text is None and (directory / META_FILE).exists():
         text = (directory / META_FILE).read_text()
     try:
@@ -179,6 +188,22 @@ _REF_FIELDS = ('heading_rad', 'x_m', 'y_m', 'speed_m_s', 'curvature_per_m', 'dkd
                'dkds_path_per_m2', 'dkds_avoid_per_m2', 'arc_length_m', 'nearest_mine_range_m',
                'leg_index', 'waypoints_reached', 'mode')
 _ODOM_FIELDS = ('x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s')
+_REF_NAMES = ('ref_heading_rad', 'ref_x_m', 'ref_y_m', 'ref_speed_m_s', *_REF_FIELDS[4:])
+_CMD_NAMES = ('rpm', 'bow_rudder_rad', 'stern_rudder_rad')
+#: Odometry frames read as map_ned unless the caller names others (``frames=``).
+NED_FRAMES = ('map_ned',)
+Join = Literal['auto', 'stamp', 'latest']
+
+
+def _valid(key: str, row: tuple[Any, ...]) -> bool:
+    """A row usable for the analysis: finite values (the reference range may be +inf)."""
+    if key == 'reference':
+        rng = row[9]
+        return all(math.isfinite(v) for v in row[:9]) and (rng == math.inf or (
+            math.isfinite(rng) and rng >= 0.0))
+    if key == 'status':
+        return True  # NaN status is allowed (treated as absent)
+    return all(math.isfinite(v) for v in row)
 
 
 def _as_of(keys: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -186,9 +211,69 @@ def _as_of(keys: np.ndarray, at: np.ndarray) -> np.ndarray:
     return np.searchsorted(keys, at, side='right') - 1
 
 
+def _join(tables: dict[str, dict[int, tuple[Any, ...]]], join: Join
+          ) -> tuple[np.ndarray, dict[str, list[Any]], int, str]:
+    """Row stamps, the reference/command/status row of each, incomplete count, join used."""
+    odom, ref, cmd = tables['odometry'], tables['reference'], tables['command']
+    if not ref and not cmd:  # a trajectory-only bag: every odometry is a row
+        stamps = np.array(sorted(odom), dtype=np.int64)
+        return stamps, {k: [None] * len(stamps) for k in ('reference', 'command', 'status')
+                        }, 0, 'trajectory'
+    both = odom.keys() & ref.keys() & cmd.keys()
+    if join == 'stamp' or (join == 'auto' and 2 * len(both) >= len(odom)):
+        stamps = np.array(sorted(both), dtype=np.int64)
+        incomplete = len((odom.keys() | ref.keys() | cmd.keys())) - len(stamps)
+        pick = {k: [tables[k].get(int(s)) for s in stamps] for k in ('reference', 'command',
+                                                                      'status')}
+        return stamps, pick, incomplete, 'stamp'
+    at = np.array(sorted(odom), dtype=np.int64)
+    pick, ok = {}, np.ones(len(at), bool)
+    for k in ('reference', 'command', 'status'):
+        keys = np.array(sorted(tables[k]), dtype=np.int64)
+        idx = _as_of(keys, at)
+        if k != 'status':
+            ok &= idx >= 0
+        pick[k] = [tables[k][int(keys[i])] if i >= 0 else None for i in idx]
+    pick = {k: [v for v, good in zip(rows, ok) if good] for k, rows in pick.items()}
+    return at[ok], pick, int((~ok).sum()), 'latest'
+
+
+def _arrays(stamps: np.ndarray, odom: Mapping[int, tuple[Any, ...]],
+            pick: dict[str, list[Any]]) -> dict[str, Any]:
+    """Per-step arrays of the record; reference and command NaN when the bag has none."""
+    o = np.array([odom[int(s)] for s in stamps], dtype=np.float64).reshape(-1, 6)
+    arrays: dict[str, Any] = {'t_s': stamps * 1e-9}
+    arrays.update({name: o[:, i] for i, name in enumerate(_ODOM_FIELDS)})
+    n = len(stamps)
+    if all(r is None for r in pick['reference']):  # trajectory only
+        arrays.update({name: np.full(n, math.nan) for name in _REF_NAMES[:8]})
+        arrays['arc_length_m'] = np.concatenate(
+            [[0.0], np.cumsum(np.hypot(np.diff(o[:, 0]), np.diff(o[:, 1])))])
+        arrays['nearest_mine_range_m'] = np.full(n, math.inf)
+        arrays.update(leg_index=np.zeros(n, int), waypoints_reached=np.zeros(n, int),
+                      mode=np.zeros(n, int))
+    else:
+        r = np.array(pick['reference'], dtype=np.float64)
+        arrays.update({name: r[:, i] for i, name in enumerate(_REF_NAMES)})
+    if all(c is None for c in pick['command']):
+        arrays.update({name: np.full(n, math.nan) for name in _CMD_NAMES})
+    else:
+        c = np.array(pick['command'], dtype=np.float64)
+        arrays.update({name: c[:, i] for i, name in enumerate(_CMD_NAMES)})
+    nan3 = ((math.nan,) * 3, (math.nan,) * 3, (False,) * 3)
+    status = [s if s is not None else nan3 for s in pick['status']]
+    arrays['sigma'] = np.array([s[0] for s in status], dtype=np.float64).reshape(-1, 3)
+    arrays['command_unsaturated'] = np.array([s[1] for s in status],
+                                             dtype=np.float64).reshape(-1, 3)
+    for name in ('sigma', 'command_unsaturated'):  # inf in a status: treated as absent
+        arrays[name][np.isinf(arrays[name])] = math.nan
+    arrays['saturated'] = np.array([s[2] for s in status], dtype=bool).reshape(-1, 3)
+    return arrays
+
+
 def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = None,
                  namespace: str = '', meta: MissionMeta | Mapping[str, Any] | None = None,
-                 join: Literal['stamp', 'latest'] = 'stamp') -> MissionRecord:
+                 join: Join = 'auto', frames: tuple[str, ...] = NED_FRAMES) -> MissionRecord:
     """Read a recorded mission (see the module docstring for the join rules).
 
     Args:
@@ -196,17 +281,23 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
         topics: Topic names by contract key, overriding :data:`DEFAULT_TOPICS`.
         namespace: Prefix of the default names (as given to ``auv-record --namespace``).
         meta: Overrides the meta stored in the bag (items given here win).
-        join: 'stamp' (lockstep) or 'latest' (real-time runs).
+        join: 'stamp' (lockstep), 'latest' (real-time runs) or 'auto' (stamp when it pairs
+            at least half the odometry stamps, else latest).
+        frames: Odometry ``header.frame_id`` values read as map_ned (NED); others are refused.
 
     Raises:
-        BagError: missing/unreadable bag, or not one complete step in it.
+        BagError: missing/unreadable bag, an odometry frame not in ``frames``, or no
+            odometry / not one complete step in it.
     """
     ns = namespace.rstrip('/')
     names = {**{k: ns + v for k, v in DEFAULT_TOPICS.items()}, **dict(topics or {})}
+    if unknown := sorted(set(topics or {}) - set(DEFAULT_TOPICS)):
+        raise BagError(f'topic remap: unknown key(s) {unknown}; allowed: {list(DEFAULT_TOPICS)}')
     by_topic = {names[k]: k for k in ('odometry', 'reference', 'command', 'status',
                                       'detections', 'estimates', 'truth')}
     tables: dict[str, dict[int, tuple[Any, ...]]] = {k: {} for k in by_topic.values()}
     log_ns: dict[str, dict[int, int]] = {'odometry': {}, 'command': {}}
+    invalid = dict.fromkeys(('odometry', 'reference', 'command'), 0)
     last_raw: dict[str, tuple[bytes, str]] = {}
     sensor_range: float | None = None
     with open_bag(bag_path) as (reader, note):
@@ -221,6 +312,12 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
             if stamp in tables[key]:
                 continue  # a lockstep resend of this stamp: keep the first
             if key == 'odometry':
+                if msg.header.frame_id not in frames:
+                    raise BagError(
+                        f'{bag_path}: {conn.topic}: odometry header.frame_id '
+                        f'{msg.header.frame_id!r} is not a frame read as NED (x north, y east); '
+                        f'accepted: {list(frames)} (auv-analyze --frame NAME adds one; an ENU '
+                        'frame must not be read as NED)')
                 row: tuple[Any, ...] = _odometry(msg)
             elif key == 'reference':
                 row = tuple(getattr(msg, f) for f in _REF_FIELDS)
@@ -231,45 +328,23 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
             else:
                 row = (len(msg.detections),)
                 sensor_range = sensor_range or float(msg.range_max_m)
+            if key in invalid and not _valid(key, row):
+                invalid[key] += 1  # skipped and counted, never averaged into the metrics
+                continue
             tables[key][stamp] = row
             if key in log_ns:
                 log_ns[key][stamp] = t_log
         finals = {k: reader.deserialize(*v).mines for k, v in last_raw.items()}
-    odom, ref, cmd = tables['odometry'], tables['reference'], tables['command']
-    if join == 'stamp':
-        stamps = np.array(sorted(odom.keys() & ref.keys() & cmd.keys()), dtype=np.int64)
-        incomplete = len((odom.keys() | ref.keys() | cmd.keys())) - len(stamps)
-        pick = {k: [tables[k].get(int(s)) for s in stamps] for k in ('reference', 'command',
-                                                                      'status')}
-    else:
-        at = np.array(sorted(odom), dtype=np.int64)
-        pick, ok = {}, np.ones(len(at), bool)
-        for k in ('reference', 'command', 'status'):
-            keys = np.array(sorted(tables[k]), dtype=np.int64)
-            idx = _as_of(keys, at)
-            if k != 'status':
-                ok &= idx >= 0
-            pick[k] = [tables[k][int(keys[i])] if i >= 0 else None for i in idx]
-        stamps = at[ok]
-        pick = {k: [v for v, good in zip(rows, ok) if good] for k, rows in pick.items()}
-        incomplete = int((~ok).sum())
+    if not tables['odometry']:
+        found = {k: len(v) for k, v in tables.items()}
+        raise BagError(f'{bag_path}: no valid odometry on {names["odometry"]} (remap it with '
+                       f'--topic odometry=NAME); messages by topic: {found}, invalid: {invalid}')
+    stamps, pick, incomplete, used = _join(tables, join)
     if len(stamps) == 0:
         found = {k: len(v) for k, v in tables.items()}
         raise BagError(f'{bag_path}: no complete step (odometry + reference + command of one '
                        f'stamp); messages by topic: {found}')
-    o = np.array([odom[int(s)] for s in stamps], dtype=np.float64)
-    r = np.array(pick['reference'], dtype=np.float64)
-    arrays: dict[str, Any] = {'t_s': stamps * 1e-9}
-    arrays.update({name: o[:, i] for i, name in enumerate(_ODOM_FIELDS)})
-    ref_names = ['ref_heading_rad', 'ref_x_m', 'ref_y_m', 'ref_speed_m_s', *_REF_FIELDS[4:]]
-    arrays.update({name: r[:, i] for i, name in enumerate(ref_names)})
-    c = np.array(pick['command'], dtype=np.float64)
-    arrays.update(rpm=c[:, 0], bow_rudder_rad=c[:, 1], stern_rudder_rad=c[:, 2])
-    nan3 = ((math.nan,) * 3, (math.nan,) * 3, (False,) * 3)
-    status = [s if s is not None else nan3 for s in pick['status']]
-    arrays['sigma'] = np.array([s[0] for s in status], dtype=np.float64)
-    arrays['command_unsaturated'] = np.array([s[1] for s in status], dtype=np.float64)
-    arrays['saturated'] = np.array([s[2] for s in status], dtype=bool)
+    arrays = _arrays(stamps, tables['odometry'], pick)
     arrays['detections_per_step'] = np.array(
         [tables['detections'].get(int(s), (0,))[0] for s in stamps], dtype=np.int64)
     est = finals.get('estimates', [])
@@ -286,11 +361,23 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
         overrides = dict(meta or {})
     extra = {**stored.extra, **dict(overrides.pop('extra', None) or {})}
     merged.update(overrides)
-    merged['extra'] = {**extra, 'incomplete_steps': incomplete, 'repaired': note}
+    merged['extra'] = {**extra, 'incomplete_steps': incomplete, 'repaired': note,
+                       'invalid_rows': sum(invalid.values()), 'invalid_by_topic': invalid,
+                       'join': used}
     if merged.get('sensor_range_m') is None:
         merged['sensor_range_m'] = sensor_range
     if merged.get('wall_time_s') is None:
-        first, last = int(stamps[0]), int(stamps[-1])
-        end = log_ns['command'].get(last, log_ns['odometry'][last])
-        merged['wall_time_s'] = max(end - log_ns['odometry'][first], 0) * 1e-9
+        merged['wall_time_s'] = _wall_time(bag_path, stamps, log_ns)
     return MissionRecord.from_arrays(arrays, meta=merged)
+
+
+def _wall_time(bag_path: str | Path, stamps: np.ndarray,
+               log_ns: dict[str, dict[int, int]]) -> float:
+    """The recorder's receive span (our bags log on the graph clock), else the log-time span
+    (other recorders log receive times)."""
+    span = read_custom_data(bag_path).get(WALL_SPAN_KEY)
+    if span is not None:
+        return max(float(span), 0.0)
+    first, last = int(stamps[0]), int(stamps[-1])
+    end = log_ns['command'].get(last, log_ns['odometry'][last])
+    return max(end - log_ns['odometry'][first], 0) * 1e-9

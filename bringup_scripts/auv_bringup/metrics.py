@@ -26,7 +26,13 @@ METRIC_KEYS = (
     'rudder_saturation_fraction', 'rpm_saturation_fraction', 'goal_reached',
     'waypoints_reached', 'mines_total', 'mines_detected', 'localization_error_max_m',
     'localization_error_rms_m', 'sim_time_s', 'wall_time_s', 'real_time_factor',
+    'invalid_rows',
 )
+_NEEDS_REFERENCE = ('position_error_max_m', 'position_error_rms_m', 'cross_track_error_max_m',
+                    'cross_track_error_rms_m', 'heading_error_max_rad',
+                    'path_curvature_max_per_m', 'path_dkds_max_per_m2', 'min_mine_range_path_m',
+                    'avoid_range_violated', 'waypoints_reached')
+_NEEDS_COMMAND = ('rudder_saturation_fraction', 'rpm_saturation_fraction')
 _CHUNK = 1 << 18  # point-segment pairs per block (a few MB of temporaries)
 
 
@@ -163,6 +169,13 @@ def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
         'wall_time_s': wall,
         'real_time_factor': sim_time / wall if wall else None,
     })
+    m['invalid_rows'] = int(meta.extra.get('invalid_rows', 0))
+    if not r.has_reference:  # a trajectory-only bag: what needs the path is undefined
+        m.update(dict.fromkeys(_NEEDS_REFERENCE))
+        if meta.waypoints_xy_m is None or meta.goal_radius_m is None:
+            m['goal_reached'] = None
+    if not r.has_command:
+        m.update(dict.fromkeys(_NEEDS_COMMAND))
     assert tuple(m) == METRIC_KEYS
     return {k: _f(v) if isinstance(v, float) else v for k, v in m.items()}
 

@@ -5,6 +5,10 @@ POSITION as Y vs X, SIGMA, DEL orders) and Appendix B (PATH, Rhmin & Rhavoid vs 
 position plot has y (east) on the horizontal axis and x (north) vertical, as the thesis plots
 ``plot(Y, X)``: desired path dashed, vehicle solid, true mines '*', avoidance circles dotted.
 Lengths in metres (``units='m'``) or the thesis' feet (``units='ft'``), angles in degrees.
+Tick labels never use an offset (``1e-5 + 2.0``): a speed constant to 2e-5 ft/s reads as its
+value, on an axis at least :data:`MIN_SPAN` of its magnitude wide. The orders stop at the first
+FINISHED step (the path stops there; the zero command after it would draw a vertical spike
+at the final arc length). A trajectory-only record draws against the vehicle's distance run.
 """
 from __future__ import annotations
 
@@ -20,13 +24,40 @@ import numpy as np  # noqa: E402
 
 from auv_bringup.errors import BringupError  # noqa: E402
 from auv_bringup.metrics import point_polyline_distance  # noqa: E402
-from auv_bringup.record_types import MissionRecord  # noqa: E402
+from auv_bringup.record_types import MissionRecord, ReferenceMode  # noqa: E402
 from auv_dynamics.units import M_TO_FT  # noqa: E402
 
 __all__ = ['FIGURES', 'write_figures']
 
 Units = Literal['m', 'ft']
+Format = Literal['png', 'svg', 'pdf']
+FORMATS = ('png', 'svg', 'pdf')
 _DEG = 180.0 / np.pi
+#: Smallest y span of a plotted quantity, relative to its magnitude (no ripple blown up).
+MIN_SPAN = 0.05
+_STYLE = {'axes.formatter.useoffset': False}
+
+
+def _min_span(ax: Any, *series: Any) -> None:
+    """Widen the y limits to at least MIN_SPAN of the data's magnitude."""
+    data = np.concatenate([np.asarray(v, dtype=np.float64).ravel() for v in series])
+    data = data[np.isfinite(data)]
+    if not data.size:
+        return
+    lo, hi = float(data.min()), float(data.max())
+    need = MIN_SPAN * max(abs(lo), abs(hi), 1e-9)
+    if hi - lo < need:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - need, mid + need)
+
+
+def _until_finished(r: MissionRecord) -> Any:
+    """Row mask up to the first FINISHED step (inclusive)."""
+    keep = np.ones(r.n_steps, bool)
+    done = np.flatnonzero(r.mode == int(ReferenceMode.FINISHED))
+    if done.size:
+        keep[done[0] + 1:] = False
+    return keep
 
 
 def _scale(units: Units) -> tuple[float, str]:
@@ -82,9 +113,10 @@ def _sigma(ax: Any, r: MissionRecord, k: float, u: str) -> None:
 
 
 def _orders(ax: Any, r: MissionRecord, k: float, u: str) -> None:
-    s = r.arc_length_m * k
-    ax.plot(s, r.bow_rudder_rad * _DEG, 'g--', label='bow rudder DRb (deg)')
-    ax.plot(s, r.stern_rudder_rad * _DEG, 'b-', label='stern rudder DRs (deg)')
+    keep = _until_finished(r)
+    s = r.arc_length_m[keep] * k
+    ax.plot(s, r.bow_rudder_rad[keep] * _DEG, 'g--', label='bow rudder DRb (deg)')
+    ax.plot(s, r.stern_rudder_rad[keep] * _DEG, 'b-', label='stern rudder DRs (deg)')
     if r.mission_meta.rudder_limit_rad is not None:
         lim = r.mission_meta.rudder_limit_rad * _DEG
         ax.axhline(lim, color='0.6', lw=0.6, ls=':')
@@ -92,9 +124,10 @@ def _orders(ax: Any, r: MissionRecord, k: float, u: str) -> None:
     ax.set(title='DEL (orders)', xlabel=f'S ({u})', ylabel='rudder order (deg)')
     ax.legend(fontsize=7, loc='upper left')
     right = ax.twinx()
-    right.plot(s, r.rpm * r.mission_meta.speed_per_rpm_m_s * k, 'r-', lw=1.0,
-               label=f'speed order ({u}/s)')
-    right.plot(s, r.ref_speed_m_s * k, 'r:', lw=1.0, label=f'path speed U ({u}/s)')
+    order = r.rpm[keep] * r.mission_meta.speed_per_rpm_m_s * k
+    right.plot(s, order, 'r-', lw=1.0, label=f'speed order ({u}/s)')
+    right.plot(s, r.ref_speed_m_s[keep] * k, 'r:', lw=1.0, label=f'path speed U ({u}/s)')
+    _min_span(right, order, r.ref_speed_m_s[keep] * k)
     right.set_ylabel(f'speed order ({u}/s)')
     right.legend(fontsize=7, loc='upper right')
 
@@ -148,13 +181,16 @@ FIGURES: dict[str, Callable[..., Any]] = {
 
 
 def write_figures(record: MissionRecord, out_dir: str | Path, *, units: Units = 'm',
-                  names: tuple[str, ...] = tuple(FIGURES), dpi: int = 110) -> list[Path]:
-    """Write the figures ``names`` (default all of :data:`FIGURES`) as PNG; return the paths.
+                  names: tuple[str, ...] = tuple(FIGURES), dpi: int = 110,
+                  fmt: Format = 'png') -> list[Path]:
+    """Write the figures ``names`` (default all of :data:`FIGURES`) as ``fmt``; the paths.
 
     Raises:
-        BringupError: unknown units or figure name.
+        BringupError: unknown units, format or figure name.
     """
     k, u = _scale(units)
+    if fmt not in FORMATS:
+        raise BringupError(f'write_figures: format must be one of {list(FORMATS)}, got {fmt!r}')
     if unknown := sorted(set(names) - set(FIGURES)):
         raise BringupError(f'write_figures: unknown figures {unknown}; known {list(FIGURES)}')
     out = Path(out_dir)
@@ -162,12 +198,13 @@ def write_figures(record: MissionRecord, out_dir: str | Path, *, units: Units = 
     title = record.mission_meta.scenario_name
     paths = []
     for name in names:
-        fig = FIGURES[name](record, k, u)
-        if title:
-            fig.suptitle(title)
-        fig.tight_layout()
-        path = out / f'{name}.png'
-        fig.savefig(path, dpi=dpi)
+        with plt.rc_context(_STYLE):
+            fig = FIGURES[name](record, k, u)
+            if title:
+                fig.suptitle(title)
+            fig.tight_layout()
+            path = out / f'{name}.{fmt}'
+            fig.savefig(path, dpi=dpi, format=fmt)
         plt.close(fig)
         paths.append(path)
     return paths

@@ -49,7 +49,7 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, Q
                                 QosTime)
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, WriterError
 
-from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
+from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES, WALL_SPAN_KEY,
                                 auv_typestore)
 from auv_bringup.bag_viz import ROUTE_TOPIC, VIZ_TOPICS, VizDeriver
 from auv_bringup.errors import BringupError
@@ -106,7 +106,6 @@ def _rosbags_qos(p: QoSProfile) -> Qos:
 STAMP_TOLERANCE_NS = 10_000_000_000
 #: Messages held before the first graph-clock stamp (beyond: logged at their receive time).
 PENDING_MAX = 10_000
-WALL_SPAN_KEY = 'auv_bringup.receive_wall_span_s'  # custom_data: first..last receive [s]
 _STAMPED = ('std_msgs/msg/Header', 'builtin_interfaces/msg/Time')
 _DERIVE_FROM = ('odometry', 'reference', 'truth', 'estimates', 'detections')
 LogTime = Literal['stamp', 'receive']

@@ -130,16 +130,17 @@ class MissionMeta:
 
 
 # name -> (kind, trailing shape); kinds: f finite float, r range (>= 0, inf allowed),
-# n float with NaN allowed (step without status), i integer >= 0, b bool.
+# n float with NaN allowed (step without status), a finite or NaN in every row (absent: a
+# trajectory-only bag has no reference / command), i integer >= 0, b bool.
 _STEP_FIELDS: dict[str, tuple[str, tuple[int, ...]]] = {
     't_s': ('f', ()), 'x_m': ('f', ()), 'y_m': ('f', ()), 'psi_rad': ('f', ()),
     'u_m_s': ('f', ()), 'v_m_s': ('f', ()), 'r_rad_s': ('f', ()),
-    'ref_heading_rad': ('f', ()), 'ref_x_m': ('f', ()), 'ref_y_m': ('f', ()),
-    'ref_speed_m_s': ('f', ()), 'curvature_per_m': ('f', ()), 'dkds_per_m2': ('f', ()),
-    'dkds_path_per_m2': ('f', ()), 'dkds_avoid_per_m2': ('f', ()), 'arc_length_m': ('f', ()),
+    'ref_heading_rad': ('a', ()), 'ref_x_m': ('a', ()), 'ref_y_m': ('a', ()),
+    'ref_speed_m_s': ('a', ()), 'curvature_per_m': ('a', ()), 'dkds_per_m2': ('a', ()),
+    'dkds_path_per_m2': ('a', ()), 'dkds_avoid_per_m2': ('a', ()), 'arc_length_m': ('f', ()),
     'nearest_mine_range_m': ('r', ()), 'leg_index': ('i', ()), 'waypoints_reached': ('i', ()),
-    'mode': ('i', ()), 'rpm': ('f', ()), 'bow_rudder_rad': ('f', ()),
-    'stern_rudder_rad': ('f', ()), 'sigma': ('n', (3,)), 'command_unsaturated': ('n', (3,)),
+    'mode': ('i', ()), 'rpm': ('a', ()), 'bow_rudder_rad': ('a', ()),
+    'stern_rudder_rad': ('a', ()), 'sigma': ('n', (3,)), 'command_unsaturated': ('n', (3,)),
     'saturated': ('b', (3,)), 'detections_per_step': ('i', ()),
 }
 
@@ -160,10 +161,12 @@ def _convert(name: str, value: ArrayLike, kind: str, shape: tuple[int, ...]) -> 
         arr = np.array(raw, dtype=np.int64)
     else:
         arr = np.array(raw, dtype=np.float64)
-        bad = {'f': ~np.isfinite(arr), 'n': np.isinf(arr),
-               'r': np.isnan(arr) | (arr < 0.0)}[kind]
+        absent = kind == 'a' and bool(np.isnan(arr).all())
+        bad = {'f': ~np.isfinite(arr), 'a': ~np.isfinite(arr) & (not absent),
+               'n': np.isinf(arr), 'r': np.isnan(arr) | (arr < 0.0)}[kind]
         if bad.any():
-            allowed = {'f': 'finite', 'n': 'finite or NaN (no status)',
+            allowed = {'f': 'finite', 'a': 'finite, or NaN in every row (absent)',
+                       'n': 'finite or NaN (no status)',
                        'r': '>= 0 or +inf (no known mine)'}[kind]
             row = int(np.argmax(bad.reshape(len(arr), -1).any(axis=1)))
             raise RecordError(f'MissionRecord.{name} must be {allowed}; bad value at row {row}')
@@ -283,6 +286,16 @@ class MissionRecord:
     def n_steps(self) -> int:
         """Number of rows (complete lockstep steps)."""
         return int(self.t_s.shape[0])
+
+    @property
+    def has_reference(self) -> bool:
+        """False for a trajectory-only bag (the reference arrays are NaN)."""
+        return not bool(np.isnan(self.ref_x_m).all())
+
+    @property
+    def has_command(self) -> bool:
+        """False when the bag has no actuator commands (the command arrays are NaN)."""
+        return not bool(np.isnan(self.rpm).all())
 
     @property
     def mission_meta(self) -> MissionMeta:
