@@ -95,3 +95,54 @@ def test_analysis_modules_import_no_ros():
     proc = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                           text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
+
+
+def _with(record: MissionRecord, **arrays) -> MissionRecord:
+    fields = {f: getattr(record, f) for f in (
+        't_s', 'x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s', 'ref_heading_rad',
+        'ref_x_m', 'ref_y_m', 'ref_speed_m_s', 'curvature_per_m', 'dkds_per_m2',
+        'dkds_path_per_m2', 'dkds_avoid_per_m2', 'arc_length_m', 'nearest_mine_range_m',
+        'leg_index', 'waypoints_reached', 'mode', 'rpm', 'bow_rudder_rad', 'stern_rudder_rad')}
+    return MissionRecord.from_arrays({**fields, **arrays}, meta=record.meta)
+
+
+def test_a_tiny_speed_ripple_is_not_blown_up_by_offset_notation():
+    """III-2: the speed order constant to +-2e-5 ft/s: no offset text, a sensible y span."""
+    base = avoidance_record()
+    n = base.n_steps
+    rpm = 480.0 + 2e-5 / (base.mission_meta.speed_per_rpm_m_s * M_TO_FT) * np.sin(
+        np.arange(n))
+    fig = FIGURES['orders'](_with(base, rpm=rpm), M_TO_FT, 'ft')
+    fig.canvas.draw()
+    right = fig.axes[1]
+    assert right.yaxis.get_major_formatter().get_offset() == ''
+    lo, hi = right.get_ylim()
+    speed = 480.0 * base.mission_meta.speed_per_rpm_m_s * M_TO_FT
+    assert hi - lo >= 0.09 * speed  # at least MIN_SPAN (5 %) either side of the value
+
+
+def test_orders_stop_at_the_first_finished_step():
+    """IV-5: the zero command after FINISHED is not drawn (no vertical spike at the end)."""
+    base = avoidance_record()
+    n = base.n_steps
+    mode = np.zeros(n, int)
+    mode[600:] = 2  # FINISHED: the path stops, the command drops to zero
+    arc = np.minimum(base.arc_length_m, base.arc_length_m[600])
+    rpm = np.where(np.arange(n) > 600, 0.0, 480.0)
+    fig = FIGURES['orders'](_with(base, mode=mode, arc_length_m=arc, rpm=rpm), 1.0, 'm')
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            if len(line.get_xdata()) > 2:
+                assert len(line.get_xdata()) == 601
+    speed = fig.axes[1].get_lines()[0].get_ydata()
+    assert speed.min() > 0.0  # the dropped zero order is not drawn
+
+
+@pytest.mark.parametrize('fmt, magic', [('svg', b'<?xml'), ('pdf', b'%PDF'),
+                                        ('png', b'\x89PNG')])
+def test_figure_formats(tmp_path, fmt, magic):
+    paths = write_figures(avoidance_record(), tmp_path, names=('position',), fmt=fmt)
+    assert paths == [tmp_path / f'position.{fmt}']
+    assert paths[0].read_bytes()[:len(magic)] == magic
+    with pytest.raises(BringupError, match='format must be one of'):
+        write_figures(avoidance_record(), tmp_path, fmt='jpg')

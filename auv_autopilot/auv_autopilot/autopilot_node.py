@@ -199,6 +199,7 @@ class AutopilotNode(Node):
             self._reject([('header.stamp', f'input stamp {stamp} ns is {why}')], 'not answered')
             return
         self._last_answered = stamp
+        self.graph_time_ns = stamp  # diagnostics are stamped on the graph's clock
         self._answer(stamp, odom, ref)
 
     # --- law ------------------------------------------------------------------------------

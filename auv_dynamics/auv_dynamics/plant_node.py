@@ -212,6 +212,7 @@ class PlantNode(Node):
     def _publish_state(self) -> None:
         if self._clock_pub is not None:
             stamp_ns = self._step * self._dt_ns
+            self.graph_time_ns = stamp_ns  # diagnostics are stamped on the graph's clock
             self._clock_pub.publish(Clock(clock=ns_to_stamp(stamp_ns)))
         else:
             stamp_ns = self.get_clock().now().nanoseconds

@@ -30,7 +30,7 @@ from auv_dynamics.plant import VehicleState
 
 __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
-    'stamp_to_ns', 'ns_to_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
+    'stamp_to_ns', 'ns_to_stamp', 'graph_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
     'declare', 'make_executor', 'run_node', 'StampCache', 'is_finite', 'diagnostic',
 ]
 
@@ -158,14 +158,26 @@ class StampCache(Generic[_T]):
 
 
 
+def graph_stamp(node: Node) -> Time:
+    """The graph's time at ``node``: its lockstep step stamp, else its clock.
+
+    A lockstep node (no timers, no use_sim_time) sets ``node.graph_time_ns`` to the stamp of
+    the step it is in; other nodes use their clock (which follows /clock under use_sim_time).
+    Diagnostics are stamped with it, so they share the clock of every other message.
+    """
+    ns = getattr(node, 'graph_time_ns', None)
+    return ns_to_stamp(int(ns)) if ns is not None else node.get_clock().now().to_msg()
+
+
 def diagnostic(node: Node, level: bytes, message: str,
                values: dict[str, object] | None = None) -> DiagnosticArray:
-    """A one-status diagnostic_msgs/DiagnosticArray from ``node`` (levels: DiagnosticStatus.*)."""
+    """A one-status diagnostic_msgs/DiagnosticArray from ``node`` (levels: DiagnosticStatus.*),
+    stamped with :func:`graph_stamp`."""
     status = DiagnosticStatus(level=level, name=node.get_name(), message=message,
                               hardware_id='auv')
     status.values = [KeyValue(key=k, value=str(v)) for k, v in (values or {}).items()]
     msg = DiagnosticArray()
-    msg.header.stamp = node.get_clock().now().to_msg()
+    msg.header.stamp = graph_stamp(node)
     msg.status = [status]
     return msg
 

@@ -21,7 +21,7 @@ from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from auv_dynamics.ros_common import FRAME_MAP, QOS_STREAM, declare, seconds_to_ns
+from auv_dynamics.ros_common import FRAME_MAP, QOS_STREAM, declare, graph_stamp, seconds_to_ns
 
 __all__ = ['Problem', 'ODOMETRY_FIELDS', 'InputGuard', 'declare_float_array',
            'declare_input_parameters', 'first_nonfinite', 'odometry_problem',
@@ -143,6 +143,9 @@ class InputGuard:
             what = 'last processed stamp' if self._lockstep else 'clock'
             return 'header.stamp', (f'in the future: {stamp_ns} ns is more than '
                                     f'{self._max_future_ns} ns after the {what} {ref} ns')
+        if self._lockstep:  # the step being processed: the graph time of its diagnostics
+            self._node.graph_time_ns = max(stamp_ns, getattr(self._node, 'graph_time_ns', 0)
+                                           or 0)
         return None
 
     def reject(self, topic: str, problem: Problem) -> None:
@@ -175,7 +178,7 @@ class InputGuard:
         """Publish one status named ``'<node>: <name>'`` on the diagnostics topic."""
         node_name = self._node.get_name()
         arr = DiagnosticArray()
-        arr.header.stamp = self._node.get_clock().now().to_msg()
+        arr.header.stamp = graph_stamp(self._node)
         arr.status = [DiagnosticStatus(
             level=level, name=f'{node_name}: {name}', message=message, hardware_id=node_name,
             values=[KeyValue(key=k, value=v) for k, v in values])]

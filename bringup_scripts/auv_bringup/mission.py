@@ -159,7 +159,7 @@ def _wait_line(child: Child, text: str, timeout_s: float) -> None:
 
 def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage: str = 'mcap',
                 plant: str = 'sim', figures: bool = True, stall_timeout_s: float = 20.0,
-                quiet: bool = False) -> MissionResult:
+                quiet: bool = False, units: str = 'm') -> MissionResult:
     """Run ``sc`` through the node graph; see the module docstring.
 
     Raises:
@@ -185,7 +185,8 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
     finally:
         run.shutdown()
     try:
-        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime)
+        result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime,
+                          units=units)
     except BringupError as err:
         if failure is None:
             raise
@@ -392,7 +393,7 @@ def _dead_report(children: list[Child]) -> str:
 
 
 def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
-             figures: bool, *, realtime: bool = False) -> MissionResult:
+             figures: bool, *, realtime: bool = False, units: str = 'm') -> MissionResult:
     from auv_bringup.bag_io import read_mission
     from auv_bringup.metrics import compute_metrics, write_metrics
     from auv_bringup.offline import mission_rows
@@ -407,27 +408,36 @@ def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
     figs: list[Path] = []
     if figures:
         from auv_bringup.plots import write_figures
-        figs = write_figures(record, out_dir / 'figures')
+        figs = write_figures(record, out_dir / 'figures', units=units)  # type: ignore[arg-type]
     return MissionResult(out_dir, bag, metrics, figs, record.n_steps, 0.0, run_wall_s)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Command line entry point."""
-    ap = argparse.ArgumentParser(prog='auv-mission', description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog='auv-mission', description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog='example:\n  auv-mission '
+        'scenarios/V-5_ten_random_mines.yaml --out out/V-5 --units ft')
     ap.add_argument('scenario', type=Path, help='scenario YAML file (see README)')
-    ap.add_argument('--out', type=Path, required=True, help='output directory (fresh)')
-    ap.add_argument('--realtime', action='store_true', help='wall-clock time, not lockstep')
-    ap.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap')
+    ap.add_argument('--out', type=Path, required=True,
+                    help='output directory (bag/, metrics.json, figures/, params/, logs/); '
+                         'an existing bag is never overwritten')
+    ap.add_argument('--realtime', action='store_true',
+                    help='wall-clock timers with the latest inputs (default: lockstep)')
+    ap.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap',
+                    help='bag storage (default mcap, zstd chunks)')
     ap.add_argument('--plant', choices=['sim', 'bridge'], default='sim',
                     help='simulated plant node, or vehicle_bridge + the vehicle emulator')
-    ap.add_argument('--no-figures', action='store_true')
+    ap.add_argument('--no-figures', action='store_true', help='no figures/')
+    ap.add_argument('--units', choices=['m', 'ft'], default='m',
+                    help='figure length units (default m; ft as in the thesis)')
     args = ap.parse_args(argv)
     try:
         sc = load_scenario(args.scenario)
         print(f'auv-mission: {sc.name} ({sc.duration_s:.0f} s simulated) -> {args.out}',
               flush=True)
         res = run_mission(sc, args.out, realtime=args.realtime, storage=args.storage,
-                          plant=args.plant, figures=not args.no_figures)
+                          plant=args.plant, figures=not args.no_figures, units=args.units)
     except BringupError as err:
         print(f'auv-mission: error: {err}', file=sys.stderr)
         return 130 if getattr(err, 'interrupted', False) else 1

@@ -108,14 +108,21 @@ class Player:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Console script ``auv-play``; returns the exit code."""
-    ap = argparse.ArgumentParser(prog='auv-play', description=__doc__.splitlines()[0])
-    ap.add_argument('bag', type=Path)
-    ap.add_argument('--rate', type=float, default=1.0, help='speed factor; 0 = no pacing')
-    ap.add_argument('--topics', nargs='+', help='only these topics')
+    ap = argparse.ArgumentParser(
+        prog='auv-play', description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog='examples:\n  auv-play out/V-5/bag                 # at the simulated speed\n'
+               '  auv-play out/V-5/bag --rate 10 --topics /tf /viz/path /auv/odometry')
+    ap.add_argument('bag', type=Path, help='bag directory (or its .mcap/.db3 file)')
+    ap.add_argument('--rate', type=float, default=1.0,
+                    help='speed factor on the log time (default 1: a lockstep bag replays at '
+                         'simulated speed); 0 = as fast as possible')
+    ap.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
     ap.add_argument('--loop', action='store_true', help='repeat until interrupted')
     ap.add_argument('--wait-matched', type=int, default=0, metavar='N',
                     help='wait until every publisher has N subscribers before playing')
-    ap.add_argument('--wait-timeout', type=float, default=10.0, metavar='S')
+    ap.add_argument('--wait-timeout', type=float, default=10.0, metavar='S',
+                    help='give up --wait-matched after S seconds (default 10; exit 2)')
     ap.add_argument('--wait-stdin', action='store_true',
                     help="after 'player ready', wait for a line on stdin (a launcher or test "
                          'starts playing once its subscribers have matched)')

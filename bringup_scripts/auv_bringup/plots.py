@@ -149,14 +149,20 @@ def _range(ax: Any, r: MissionRecord, k: float, u: str) -> None:
 
 def _single(draw: Callable[..., None], *, rows: int = 1) -> Callable[..., Any]:
     def make(r: MissionRecord, k: float, u: str) -> Any:
-        fig, axes = plt.subplots(rows, 1, figsize=(7.0, 5.5 if rows == 1 else 6.5),
-                                 sharex=rows > 1, squeeze=True)
-        draw(axes, r, k, u)
+        with plt.rc_context(_STYLE):
+            fig, axes = plt.subplots(rows, 1, figsize=(7.0, 5.5 if rows == 1 else 6.5),
+                                     sharex=rows > 1, squeeze=True)
+            draw(axes, r, k, u)
         return fig
     return make
 
 
 def _summary(r: MissionRecord, k: float, u: str) -> Any:
+    with plt.rc_context(_STYLE):
+        return _summary_sheet(r, k, u)
+
+
+def _summary_sheet(r: MissionRecord, k: float, u: str) -> Any:
     fig = plt.figure(figsize=(12.0, 9.0))
     grid = fig.add_gridspec(2, 2)
     left = grid[0, 0].subgridspec(2, 1, hspace=0.05)
@@ -198,13 +204,12 @@ def write_figures(record: MissionRecord, out_dir: str | Path, *, units: Units = 
     title = record.mission_meta.scenario_name
     paths = []
     for name in names:
-        with plt.rc_context(_STYLE):
-            fig = FIGURES[name](record, k, u)
-            if title:
-                fig.suptitle(title)
-            fig.tight_layout()
-            path = out / f'{name}.{fmt}'
-            fig.savefig(path, dpi=dpi, format=fmt)
+        fig = FIGURES[name](record, k, u)
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
+        path = out / f'{name}.{fmt}'
+        fig.savefig(path, dpi=dpi, format=fmt)
         plt.close(fig)
         paths.append(path)
     return paths

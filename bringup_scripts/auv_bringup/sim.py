@@ -20,11 +20,18 @@ __all__ = ['main']
 
 def main(argv: list[str] | None = None) -> int:
     """Command line entry point."""
-    ap = argparse.ArgumentParser(prog='auv-sim', description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog='auv-sim', description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog='example:\n  auv-sim '
+        'scenarios/III-2_sinusoid_shallow.yaml --out out/III-2 --units ft --format pdf')
     ap.add_argument('scenario', type=Path, help='scenario YAML file (see README)')
-    ap.add_argument('--out', type=Path, required=True, help='output directory')
-    ap.add_argument('--no-figures', action='store_true')
-    ap.add_argument('--units', choices=['m', 'ft'], default='m', help='figure units')
+    ap.add_argument('--out', type=Path, required=True,
+                    help='output directory (metrics.json, figures/)')
+    ap.add_argument('--no-figures', action='store_true', help='metrics.json only')
+    ap.add_argument('--units', choices=['m', 'ft'], default='m',
+                    help='figure length units (default m; ft as in the thesis)')
+    ap.add_argument('--format', choices=['png', 'svg', 'pdf'], default='png',
+                    help='figure file format (default png)')
     args = ap.parse_args(argv)
     try:
         sc = load_scenario(args.scenario)
@@ -46,7 +53,8 @@ def main(argv: list[str] | None = None) -> int:
         figures = []
         if not args.no_figures:
             from auv_bringup.plots import write_figures
-            figures = write_figures(record, args.out / 'figures', units=args.units)
+            figures = write_figures(record, args.out / 'figures', units=args.units,
+                                    fmt=args.format)
     except BringupError as err:
         print(f'auv-sim: error: {err}', file=sys.stderr)
         return 1
