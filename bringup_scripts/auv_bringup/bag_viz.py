@@ -8,7 +8,7 @@ messages to write beside it (and to publish live where the types import):
 - ``/viz/mines``: true mines (red spheres) and their R_avoid circles (``visualization_msgs/
   MarkerArray`` in ``map_ned``), from the truth topic;
 - ``/viz/mine_estimates``: estimated mines (green spheres) and their 2-sigma covariance
-  ellipses, when the estimates change (at most once per second of stamp time);
+  ellipses, when the estimates change (at most once per 5 s of stamp time);
 - ``/viz/sonar_range``: the sonar-range circle in ``base_link_frd`` (frame-locked: it moves
   with the vehicle through TF), once;
 - ``/viz/path``: ``nav_msgs/Path`` of the generated path (reference points 0.5 m apart),
@@ -73,7 +73,7 @@ def make_message(store: Any, type_name: str, **fields: Any) -> Any:
 
 
 def ellipse_points(center: Sequence[float], cov: Sequence[float], *, k: float = 2.0,
-                   n: int = 36) -> list[tuple[float, float]]:
+                   n: int = 24) -> list[tuple[float, float]]:
     """Closed polygon of the k-sigma ellipse of the 2x2 covariance ``cov`` (row-major)."""
     c = np.array(cov, dtype=np.float64).reshape(2, 2)
     vals, vecs = np.linalg.eigh(0.5 * (c + c.T))
@@ -101,7 +101,7 @@ class VizDeriver:
         sensor_range_m: Sonar range (None: the detections' ``range_max_m``).
     """
 
-    estimates_period_ns = 1_000_000_000
+    estimates_period_ns = 5_000_000_000
 
     def __init__(self, store: Any, topic_keys: dict[str, str], *,
                  avoid_range_m: float | None = None,
