@@ -58,7 +58,8 @@ def _qos(durability: QosDurability) -> Qos:
 
 def write_bag(path: Path, n_steps: int, *, storage: str = 'mcap',
               topics: tuple[str, ...] = ('odometry', 'reference', 'command', 'truth'),
-              ref_delay_ns: int = 0) -> dict[str, list[bytes]]:
+              ref_delay_ns: int = 0, frame: str = 'map_ned',
+              nan_steps: tuple[int, ...] = ()) -> dict[str, list[bytes]]:
     """Straight track north at 0.7 m/s, the vehicle 0.5 m east of it; returns payloads.
 
     ``ref_delay_ns`` stamps reference k at t_k + delay (a real-time path generator's timer).
@@ -84,9 +85,11 @@ def write_bag(path: Path, n_steps: int, *, storage: str = 'mcap',
         for k in range(n_steps):
             stamp = divmod(k * DT_NS, 1_000_000_000)
             odo = Odometry()
-            odo.header.frame_id = 'map_ned'
+            odo.header.frame_id = frame
             odo.header.stamp.sec, odo.header.stamp.nanosec = stamp
             odo.pose.pose.position.x, odo.pose.pose.position.y = 0.07 * k, OFFSET_M
+            if k in nan_steps:
+                odo.pose.pose.position.x = math.nan
             odo.pose.pose.orientation.w = 1.0
             odo.twist.twist.linear.x = 0.7
             ref = GuidanceReference(x_m=0.07 * k, speed_m_s=0.7, arc_length_m=0.07 * k,
@@ -213,3 +216,70 @@ def test_read_mission_joins_latest_for_real_time_runs(tmp_path):
     np.testing.assert_array_equal(record.x_m, 0.07 * k)
     np.testing.assert_array_equal(record.ref_x_m, 0.07 * (k - 1))  # reference k-1 (t + 50 ms)
     assert record.mission_meta.extra['incomplete_steps'] == 1
+
+
+def test_analysis_skips_and_counts_nan_rows(tmp_path):
+    """A NaN odometry message is skipped and counted; the metrics are those of the rest."""
+    write_bag(tmp_path / 'bag', 50, nan_steps=(7, 30))
+    code = analyze_main([str(tmp_path / 'bag'), '--out', str(tmp_path / 'out'),
+                         '--no-figures', '--namespace', NS])
+    assert code == 0
+    metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
+    assert metrics['invalid_rows'] == 2
+    assert metrics['position_error_max_m'] == pytest.approx(OFFSET_M, abs=1e-12)
+    assert metrics['sim_time_s'] == pytest.approx(4.9, abs=1e-9)
+
+
+def test_trajectory_only_bag_with_a_remapped_topic(tmp_path):
+    """Only nav_msgs/Odometry (+ truth) on a foreign name: odometry metrics, the rest null."""
+    write_bag(tmp_path / 'bag', 200, topics=('odometry', 'truth'))
+    out = tmp_path / 'out'
+    code = analyze_main([str(tmp_path / 'bag'), '--out', str(out), '--topic',
+                         f'odometry={T["odometry"]}', '--topic', f'truth={T["truth"]}'])
+    assert code == 0
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert tuple(metrics) == METRIC_KEYS
+    for key in ('position_error_max_m', 'cross_track_error_rms_m', 'heading_error_max_rad',
+                'path_curvature_max_per_m', 'min_mine_range_path_m', 'avoid_range_violated',
+                'rudder_saturation_fraction', 'rpm_saturation_fraction', 'waypoints_reached',
+                'goal_reached'):
+        assert metrics[key] is None, key
+    # the vehicle track x = 0.07 k, y = 0.5 passes the mine (10, 3) at 2.5 m
+    assert metrics['min_mine_range_vehicle_m'] == pytest.approx(2.5, abs=1e-12)
+    assert metrics['mines_total'] == 1
+    assert metrics['sim_time_s'] == pytest.approx(19.9, abs=1e-9)
+    assert (out / 'figures' / 'position.png').exists()
+
+
+def test_an_enu_bag_is_refused_naming_the_frame(tmp_path, capsys):
+    write_bag(tmp_path / 'bag', 5, frame='map')
+    code = analyze_main([str(tmp_path / 'bag'), '--out', str(tmp_path / 'out'),
+                         '--no-figures', '--namespace', NS])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "header.frame_id 'map'" in err and "['map_ned']" in err
+    assert not (tmp_path / 'out' / 'metrics.json').exists()
+    # a frame the user declares NED is read
+    assert analyze_main([str(tmp_path / 'bag'), '--out', str(tmp_path / 'out'),
+                         '--no-figures', '--namespace', NS, '--frame', 'map']) == 0
+
+
+def test_every_option_of_every_command_has_help_and_each_command_an_example(monkeypatch):
+    import argparse
+    import importlib
+
+    class Parsed(Exception):
+        pass
+
+    def capture(self, *args, **kwargs):
+        raise Parsed(self)
+
+    monkeypatch.setattr(argparse.ArgumentParser, 'parse_args', capture)
+    for module in ('mission', 'sim', 'analyze', 'play', 'record'):
+        main = importlib.import_module(f'auv_bringup.{module}').main
+        with pytest.raises(Parsed) as info:
+            main([])
+        parser = info.value.args[0]
+        assert 'example' in (parser.epilog or ''), module
+        for action in parser._actions:
+            assert action.help, f'{module}: {action.option_strings or action.dest}'

@@ -126,9 +126,12 @@ def test_markers_show_mines_circles_estimates_and_path(mission):
     np.testing.assert_allclose(np.hypot(*(ring - MINE).T), r_avoid, rtol=1e-12)
     # the estimate converges on the mine; its ellipse surrounds it
     _, est = msgs['/viz/mine_estimates'][-1]
+    _, final = msgs['/auv/mines/estimates'][-1]  # the last markers show the final estimates
     spheres = [m for m in est.markers if m.ns == 'mines_estimated' and m.type == 2]
-    assert len(spheres) == 1
-    assert math.dist((spheres[0].pose.position.x, spheres[0].pose.position.y), MINE) < 1.0
+    assert len(spheres) == len(final.mines) == 1
+    assert (spheres[0].pose.position.x, spheres[0].pose.position.y) == (final.mines[0].x_m,
+                                                                        final.mines[0].y_m)
+    assert math.dist((final.mines[0].x_m, final.mines[0].y_m), MINE) < 1.0
     assert any(m.ns == 'estimate_2sigma' and len(m.points) > 10 for m in est.markers)
     (_, sonar), = msgs['/viz/sonar_range']
     circle = sonar.markers[0]
@@ -164,3 +167,21 @@ def test_play_at_rate_1_takes_the_simulated_time(mission):
     assert 'played' in out
     assert span > 3.5
     assert elapsed == pytest.approx(span, rel=0.15)
+
+
+def test_a_real_time_bag_is_analysed(tmp_path):
+    """--realtime: stamps are wall-clock times, no stamp pairs odometry with its command;
+    auv-analyze finds the real-time join by itself, and the log time is the wall clock."""
+    from auv_bringup.analyze import main as analyze_main
+    data = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
+    data.update(duration_s=3.0, name='viz_realtime')
+    t0 = time.time_ns()
+    result = run_mission(scenario_from_dict(data), tmp_path / 'rt', realtime=True,
+                         figures=False, quiet=True)
+    odom = [t for t, _ in _messages(result.bag)['/auv/odometry']]
+    assert t0 < min(odom) < max(odom) < time.time_ns()
+    assert analyze_main([str(result.bag), '--out', str(tmp_path / 'a'), '--no-figures']) == 0
+    metrics = yaml.safe_load((tmp_path / 'a' / 'metrics.json').read_text())
+    assert metrics['sim_time_s'] == pytest.approx(3.0, abs=0.5)
+    assert metrics['invalid_rows'] == 0
+    assert metrics['position_error_max_m'] < 0.5

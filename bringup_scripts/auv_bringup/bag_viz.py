@@ -8,7 +8,8 @@ messages to write beside it (and to publish live where the types import):
 - ``/viz/mines``: true mines (red spheres) and their R_avoid circles (``visualization_msgs/
   MarkerArray`` in ``map_ned``), from the truth topic;
 - ``/viz/mine_estimates``: estimated mines (green spheres) and their 2-sigma covariance
-  ellipses, when the estimates change (at most once per 5 s of stamp time);
+  ellipses, when the estimates change (at most once per 5 s of stamp time, and the final
+  ones at :meth:`VizDeriver.finish`);
 - ``/viz/sonar_range``: the sonar-range circle in ``base_link_frd`` (frame-locked: it moves
   with the vehicle through TF), once;
 - ``/viz/path``: ``nav_msgs/Path`` of the generated path (reference points 0.5 m apart),
@@ -118,6 +119,7 @@ class VizDeriver:
         self._path_dirty = False
         self._est_sig: tuple[Any, ...] | None = None
         self._est_ns: int | None = None
+        self._est_held: tuple[int, Any] | None = None
         self._frame = FRAME_NED
 
     # --- builders --------------------------------------------------------------------------
@@ -245,10 +247,12 @@ class VizDeriver:
     def _estimates(self, log_ns: int, msg: Any) -> list[tuple[str, int, Any]]:
         sig = tuple((m.id, round(m.x_m, 3), round(m.y_m, 3), m.detection_count)
                     for m in msg.mines)
-        if sig == self._est_sig or (self._est_ns is not None
-                                    and log_ns - self._est_ns < self.estimates_period_ns):
+        if sig == self._est_sig:
             return []
-        self._est_sig, self._est_ns = sig, log_ns
+        if self._est_ns is not None and log_ns - self._est_ns < self.estimates_period_ns:
+            self._est_held = (log_ns, msg)  # written when due, or by finish()
+            return []
+        self._est_sig, self._est_ns, self._est_held = sig, log_ns, None
         markers = [self._marker(log_ns, self._frame, 'mines_estimated', 0, 3,
                                 color=self._color(0.0, 0.0, 0.0, 0.0), scale=0.0)]
         markers[0].action = 3  # DELETEALL of this namespace's earlier set
@@ -265,5 +269,10 @@ class VizDeriver:
         return [('/viz/mine_estimates', log_ns, self._markers(markers))]
 
     def finish(self, log_ns: int) -> list[tuple[str, int, Any]]:
-        """Messages due at the end of the recording (the complete path)."""
-        return [self.path_message(log_ns)] if self._path_dirty else []
+        """Messages due at the end of the recording (the final estimates, the complete path)."""
+        out = [self.path_message(log_ns)] if self._path_dirty else []
+        if self._est_held is not None:
+            held_ns, msg = self._est_held
+            self._est_ns = None
+            out += self._estimates(held_ns, msg)
+        return out
