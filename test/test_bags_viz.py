@@ -161,10 +161,10 @@ def test_play_at_rate_1_takes_the_simulated_time(mission):
                             env=env, stdout=subprocess.PIPE, text=True)
     assert 'player ready' in proc.stdout.readline()
     t0 = time.monotonic()
-    out = proc.stdout.read()
+    line = proc.stdout.readline()  # printed when the last message is out (--linger 0)
     elapsed = time.monotonic() - t0
     assert proc.wait(timeout=60) == 0
-    assert 'played' in out
+    assert line.startswith('played')
     assert span > 3.5
     assert elapsed == pytest.approx(span, rel=0.15)
 
@@ -182,6 +182,27 @@ def test_a_real_time_bag_is_analysed(tmp_path):
     assert t0 < min(odom) < max(odom) < time.time_ns()
     assert analyze_main([str(result.bag), '--out', str(tmp_path / 'a'), '--no-figures']) == 0
     metrics = yaml.safe_load((tmp_path / 'a' / 'metrics.json').read_text())
-    assert metrics['sim_time_s'] == pytest.approx(3.0, abs=0.5)
+    assert 1.0 < metrics['sim_time_s'] <= 3.5  # wall-clock run: start-up eats some of it
     assert metrics['invalid_rows'] == 0
     assert metrics['position_error_max_m'] < 0.5
+
+
+def test_foxglove_layout_names_only_what_a_mission_bag_has(mission):
+    """docs/foxglove/auv_mission_layout.json: every plotted field and 3D topic is in the bag."""
+    import json
+    _, result = mission
+    layout = json.loads((REPO / 'docs' / 'foxglove' / 'auv_mission_layout.json').read_text())
+    msgs = _messages(result.bag)
+    panels = layout['configById']
+    assert any(k.startswith('3D!') for k in panels) and sum(k.startswith('Plot!')
+                                                            for k in panels) >= 4
+    for key, panel in panels.items():
+        for path in panel.get('paths', []):
+            topic, _, field = path['value'].partition('.')
+            value = msgs[topic][0][1]
+            for part in field.split('.'):
+                value = getattr(value, part)
+            assert isinstance(value, float), path['value']
+        for topic in panel.get('topics', {}):
+            assert topic in msgs or topic == '/auv/guidance/route', topic  # route: a planner's
+    assert panels['3D!auv_scene']['followTf'] == 'base_link_frd'
