@@ -178,7 +178,7 @@ def _wait_line(child: Child, text: str, timeout_s: float) -> None:
 
 def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage: str = 'mcap',
                 plant: str = 'sim', figures: bool = True, stall_timeout_s: float = 20.0,
-                quiet: bool = False, namespace: str = '') -> MissionResult:
+                quiet: bool = False, namespace: str = '', units: str = 'm') -> MissionResult:
     """Run ``sc`` through the node graph; see the module docstring.
 
     Raises:
@@ -216,7 +216,7 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
     status = _end_status(failure, run)
     try:
         result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime,
-                          status=status, namespace=namespace)
+                          status=status, namespace=namespace, units=units)
     except BringupError as err:
         from auv_bringup.metrics import write_metrics
         write_metrics(out_dir / 'metrics.json', status)
@@ -571,7 +571,8 @@ def _dead_report(children: list[Child]) -> str:
 
 def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
              figures: bool, *, realtime: bool = False,
-             status: dict[str, Any] | None = None, namespace: str = '') -> MissionResult:
+             status: dict[str, Any] | None = None, namespace: str = '',
+             units: str = 'm') -> MissionResult:
     from auv_bringup.bag_io import read_mission
     from auv_bringup.metrics import compute_metrics, write_metrics
     from auv_bringup.offline import mission_rows
@@ -587,20 +588,29 @@ def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
     figs: list[Path] = []
     if figures:
         from auv_bringup.plots import write_figures
-        figs = write_figures(record, out_dir / 'figures')
+        figs = write_figures(record, out_dir / 'figures', units=units)  # type: ignore[arg-type]
     return MissionResult(out_dir, bag, metrics, figs, record.n_steps, 0.0, run_wall_s)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Command line entry point."""
-    ap = argparse.ArgumentParser(prog='auv-mission', description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog='auv-mission', description=__doc__.splitlines()[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter, epilog='example:\n  auv-mission '
+        'scenarios/V-5_ten_random_mines.yaml --out out/V-5 --units ft')
     ap.add_argument('scenario', type=Path, help='scenario YAML file (see README)')
-    ap.add_argument('--out', type=Path, required=True, help='output directory (fresh)')
-    ap.add_argument('--realtime', action='store_true', help='wall-clock time, not lockstep')
-    ap.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap')
+    ap.add_argument('--out', type=Path, required=True,
+                    help='output directory (bag/, metrics.json, figures/, params/, logs/); '
+                         'an existing bag is never overwritten')
+    ap.add_argument('--realtime', action='store_true',
+                    help='wall-clock timers with the latest inputs (default: lockstep)')
+    ap.add_argument('--storage', choices=['mcap', 'sqlite3'], default='mcap',
+                    help='bag storage (default mcap, zstd chunks)')
     ap.add_argument('--plant', choices=['sim', 'bridge'], default='sim',
                     help='simulated plant node, or vehicle_bridge + the vehicle emulator')
-    ap.add_argument('--no-figures', action='store_true')
+    ap.add_argument('--no-figures', action='store_true', help='write no figures')
+    ap.add_argument('--units', choices=['m', 'ft'], default='m',
+                    help='figure length units (default m; ft as in the thesis)')
     ap.add_argument('--namespace', default='', metavar='NS',
                     help="ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in "
                          "the same domain (default: none, topics /auv/...)")
@@ -611,7 +621,7 @@ def main(argv: list[str] | None = None) -> int:
               flush=True)
         res = run_mission(sc, args.out, realtime=args.realtime, storage=args.storage,
                           plant=args.plant, figures=not args.no_figures,
-                          namespace=args.namespace)
+                          namespace=args.namespace, units=args.units)
     except BringupError as err:
         print(f'auv-mission: error: {err}', file=sys.stderr)
         return int(getattr(err, 'exit_code', 1))
