@@ -1,7 +1,7 @@
 """auv_bringup: plain Python scripts that start the graph, record it, replay and analyse bags.
 
 Not a ROS package: its commands are installed in .venv/bin (auv-mission, auv-sim,
-auv-analyze, auv-play, auv-record).
+auv-analyze, auv-play, auv-record, auv-campaign).
 """
 from setuptools import find_packages, setup
 
@@ -19,6 +19,7 @@ setup(
             'auv-analyze = auv_bringup.analyze:main',
             'auv-play = auv_bringup.play:main',
             'auv-record = auv_bringup.record:main',
+            'auv-campaign = auv_bringup.campaign:main',
         ],
     },
 )

@@ -23,7 +23,8 @@ from auv_bringup.errors import BringupError, MissionError
 from auv_bringup.graph_params import (
     ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
 from auv_bringup.offline import mission_meta
-from auv_bringup.scenario import Scenario, load_scenario
+from auv_bringup.overrides import add_override_arguments, load_scenario_with
+from auv_bringup.scenario import Scenario
 
 __all__ = ['main', 'run_mission', 'MissionResult']
 
@@ -421,9 +422,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--plant', choices=['sim', 'bridge'], default='sim',
                     help='simulated plant node, or vehicle_bridge + the vehicle emulator')
     ap.add_argument('--no-figures', action='store_true')
+    add_override_arguments(ap)
     args = ap.parse_args(argv)
     try:
-        sc = load_scenario(args.scenario)
+        sc = load_scenario_with(args.scenario, args.set, args.seed)
         print(f'auv-mission: {sc.name} ({sc.duration_s:.0f} s simulated) -> {args.out}',
               flush=True)
         res = run_mission(sc, args.out, realtime=args.realtime, storage=args.storage,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from auv_bringup.errors import BringupError
 from auv_bringup.offline import run_offline
-from auv_bringup.scenario import load_scenario
+from auv_bringup.overrides import add_override_arguments, load_scenario_with
 
 __all__ = ['main']
 
@@ -25,9 +25,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--out', type=Path, required=True, help='output directory')
     ap.add_argument('--no-figures', action='store_true')
     ap.add_argument('--units', choices=['m', 'ft'], default='m', help='figure units')
+    add_override_arguments(ap)
     args = ap.parse_args(argv)
     try:
-        sc = load_scenario(args.scenario)
+        sc = load_scenario_with(args.scenario, args.set, args.seed)
         t0 = time.perf_counter()
         last = [t0]
 
