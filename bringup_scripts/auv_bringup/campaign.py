@@ -53,6 +53,15 @@ def read_jsonl(path: Path) -> list[dict[str, Any]]:
     return out
 
 
+def _drop_torn_tail(path: Path) -> None:
+    """Cut a JSON-lines file after its last complete line (before appending to it)."""
+    if not path.exists():
+        return
+    data = path.read_bytes()
+    if data and not data.endswith(b'\n'):
+        path.write_bytes(data[:data.rfind(b'\n') + 1])
+
+
 class _Progress:
     """A one-line progress bar with rate and ETA (on stderr)."""
 
@@ -104,6 +113,8 @@ def run_campaign(campaign: Campaign, out: Path, *, workers: int | None = None,
     if campaign_file is not None:
         (out / 'campaign.yaml').write_text(campaign_file.read_text())
     (out / 'cases').mkdir(exist_ok=True)
+    for p in (runs_path, feas_path):
+        _drop_torn_tail(p)
     done = {r['case_id']: r for r in read_jsonl(runs_path)}
     feas = {r['field']: r for r in read_jsonl(feas_path)}
     todo = [c for c in campaign.cases if c.id not in done][:limit]
@@ -209,3 +220,7 @@ def main(argv: Iterable[str] | None = None) -> int:
     print(summary['table'])
     print(f'results: {args.out / "runs.csv"}, {args.out / "summary.json"}')
     return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
