@@ -1,0 +1,155 @@
+"""Full-knowledge feasibility of a minefield crossing (issue 10 item 3), ``map_ned``, SI.
+
+Question: is there a path from the start pose to the goal disc with |kappa| <= kappa_max that
+keeps at least R_avoid from every mine? Checks, in order (docs/planner.md):
+
+1. start inside R_avoid -> ``infeasible`` ('start inside R_avoid'): a proof.
+2. goal disc covered: every point of a 0.05 m sample grid of the goal disc is inside some
+   mine's R_avoid disc -> ``infeasible`` ('goal disc covered'), at that sample resolution.
+3. point-robot disconnection: an over-approximation of the free plane (a cell is marked free
+   when its centre is farther than R_avoid - half its diagonal from every mine, so every cell
+   holding a free point is marked) is searched 8-connected from the start to the goal disc in a
+   box whose border ring is free. No connection -> ``infeasible`` ('point-robot disconnected'):
+   a proof for any path, curvature-limited or not.
+4. the shared Hybrid A* (``route_search``, the planner's search) with clearance R_avoid:
+   found -> ``feasible`` with the route as a certificate (arcs with |kappa| <= kappa_max,
+   sampled); open set exhausted -> ``infeasible`` ('search exhausted at resolution ...'): NOT a
+   proof, a finer resolution might find a route; budget spent -> ``undetermined`` ('budget').
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from auv_guidance.errors import GuidanceError
+from auv_guidance.kinematics import PathState
+from auv_guidance.route_search import SearchResult, SearchSpec, min_clearance, search_route
+
+__all__ = ['FeasibilityResult', 'check_feasibility', 'search_box']
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class FeasibilityResult:
+    """Verdict of ``check_feasibility``.
+
+    Attributes:
+        verdict: 'feasible' | 'infeasible' | 'undetermined'.
+        reason: 'path found', 'start inside R_avoid', 'goal disc covered',
+            'point-robot disconnected', 'search exhausted at resolution ...', 'budget'.
+        path_xy_m: (K, 2) certificate path when feasible, else None.
+        expansions: Hybrid A* nodes expanded (0 when decided before the search).
+    """
+
+    verdict: str
+    reason: str
+    path_xy_m: FloatArray | None
+    expansions: int
+
+
+def search_box(mines: FloatArray, points: FloatArray, pad_m: float
+               ) -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) holding the mines and points with ``pad_m`` around them."""
+    allp = np.vstack([mines.reshape(-1, 2), points.reshape(-1, 2)])
+    lo, hi = allp.min(axis=0) - pad_m, allp.max(axis=0) + pad_m
+    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
+
+
+def _goal_covered(mines: FloatArray, goal: FloatArray, radius: float, avoid: float) -> bool:
+    n = max(2, math.ceil(2.0 * radius / 0.05) + 1)
+    g = np.linspace(-radius, radius, n)
+    xx, yy = np.meshgrid(g, g)
+    inside = xx ** 2 + yy ** 2 <= radius ** 2
+    pts = np.column_stack([xx[inside] + goal[0], yy[inside] + goal[1]])
+    if len(pts) == 0:
+        pts = goal.reshape(1, 2)
+    return bool(np.all(min_clearance(pts, mines) < avoid))
+
+
+def _point_connected(mines: FloatArray, start: FloatArray, goal: FloatArray, radius: float,
+                     avoid: float, cell: float) -> bool:
+    """8-connected flood fill on the over-approximated free cells (module docstring)."""
+    x0, x1, y0, y1 = search_box(mines, np.vstack([start, goal]), avoid + 3.0 * cell)
+    nx, ny = math.ceil((x1 - x0) / cell), math.ceil((y1 - y0) / cell)
+    cx = x0 + (np.arange(nx) + 0.5) * cell
+    cy = y0 + (np.arange(ny) + 0.5) * cell
+    centres = np.stack(np.meshgrid(cx, cy, indexing='ij'), axis=-1)
+    free = min_clearance(centres, mines) > avoid - cell * math.sqrt(0.5)
+    dist_goal = np.hypot(centres[..., 0] - goal[0], centres[..., 1] - goal[1])
+    at_goal = free & (dist_goal <= radius + cell * math.sqrt(0.5))
+    si, sj = int((start[0] - x0) // cell), int((start[1] - y0) // cell)
+    seen = np.zeros_like(free)
+    seen[si, sj] = free[si, sj]
+    while True:  # 8-connected dilation restricted to the free cells, to a fixed point
+        grown = seen.copy()
+        grown[1:] |= seen[:-1]
+        grown[:-1] |= seen[1:]
+        g2 = grown.copy()
+        g2[:, 1:] |= grown[:, :-1]
+        g2[:, :-1] |= grown[:, 1:]
+        g2 &= free
+        if np.any(g2 & at_goal):
+            return True
+        if np.array_equal(g2, seen):
+            return False
+        seen = g2
+
+
+def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: ArrayLike,
+                      goal_radius_m: float, avoid_range_m: float, kappa_max_per_m: float,
+                      max_expansions: int = 200_000) -> FeasibilityResult:
+    """Feasibility of the crossing with full knowledge of the field (module docstring).
+
+    Args:
+        mines_xy_m: (N, 2) true mine positions, ``map_ned``.
+        start: start pose (x, y, heading; curvature is not constrained by the check).
+        goal_xy_m: goal centre (2,); goal_radius_m: goal disc radius (> 0).
+        avoid_range_m: R_avoid; kappa_max_per_m: curvature limit (> 0).
+        max_expansions: Hybrid A* budget.
+    """
+    mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
+    goal = np.asarray(goal_xy_m, dtype=np.float64).reshape(2)
+    vals = (goal_radius_m, avoid_range_m, kappa_max_per_m, start.x_m, start.y_m, start.theta_rad)
+    if not (np.all(np.isfinite(mines)) and np.all(np.isfinite(goal))
+            and all(math.isfinite(v) for v in vals)):
+        raise GuidanceError('check_feasibility: mines, start, goal and limits must be finite')
+    if not (goal_radius_m > 0.0 and avoid_range_m >= 0.0 and kappa_max_per_m > 0.0):
+        raise GuidanceError('check_feasibility: goal_radius_m > 0, avoid_range_m >= 0, '
+                            'kappa_max_per_m > 0 required')
+    st = np.array([start.x_m, start.y_m])
+    if len(mines) and float(min_clearance(st, mines)) < avoid_range_m:
+        return FeasibilityResult('infeasible', 'start inside R_avoid', None, 0)
+    if len(mines) and _goal_covered(mines, goal, goal_radius_m, avoid_range_m):
+        return FeasibilityResult('infeasible', 'goal disc covered', None, 0)
+    spec = SearchSpec(kappa_max_per_m=kappa_max_per_m, cell_m=0.5,
+                      max_expansions=max_expansions, switch_cost=0.0, turn_cost=0.0,
+                      heuristic_weight=1.5)
+    pad = avoid_range_m + 4.0 / kappa_max_per_m
+    box = search_box(mines, np.vstack([st, goal]), pad)
+
+    def run(budget: int) -> SearchResult:
+        return search_route(mines, start_xy_m=(start.x_m, start.y_m),
+                            start_heading_rad=start.theta_rad,
+                            clearance_m=avoid_range_m + 1e-6,
+                            spec=replace(spec, max_expansions=budget),
+                            goal_xy_m=(float(goal[0]), float(goal[1])),
+                            goal_radius_m=goal_radius_m, bounds=box)
+    res = run(min(max_expansions, 3000))  # most feasible fields: found quickly
+    if not res.found:
+        if len(mines) and not _point_connected(mines, st, goal, goal_radius_m, avoid_range_m,
+                                               0.25):
+            return FeasibilityResult('infeasible', 'point-robot disconnected', None,
+                                     res.expansions)
+        if not res.exhausted and max_expansions > 3000:
+            res = run(max_expansions)
+    if res.found:
+        return FeasibilityResult('feasible', 'path found', res.points_xy_m, res.expansions)
+    if res.exhausted:
+        return FeasibilityResult('infeasible', f'search exhausted at resolution cell '
+                                 f'{spec.cell_m} m, {spec.heading_bins} headings, arcs '
+                                 f'{spec.step_m:.2f} m', None, res.expansions)
+    return FeasibilityResult('undetermined', 'budget', None, res.expansions)

@@ -1,0 +1,251 @@
+"""Hybrid A* route search over (x, y, heading) with constant-curvature arc primitives.
+
+One search implementation shared by the planning avoidance mode (``planner``) and the
+full-knowledge feasibility check (``feasibility``). Method: Dolgov, Thrun, Montemerlo and
+Diebel (2008), "Practical search techniques in path planning for autonomous driving": A* over
+a grid of (x, y, heading) cells whose nodes keep their continuous position; a cell is closed
+when first expanded. Here the headings are discrete (``heading_bins``) and every primitive is
+an arc of length ``step_m`` whose curvature is a fraction of kappa_max chosen so that it ends
+exactly on a heading bin, so the primitives are precomputed per heading (a lattice in heading,
+continuous in x, y). Frame ``map_ned`` (x north, y east, heading clockwise from north).
+
+Collision: every primitive is sampled ``samples`` times along its length; a sample is free
+when its distance to every mine is >= ``clearance_m``. A node that is already inside the
+clearance (a start inside R_avoid, a mine discovered close) may only move so that its
+clearance never decreases: the way out is the shortest one that opens the range.
+
+The search is bounded by ``max_expansions`` (never by wall time), so it is deterministic.
+"""
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auv_guidance.errors import GuidanceError
+
+__all__ = ['SearchResult', 'SearchSpec', 'min_clearance', 'search_route']
+
+FloatArray = NDArray[np.float64]
+GoalTest = Callable[[float, float, int], bool]
+
+
+@dataclass(frozen=True)
+class SearchSpec:
+    """Resolution and limits of one search (SI, ``map_ned``).
+
+    Attributes:
+        kappa_max_per_m: largest |curvature| of a primitive.
+        heading_bins: number of discrete headings (72: 5 deg).
+        turn_bins: heading bins turned by one full-curvature primitive; sets the primitive
+            length ``step_m = turn_bins * 2 pi / heading_bins / kappa_max``.
+        curvature_fractions: primitive curvatures as fractions of kappa_max that turn an
+            integral number of bins (fraction * turn_bins must be an integer).
+        cell_m: x, y cell size of the closed set.
+        samples: collision samples per primitive.
+        heuristic_weight: weighted A* factor on the distance-to-goal heuristic (>= 1).
+        switch_cost: extra cost per metre of primitive per unit change of the curvature
+            fraction (prefers smooth routes that a dkappa/ds-limited path can follow).
+        turn_cost: extra cost per metre per unit |curvature fraction| (prefers straight).
+        max_expansions: search budget (deterministic bound).
+    """
+
+    kappa_max_per_m: float
+    heading_bins: int = 72
+    turn_bins: int = 4
+    curvature_fractions: tuple[float, ...] = (-1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0)
+    cell_m: float = 1.0
+    samples: int = 3
+    heuristic_weight: float = 1.5
+    switch_cost: float = 0.3
+    turn_cost: float = 0.05
+    max_expansions: int = 20_000
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.kappa_max_per_m) and self.kappa_max_per_m > 0.0):
+            raise GuidanceError(f'SearchSpec.kappa_max_per_m must be > 0 (1/m), '
+                                f'got {self.kappa_max_per_m}')
+        if self.heading_bins < 8 or self.turn_bins < 1 or self.samples < 1:
+            raise GuidanceError('SearchSpec: heading_bins >= 8, turn_bins >= 1, samples >= 1')
+        for f in self.curvature_fractions:
+            if not (-1.0 <= f <= 1.0 and abs(f * self.turn_bins - round(f * self.turn_bins))
+                    < 1e-9):
+                raise GuidanceError(f'SearchSpec.curvature_fractions: {f} must be in [-1, 1] '
+                                    f'and turn an integral number of bins ({self.turn_bins})')
+        if not (self.cell_m > 0.0 and self.heuristic_weight >= 1.0 and self.max_expansions >= 1):
+            raise GuidanceError('SearchSpec: cell_m > 0, heuristic_weight >= 1, '
+                                'max_expansions >= 1')
+
+    @property
+    def step_m(self) -> float:
+        """Arc length of one primitive (m)."""
+        return self.turn_bins * 2.0 * math.pi / self.heading_bins / self.kappa_max_per_m
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """Outcome of ``search_route``.
+
+    Attributes:
+        found: a node satisfying the goal test was reached.
+        exhausted: the open set emptied (no route at this resolution); False on budget.
+        expansions: nodes expanded.
+        points_xy_m: (K, 2) dense route polyline (start, every sample of every primitive).
+        curvatures_per_m: (K - 1,) curvature of the arc each polyline segment belongs to.
+        headings_rad: (K,) heading at each polyline point.
+    """
+
+    found: bool
+    exhausted: bool
+    expansions: int
+    points_xy_m: FloatArray
+    curvatures_per_m: FloatArray
+    headings_rad: FloatArray
+
+
+@lru_cache(maxsize=8)
+def _primitives(spec: SearchSpec) -> tuple[FloatArray, NDArray[np.int64], FloatArray,
+                                           FloatArray]:
+    """Per heading bin b and primitive j: sample offsets (B, P, S, 2), end bin (B, P),
+    sample headings (B, P, S) and curvature (P,)."""
+    nb, s_n = spec.heading_bins, spec.samples
+    fr = np.array(spec.curvature_fractions)
+    kap = fr * spec.kappa_max_per_m
+    s = spec.step_m * np.arange(1, s_n + 1) / s_n  # (S,)
+    th0 = 2.0 * math.pi * np.arange(nb) / nb  # (B,)
+    dth = kap[:, None] * s[None, :]  # (P, S)
+    th = th0[:, None, None] + dth[None]  # (B, P, S)
+    half = 0.5 * dth
+    with np.errstate(invalid='ignore', divide='ignore'):
+        sinc = np.where(np.abs(half) < 1e-9, 1.0, np.sin(half) / np.where(half == 0, 1, half))
+    chord = s[None, :] * sinc  # (P, S)
+    mid = th0[:, None, None] + half[None]
+    off = np.stack([chord[None] * np.cos(mid), chord[None] * np.sin(mid)], axis=-1)
+    end_bin = (np.arange(nb)[:, None] + np.rint(fr * spec.turn_bins).astype(np.int64)[None]
+               ) % nb
+    return off, end_bin, th, kap
+
+
+def min_clearance(points_xy: FloatArray, mines_xy: FloatArray) -> FloatArray:
+    """Distance from each point (..., 2) to its nearest mine; +inf without mines."""
+    pts = np.asarray(points_xy, dtype=np.float64)
+    if len(mines_xy) == 0:
+        return np.full(pts.shape[:-1], np.inf)
+    d = pts[..., None, :] - mines_xy
+    out: FloatArray = np.sqrt(np.min(np.einsum('...ij,...ij->...i', d, d), axis=-1))
+    return out
+
+
+def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
+                 start_heading_rad: float, clearance_m: float, spec: SearchSpec,
+                 goal_xy_m: tuple[float, float] | None = None, goal_radius_m: float = 0.0,
+                 goal_test: GoalTest | None = None,
+                 bounds: tuple[float, float, float, float] | None = None) -> SearchResult:
+    """Hybrid A* from the start pose to the goal disc (or the first node ``goal_test`` accepts).
+
+    Args:
+        mines_xy_m: (N, 2) mine positions (the discs to keep ``clearance_m`` from).
+        start_xy_m: start position; start_heading_rad: its heading (snapped to a bin).
+        clearance_m: required distance of every sample to every mine.
+        spec: resolution and budget.
+        goal_xy_m, goal_radius_m: goal disc; its distance is the heuristic.
+        goal_test: optional goal predicate (x, y, heading bin) used instead of the disc; with
+            no goal disc the heuristic is 0 (Dijkstra: the nearest such node).
+        bounds: (xmin, xmax, ymin, ymax) the route must stay in; None: unbounded.
+    """
+    mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
+    mines = mines[np.all(np.isfinite(mines), axis=1)]
+    off, end_bin, th_s, kap = _primitives(spec)
+    nb, cell, step = spec.heading_bins, spec.cell_m, spec.step_m
+    fr = np.array(spec.curvature_fractions)
+    w = spec.heuristic_weight
+    gx, gy = goal_xy_m if goal_xy_m is not None else (0.0, 0.0)
+
+    def h(x: float, y: float) -> float:
+        if goal_xy_m is None:
+            return 0.0
+        return w * max(math.hypot(x - gx, y - gy) - goal_radius_m, 0.0)
+
+    def is_goal(x: float, y: float, b: int) -> bool:
+        if goal_test is not None:
+            return goal_test(x, y, b)
+        return math.hypot(x - gx, y - gy) <= goal_radius_m
+
+    x0, y0 = float(start_xy_m[0]), float(start_xy_m[1])
+    b0 = round(start_heading_rad / (2.0 * math.pi) * nb) % nb
+    c0 = float(min_clearance(np.array([x0, y0]), mines))
+    # node: (x, y, bin, primitive index into by (-1 start), parent node id, clearance)
+    nodes: list[tuple[float, float, int, int, int, float]] = [(x0, y0, b0, -1, -1, c0)]
+    g_cost = [0.0]
+    best: dict[tuple[int, int, int], float] = {}
+    closed: set[tuple[int, int, int]] = set()
+    heap: list[tuple[float, int]] = [(h(x0, y0), 0)]
+    expansions = 0
+    goal_node = -1
+    if is_goal(x0, y0, b0):
+        goal_node = 0
+    while heap and goal_node < 0 and expansions < spec.max_expansions:
+        _, nid = heapq.heappop(heap)
+        x, y, b, pj, _, c = nodes[nid]
+        key = (math.floor(x / cell), math.floor(y / cell), b)
+        if key in closed:
+            continue
+        closed.add(key)
+        expansions += 1
+        pts = off[b] + (x, y)  # (P, S, 2)
+        clr = min_clearance(pts, mines)  # (P, S)
+        if c >= clearance_m:
+            ok = np.all(clr >= clearance_m, axis=1)
+        else:  # inside: only moves that never close the range
+            seq = np.concatenate([np.full((len(fr), 1), c), clr], axis=1)
+            ok = np.all(np.diff(seq, axis=1) >= -1e-9, axis=1)
+        if bounds is not None:
+            ok &= ((pts[:, -1, 0] >= bounds[0]) & (pts[:, -1, 0] <= bounds[1])
+                   & (pts[:, -1, 1] >= bounds[2]) & (pts[:, -1, 1] <= bounds[3]))
+        f_prev = fr[pj] if pj >= 0 else 0.0
+        for jj in np.flatnonzero(ok):
+            j = int(jj)
+            nx, ny = float(pts[j, -1, 0]), float(pts[j, -1, 1])
+            nbin = int(end_bin[b, j])
+            k2 = (math.floor(nx / cell), math.floor(ny / cell), nbin)
+            if k2 in closed:
+                continue
+            g = g_cost[nid] + step * (1.0 + spec.turn_cost * abs(fr[j])
+                                      + spec.switch_cost * abs(fr[j] - f_prev))
+            if g >= best.get(k2, math.inf):
+                continue
+            best[k2] = g
+            nodes.append((nx, ny, nbin, j, nid, float(clr[j, -1])))
+            g_cost.append(g)
+            new_id = len(nodes) - 1
+            if is_goal(nx, ny, nbin):
+                goal_node = new_id
+                break
+            heapq.heappush(heap, (g + h(nx, ny), new_id))
+    if goal_node < 0:
+        empty = np.zeros((0, 2))
+        return SearchResult(False, not heap, expansions, empty, np.zeros(0), np.zeros(0))
+    chain = []
+    n = goal_node
+    while n >= 0:
+        chain.append(n)
+        n = nodes[n][4]
+    chain.reverse()
+    pts_out = [(x0, y0)]
+    heads = [2.0 * math.pi * b0 / nb]
+    kaps: list[float] = []
+    for a, bnode in itertools.pairwise(chain):
+        xa, ya, ba, _, _, _ = nodes[a]
+        jb = nodes[bnode][3]
+        for si in range(spec.samples):
+            pts_out.append((xa + float(off[ba, jb, si, 0]), ya + float(off[ba, jb, si, 1])))
+            heads.append(float(th_s[ba, jb, si]))
+            kaps.append(float(kap[jb]))
+    return SearchResult(True, False, expansions, np.array(pts_out), np.array(kaps),
+                        np.array(heads))
