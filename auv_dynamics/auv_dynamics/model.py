@@ -11,6 +11,8 @@ Two equivalent implementations:
   :func:`jacobian`, :func:`derivatives`) in the thesis' notation, for tests and clarity;
 - :class:`ScalarModel`, the same equations in plain float math (a numpy call costs ~1 us), used
   by the plant's integrator and the autopilot's hot path. A test checks they agree to 1e-12.
+  Its equations are :func:`scalar_derivatives`, compiled by ``auv_dynamics.jit`` (numba)
+  so that the plant's RK4 loop (``plant.rk4_hold``) runs compiled.
 """
 from __future__ import annotations
 
@@ -20,9 +22,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.jit import jit
 from auv_dynamics.params import Current, VehicleParams
 
-__all__ = ['mass_matrix', 'forcing', 'input_matrix', 'jacobian', 'derivatives', 'ScalarModel']
+__all__ = ['mass_matrix', 'forcing', 'input_matrix', 'jacobian', 'derivatives', 'ScalarModel',
+           'scalar_derivatives']
+
+Coefficients = tuple[float, float, float, float, float, float, float, float, float, float,
+                     float, float, float, float]
 
 FloatArray = NDArray[np.float64]
 _NO_CURRENT = Current()
@@ -124,18 +131,31 @@ class ScalarModel:
                 (-m * r * u + self.yv * v * u + self.yr * r * u) * self.inv_my,
                 (self.nv * v * u + self.nr * r * u) * self.inv_iz)
 
+    @property
+    def coefficients(self) -> Coefficients:
+        """The coefficients in field order (the first argument of :func:`scalar_derivatives`)."""
+        return (self.inv_mx, self.inv_my, self.inv_iz, self.mass, self.xuu, self.xprop,
+                self.yv, self.yr, self.nv, self.nr, self.ydrb, self.ydrs, self.ndrb, self.ndrs)
+
     def derivatives(self, u: float, v: float, r: float, psi: float, n2: float, drb: float,
                     drs: float, cx: float = 0.0,
                     cy: float = 0.0) -> tuple[float, float, float, float, float, float]:
         """X_dot of III-5 (with current ``cx, cy`` on x_dot, y_dot), as a tuple of floats."""
-        m = self.mass
-        u2 = u * u
-        c, s = math.cos(psi), math.sin(psi)
-        return ((m * v * r - self.xuu * u * abs(u) + self.xprop * n2) * self.inv_mx,
-                (-m * r * u + self.yv * v * u + self.yr * r * u
-                 + u2 * (self.ydrb * drb + self.ydrs * drs)) * self.inv_my,
-                (self.nv * v * u + self.nr * r * u + u2 * (self.ndrb * drb + self.ndrs * drs))
-                * self.inv_iz,
-                r,
-                u * c - v * s + cx,
-                u * s + v * c + cy)
+        return scalar_derivatives(self.coefficients, float(u), float(v), float(r), float(psi),
+                                  float(n2), float(drb), float(drs), float(cx), float(cy))
+
+
+@jit
+def scalar_derivatives(k: Coefficients, u: float, v: float, r: float, psi: float, n2: float,
+                       drb: float, drs: float, cx: float,
+                       cy: float) -> tuple[float, float, float, float, float, float]:
+    """X_dot of III-5 in float math; ``k`` = :attr:`ScalarModel.coefficients`."""
+    inv_mx, inv_my, inv_iz, m, xuu, xprop, yv, yr, nv, nr, ydrb, ydrs, ndrb, ndrs = k
+    u2 = u * u
+    c, s = math.cos(psi), math.sin(psi)
+    return ((m * v * r - xuu * u * abs(u) + xprop * n2) * inv_mx,
+            (-m * r * u + yv * v * u + yr * r * u + u2 * (ydrb * drb + ydrs * drs)) * inv_my,
+            (nv * v * u + nr * r * u + u2 * (ndrb * drb + ndrs * drs)) * inv_iz,
+            r,
+            u * c - v * s + cx,
+            u * s + v * c + cy)

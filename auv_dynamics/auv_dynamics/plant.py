@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 
 from auv_dynamics.errors import CommandError, ParameterError, StateError
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.model import ScalarModel
+from auv_dynamics.jit import jit
+from auv_dynamics.model import Coefficients, ScalarModel, scalar_derivatives
 from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
 
 __all__ = ['VehicleState', 'ActuatorCommand', 'validate_command', 'Plant']
@@ -35,6 +36,7 @@ FloatArray = NDArray[np.float64]
 _TWO_PI = 2.0 * math.pi
 
 
+@jit
 def _wrap(a: float) -> float:
     return (a + math.pi) % _TWO_PI - math.pi
 
@@ -214,34 +216,50 @@ class Plant:
              duration_s: float) -> tuple[tuple[float, ...], tuple[float, float, float]]:
         n = max(1, math.ceil(duration_s / self.dt_s - 1e-9))
         h = duration_s / n
-        hh, h6 = 0.5 * h, h / 6.0
         lim = self.limits
         er_half, er_full = _lag_factor(h, lim.rpm_time_constant_s)
         ed_half, ed_full = _lag_factor(h, lim.rudder_time_constant_s)
-        f = self._model.derivatives
-        cx, cy = self.current.x_m_s, self.current.y_m_s
-        c_rpm, c_b, c_s = c
-        a_rpm, a_b, a_s = self._act_start
         u, v, r, psi, x, y = self._x
-        for _ in range(n):
-            # Actuator positions at 0, h/2 and h (exact first-order lag, constant command).
-            m_rpm = c_rpm + (a_rpm - c_rpm) * er_half
-            e_rpm = c_rpm + (a_rpm - c_rpm) * er_full
-            m_b, e_b = c_b + (a_b - c_b) * ed_half, c_b + (a_b - c_b) * ed_full
-            m_s, e_s = c_s + (a_s - c_s) * ed_half, c_s + (a_s - c_s) * ed_full
-            n2_0, n2_m, n2_e = a_rpm * abs(a_rpm), m_rpm * abs(m_rpm), e_rpm * abs(e_rpm)
-            k1 = f(u, v, r, psi, n2_0, a_b, a_s, cx, cy)
-            k2 = f(u + hh * k1[0], v + hh * k1[1], r + hh * k1[2], psi + hh * k1[3],
-                   n2_m, m_b, m_s, cx, cy)
-            k3 = f(u + hh * k2[0], v + hh * k2[1], r + hh * k2[2], psi + hh * k2[3],
-                   n2_m, m_b, m_s, cx, cy)
-            k4 = f(u + h * k3[0], v + h * k3[1], r + h * k3[2], psi + h * k3[3],
-                   n2_e, e_b, e_s, cx, cy)
-            u += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-            v += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-            r += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-            psi = _wrap(psi + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]))
-            x += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
-            y += h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5])
-            a_rpm, a_b, a_s = e_rpm, e_b, e_s
-        return (u, v, r, psi, x, y), (a_rpm, a_b, a_s)
+        a_rpm, a_b, a_s = self._act_start
+        out = rk4_hold(self._model.coefficients, float(u), float(v), float(r), float(psi),
+                       float(x), float(y), float(a_rpm), float(a_b), float(a_s), float(c[0]),
+                       float(c[1]), float(c[2]), n, float(h), er_half, er_full, ed_half,
+                       ed_full, float(self.current.x_m_s), float(self.current.y_m_s))
+        return out[:6], out[6:]
+
+
+@jit
+def rk4_hold(k: Coefficients, u: float, v: float, r: float, psi: float, x: float, y: float,
+             a_rpm: float, a_b: float, a_s: float, c_rpm: float, c_b: float, c_s: float,
+             n: int, h: float, er_half: float, er_full: float, ed_half: float, ed_full: float,
+             cx: float, cy: float) -> tuple[float, float, float, float, float, float, float,
+                                            float, float]:
+    """``n`` RK4 substeps of ``h`` under a held command ``c_*`` from actuator positions
+    ``a_*`` (first-order lag factors ``e*``; 0 without lag): the state and the actuators.
+
+    The body of :meth:`Plant.step` in RK4 mode (compiled by ``auv_dynamics.jit``).
+    """
+    hh, h6 = 0.5 * h, h / 6.0
+    f = scalar_derivatives
+    for _ in range(n):
+        # Actuator positions at 0, h/2 and h (exact first-order lag, constant command).
+        m_rpm = c_rpm + (a_rpm - c_rpm) * er_half
+        e_rpm = c_rpm + (a_rpm - c_rpm) * er_full
+        m_b, e_b = c_b + (a_b - c_b) * ed_half, c_b + (a_b - c_b) * ed_full
+        m_s, e_s = c_s + (a_s - c_s) * ed_half, c_s + (a_s - c_s) * ed_full
+        n2_0, n2_m, n2_e = a_rpm * abs(a_rpm), m_rpm * abs(m_rpm), e_rpm * abs(e_rpm)
+        k1 = f(k, u, v, r, psi, n2_0, a_b, a_s, cx, cy)
+        k2 = f(k, u + hh * k1[0], v + hh * k1[1], r + hh * k1[2], psi + hh * k1[3],
+               n2_m, m_b, m_s, cx, cy)
+        k3 = f(k, u + hh * k2[0], v + hh * k2[1], r + hh * k2[2], psi + hh * k2[3],
+               n2_m, m_b, m_s, cx, cy)
+        k4 = f(k, u + h * k3[0], v + h * k3[1], r + h * k3[2], psi + h * k3[3],
+               n2_e, e_b, e_s, cx, cy)
+        u += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+        v += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+        r += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+        psi = _wrap(psi + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]))
+        x += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
+        y += h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5])
+        a_rpm, a_b, a_s = e_rpm, e_b, e_s
+    return u, v, r, psi, x, y, a_rpm, a_b, a_s
