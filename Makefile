@@ -48,6 +48,8 @@ test: setup
 bench: setup
 	$(ROS_ENV) $(PY) bench/bench_dynamics.py
 	$(ROS_ENV) $(PY) bench/bench_mission.py
+	AUV_NO_JIT=1 $(PY) bench/bench_campaign.py --mission-only
+	$(PY) bench/bench_campaign.py
 
 clean:
 	rm -rf out build install log .pytest_cache

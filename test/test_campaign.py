@@ -48,7 +48,8 @@ def test_cases_are_resolved_scenarios() -> None:
     assert len({case.id for case in c.cases}) == len(c.cases)
     case = c.cases[0]
     sc = case.build()
-    assert sc.duration_s == 25.0 and sc.goal_radius_m == pytest.approx(3.048)
+    assert sc.duration_s == 25.0
+    assert sc.goal_radius_m == pytest.approx(3.048)
     assert len(sc.minefield) == 10
     start, goal = (-15.24, -15.24), (15.24, 15.24)
     for x, y in sc.minefield.positions_m:  # the 25 ft keep-clear disc of start and goal
@@ -97,7 +98,8 @@ def test_wilson_interval() -> None:
     assert (lo, hi) == (pytest.approx(0.2366, abs=1e-4), pytest.approx(0.7634, abs=1e-4))
     assert wilson_interval(0, 3) == (0.0, pytest.approx(0.5615, abs=1e-4))
     lo, hi = wilson_interval(3, 3)
-    assert hi == 1.0 and lo == pytest.approx(0.4385, abs=1e-4)
+    assert hi == 1.0
+    assert lo == pytest.approx(0.4385, abs=1e-4)
 
 
 def test_campaign_outputs_and_runs_equal_auv_sim(tmp_path: Path) -> None:
@@ -105,14 +107,17 @@ def test_campaign_outputs_and_runs_equal_auv_sim(tmp_path: Path) -> None:
     out = tmp_path / 'out'
     summary = run_campaign(load_campaign(path), out, workers=2, campaign_file=path)
     rows = list(csv.DictReader((out / 'runs.csv').open()))
-    assert len(rows) == 4 and summary['runs'] == 4
+    assert len(rows) == 4
+    assert summary['runs'] == 4
     assert set(METRIC_KEYS) <= set(rows[0])
     for col in ('case_id', 'variant', 'family', 'seed', 'outcome', 'feasibility', 'run_wall_s'):
         assert col in rows[0]
     g = summary['groups']['improved / f10']
-    assert g['n'] == 2 and sum(g['outcomes'].values()) == 2
+    assert g['n'] == 2
+    assert sum(g['outcomes'].values()) == 2
     assert 0.0 <= g['success_ci95'][0] <= g['success_ci95'][1] <= 1.0
-    assert 'improved' in summary['table'] and (out / 'summary.json').exists()
+    assert 'improved' in summary['table']
+    assert (out / 'summary.json').exists()
     for f in ('success_rate', 'outcomes', 'closest_approach', 'failed_fields'):
         assert (out / 'figures' / f'{f}.png').stat().st_size > 1000
     # A sample of runs, replayed by auv-sim from cases/<id>.yaml: the same metrics exactly.
@@ -140,7 +145,8 @@ def test_resume_skips_done_runs(tmp_path: Path) -> None:
         f.write('{"case_id": "torn')  # a writer killed mid-line
     summary = run_campaign(c, out, workers=2, resume=True, figures=False)
     recs = read_jsonl(out / 'runs.jsonl')
-    assert summary['runs'] == 4 and len(recs) == 4
+    assert summary['runs'] == 4
+    assert len(recs) == 4
     assert recs[0] == first[0]  # kept, not re-run
     assert sorted(r['case_id'] for r in recs) == sorted(k.id for k in c.cases)
 
@@ -166,7 +172,8 @@ def test_ctrl_c_keeps_finished_runs_and_resumes(tmp_path: Path) -> None:
                           check=False)
     assert done.returncode == 0, done.stderr
     recs = read_jsonl(out / 'runs.jsonl')
-    assert len(recs) == 80 and len({r['case_id'] for r in recs}) == 80
+    assert len(recs) == 80
+    assert len({r['case_id'] for r in recs}) == 80
     assert recs[:len(kept)] == kept
 
 
@@ -174,7 +181,8 @@ def test_set_and_seed_on_auv_sim(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert parse_set('guidance.k_per_m=0.2') == ('guidance.k_per_m', 0.2)
     assert parse_set('guidance.avoidance.mode=cottle1993')[1] == 'cottle1993'
     sc = load_scenario_with(V5, ['duration_s=12', 'guidance.avoidance.mode=cottle1993'], 7)
-    assert sc.duration_s == 12.0 and sc.path_params.avoidance.mode.value == 'cottle1993'
+    assert sc.duration_s == 12.0
+    assert sc.path_params.avoidance.mode.value == 'cottle1993'
     assert not (sc.minefield.positions_m == load_scenario_with(V5).minefield.positions_m).all()
     assert sim.main([str(V5), '--out', str(tmp_path / 's'), '--no-figures',
                      '--set', 'duration_s=5', '--seed', '3']) == 0

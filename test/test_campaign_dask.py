@@ -5,9 +5,9 @@ from pathlib import Path
 
 import yaml
 from distributed import LocalCluster
+from test_campaign import SMALL
 
 from auv_bringup.campaign import main, read_jsonl
-from test_campaign import SMALL
 
 
 def test_campaign_on_local_cluster(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
@@ -28,4 +28,5 @@ def test_campaign_on_local_cluster(tmp_path: Path, capsys) -> None:  # type: ign
     on_cluster = metrics(out_dask)
     assert len(on_cluster) == 4
     assert on_cluster == metrics(out_local)  # same runs, same numbers, wherever they ran
-    assert (out_dask / 'runs.csv').exists() and (out_dask / 'summary.json').exists()
+    assert (out_dask / 'runs.csv').exists()
+    assert (out_dask / 'summary.json').exists()

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from make_offline_reference import CASES, COLUMNS, record
 
 DATA = Path(__file__).resolve().parent / 'data'

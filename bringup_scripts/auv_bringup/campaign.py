@@ -18,13 +18,18 @@ from typing import Any
 
 import yaml
 
-from auv_bringup.campaign_exec import DaskPool, LocalPool, check_field, feasibility_inputs, \
-    run_case
+from auv_bringup.campaign_exec import (
+    DaskPool,
+    LocalPool,
+    check_field,
+    feasibility_inputs,
+    run_case,
+)
 from auv_bringup.campaign_report import write_outputs
 from auv_bringup.campaign_spec import Campaign, Case, case_id, load_campaign
 from auv_bringup.errors import BringupError
 
-__all__ = ['main', 'run_campaign', 'classify']
+__all__ = ['classify', 'main', 'run_campaign']
 
 RUNS, FEAS = 'runs.jsonl', 'feasibility.jsonl'
 
@@ -196,6 +201,8 @@ def main(argv: Iterable[str] | None = None) -> int:
     ap.add_argument('--scheduler', default=None,
                     help='Dask scheduler address (tcp://host:8786) instead of the local pool')
     ap.add_argument('--resume', action='store_true', help='skip the runs already in --out')
+    ap.add_argument('--seeds', default=None, metavar='START:STOP',
+                    help="replace the campaign's seeds (e.g. 0:10 for a quick sample)")
     ap.add_argument('--no-figures', action='store_true')
     ap.add_argument('--no-feasibility', action='store_true',
                     help='skip the per-field feasibility check')
@@ -203,7 +210,7 @@ def main(argv: Iterable[str] | None = None) -> int:
     if args.workers is not None and args.workers < 1:
         ap.error('--workers: must be >= 1')
     try:
-        campaign = load_campaign(args.campaign)
+        campaign = load_campaign(args.campaign, seeds=args.seeds)
         summary = run_campaign(campaign, args.out, workers=args.workers,
                                scheduler=args.scheduler, resume=args.resume,
                                figures=not args.no_figures,

@@ -20,8 +20,14 @@ from auv_bringup.metrics import compute_metrics
 from auv_bringup.offline import run_offline
 from auv_bringup.scenario import Scenario, scenario_from_dict
 
-__all__ = ['run_case', 'feasibility_inputs', 'check_field', 'LocalPool', 'DaskPool',
-           'FEASIBILITY_AVAILABLE']
+__all__ = [
+    'FEASIBILITY_AVAILABLE',
+    'DaskPool',
+    'LocalPool',
+    'check_field',
+    'feasibility_inputs',
+    'run_case',
+]
 
 TRACK_DECIMATION = 10   # every 10th step (1 s) of the vehicle track is kept for the maps
 

@@ -8,11 +8,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import matplotlib as mpl
 
-matplotlib.use('Agg')
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+mpl.use('Agg')
+import matplotlib.pyplot as plt
+import numpy as np
 
 __all__ = ['write_campaign_figures']
 
@@ -101,7 +101,7 @@ def _maps(rows: Sequence[dict[str, Any]], goal_r: float, path: Path) -> Path:
     fig, axes = plt.subplots(nrows, cols, figsize=(2.2 * cols, 2.3 * nrows), squeeze=False)
     for ax in axes.ravel():
         ax.set_axis_off()
-    for ax, r in zip(axes.ravel(), failed):
+    for ax, r in zip(axes.ravel(), failed, strict=False):
         ax.set_axis_on()
         mines = np.array(r['mines_xy_m']).reshape(-1, 2)
         track = np.array(r['track_xy_m']).reshape(-1, 2)

@@ -18,7 +18,7 @@ import numpy as np
 if TYPE_CHECKING:
     from auv_bringup.campaign_spec import Campaign
 
-__all__ = ['wilson_interval', 'summarize', 'format_table', 'write_outputs', 'write_csv']
+__all__ = ['format_table', 'summarize', 'wilson_interval', 'write_csv', 'write_outputs']
 
 Z95 = 1.959963984540054
 QUANTILES = (0.05, 0.25, 0.5, 0.75, 0.95)
@@ -88,7 +88,7 @@ def format_table(summary: dict[str, Any]) -> str:
             f"{f'{100 * lo:.1f}-{100 * hi:.1f}%':>14} " +
             ' '.join(f"{g['outcomes'].get(o, 0):>11}" for o in outcomes) +
             f" {g['failures_no_route']:>9} {g['failures_method']:>7} " +
-            ' '.join(f"{q[k]:6.2f}" if k in q else f"{'-':>6}" for k in ('p05', 'p50', 'p95')))
+            ' '.join(f'{q[k]:6.2f}' if k in q else f"{'-':>6}" for k in ('p05', 'p50', 'p95')))
     return '\n'.join(lines)
 
 

@@ -30,14 +30,20 @@ from typing import Any
 
 import yaml
 
-from auv_dynamics.units import FT_TO_M
-
 from auv_bringup.errors import ScenarioError
 from auv_bringup.overrides import apply_overrides, read_scenario_dict, set_minefield_seed
 from auv_bringup.scenario import Scenario, scenario_from_dict
+from auv_dynamics.units import FT_TO_M
 
-__all__ = ['Campaign', 'Case', 'Family', 'SuccessCriterion', 'load_campaign',
-           'campaign_from_dict', 'case_id']
+__all__ = [
+    'Campaign',
+    'Case',
+    'Family',
+    'SuccessCriterion',
+    'campaign_from_dict',
+    'case_id',
+    'load_campaign',
+]
 
 _TOP_KEYS = {'name', 'description', 'base', 'set', 'seeds', 'families', 'variants', 'sweep',
              'success'}
@@ -246,7 +252,7 @@ def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: st
     goal_r = _units(sd.get('units', 'm'), 'success.units') * \
         _num(sd['goal_radius'], 'success.goal_radius', lo=0.0)
     success = SuccessCriterion(goal_r, clear)
-    common = _overrides(d.get('set'), 'set') + [('goal_radius_m', goal_r)]
+    common = [*_overrides(d.get('set'), 'set'), ('goal_radius_m', goal_r)]
     fams = [_family(k, v) for k, v in _mapping(d.get('families'), 'families').items()]
     variants = {k: _overrides(v, f'variants.{k}')
                 for k, v in _mapping(d.get('variants'), 'variants').items()} or {'base': []}
@@ -254,7 +260,8 @@ def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: st
     for k, v in sweep.items():
         if not isinstance(v, list) or not v:
             raise CampaignError(f'sweep.{k}: must be a non-empty list of values, got {v!r}')
-    points = [tuple(zip(sweep, combo)) for combo in itertools.product(*sweep.values())]
+    points = [tuple(zip(sweep, combo, strict=True))
+              for combo in itertools.product(*sweep.values())]
     seeds = _seeds(d.get('seeds'))
     cases: dict[str, Case] = {}
     checked: set[str] = set()
@@ -262,7 +269,7 @@ def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: st
         for seed in seeds:
             for vname, vover in variants.items():
                 for point in points:
-                    sc = apply_overrides(base, common + vover + list(point))
+                    sc = apply_overrides(base, [*common, *vover, *point])
                     sc = _with_field(sc, fam, seed)
                     fname = fam.name if fam else 'base'
                     sc['name'] = f'{name}-{fname}-s{seed}-{vname}'
@@ -280,8 +287,8 @@ def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: st
                     tuple(fams), tuple(variants))
 
 
-def load_campaign(path: str | Path) -> Campaign:
-    """Read and validate a campaign YAML file."""
+def load_campaign(path: str | Path, *, seeds: str | None = None) -> Campaign:
+    """Read and validate a campaign YAML file; ``seeds`` ``'A:B'`` replaces its seeds."""
     p = Path(path)
     try:
         data = yaml.safe_load(p.read_text())
@@ -289,4 +296,10 @@ def load_campaign(path: str | Path) -> Campaign:
         raise CampaignError(f'campaign file {p}: {err.strerror}') from err
     except yaml.YAMLError as err:
         raise CampaignError(f'campaign file {p}: not valid YAML ({err})') from err
+    if seeds is not None:
+        a, sep, b = seeds.partition(':')
+        if not (sep and a.isdigit() and b.isdigit()):
+            raise CampaignError(f'--seeds: must be START:STOP (STOP excluded), got {seeds!r}')
+        if isinstance(data, dict):
+            data['seeds'] = {'start': int(a), 'stop': int(b)}
     return campaign_from_dict(data, base_dir=p.parent, source_name=p.stem)

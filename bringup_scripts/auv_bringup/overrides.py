@@ -17,8 +17,15 @@ import yaml
 from auv_bringup.errors import ScenarioError
 from auv_bringup.scenario import Scenario, scenario_from_dict
 
-__all__ = ['add_override_arguments', 'apply_override', 'apply_overrides', 'parse_set', 'set_minefield_seed',
-           'read_scenario_dict', 'load_scenario_with']
+__all__ = [
+    'add_override_arguments',
+    'apply_override',
+    'apply_overrides',
+    'load_scenario_with',
+    'parse_set',
+    'read_scenario_dict',
+    'set_minefield_seed',
+]
 
 
 def parse_set(text: str) -> tuple[str, Any]:
@@ -49,7 +56,7 @@ def apply_override(d: dict[str, Any], key: str, value: Any) -> None:
         if isinstance(node, list):
             try:
                 idx = int(part)
-                node[idx]  # noqa: B018 (range check)
+                node[idx]
             except (ValueError, IndexError) as err:
                 raise ScenarioError(f'{where}: not an index of a list of {len(node)}') from err
             if last:
@@ -116,4 +123,4 @@ def add_override_arguments(ap: argparse.ArgumentParser) -> None:
                     help='override a scenario field by its dotted key, e.g. '
                          'guidance.avoidance.mode=cottle1993 (YAML-typed value; repeatable)')
     ap.add_argument('--seed', type=int, default=None,
-                    help='seed of the scenario\'s random minefield (minefield.random_uniform)')
+                    help="seed of the scenario's random minefield (minefield.random_uniform)")

@@ -1,0 +1,92 @@
+"""Benchmark of the offline engine and of auv-campaign throughput (prints figures; no asserts).
+
+Run: make bench (or .venv/bin/python bench/bench_campaign.py [--runs N] [--workers N]).
+Missions are cases of campaigns/thesis_montecarlo.yaml (150 s, ten mines in +-50 ft, kept
+25 ft clear of start and goal). The load average is printed beside every figure: other work
+on the machine slows every figure down.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+from auv_bringup.campaign import run_campaign
+from auv_bringup.campaign_spec import Campaign, load_campaign
+from auv_bringup.offline import run_offline
+from auv_dynamics.jit import JIT_ENABLED
+
+ROOT = Path(__file__).resolve().parents[1]
+CAMPAIGN = ROOT / 'campaigns' / 'thesis_montecarlo.yaml'
+FAMILY = 'm10_50ft_clear25'
+
+
+def load() -> str:
+    return 'load average ' + ' '.join(f'{x:.2f}' for x in os.getloadavg())
+
+
+def subset(c: Campaign, n: int, variants: tuple[str, ...]) -> Campaign:
+    cases = tuple(k for k in c.cases if k.family == FAMILY and k.variant in variants)[:n]
+    return Campaign(c.name, c.description, cases, c.success, c.families, variants)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--runs', type=int, default=100, help='runs of the throughput figure')
+    ap.add_argument('--workers', type=int, default=None, help='default: all cores')
+    ap.add_argument('--mission-only', action='store_true',
+                    help='only the one-mission figure (make bench runs it with AUV_NO_JIT=1 '
+                         'too, to compare with the interpreted cores under the same load)')
+    args = ap.parse_args()
+    c = load_campaign(CAMPAIGN)
+    print(f'offline engine (numba kernels {"on" if JIT_ENABLED else "off"}), {os.cpu_count()} '
+          f'cores; {load()}')
+    # One mission: the median of 7 runs of one 150 s case that flies its full duration.
+    cases = [k for k in c.cases if k.family == FAMILY and k.variant == 'improved']
+    sc = None
+    for k in cases[:40]:
+        sc = k.build()
+        run_offline(sc)  # warm-up (compiled kernels loaded from their cache)
+        if run_offline(sc).t_s[-1] >= sc.duration_s - 1e-6:
+            break
+    assert sc is not None
+    walls, cpus = [], []
+    for _ in range(7):
+        t0, c0 = time.perf_counter(), time.process_time()
+        rec = run_offline(sc)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    sim = float(rec.t_s[-1])
+    w, cp = statistics.median(walls), statistics.median(cpus)
+    print(f'one {sim:.0f} s ten-mine mission ({sc.name}): median wall {w * 1e3:.0f} ms '
+          f'({sim / w:.0f}x real time), CPU {cp * 1e3:.0f} ms ({sim / cp:.0f}x); {load()}')
+    if args.mission_only:
+        return
+    for variants, label in ((('cottle1993', 'improved'), 'reflexive modes'),
+                            (('planned',), 'planned mode')):
+        if not set(variants) <= set(c.variants):
+            print(f'campaign throughput, {label}: not in the campaign file')
+            continue
+        sub = subset(c, args.runs, variants)
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            run_campaign(sub, Path(tmp) / 'out', workers=args.workers, figures=False,
+                         feasibility=False)
+            wall = time.perf_counter() - t0
+        print(f'campaign throughput, {label}: {len(sub.cases)} runs of 150 s in {wall:.1f} s '
+              f'= {len(sub.cases) / wall:.1f} runs/s (pool start-up included, feasibility '
+              f'off); {load()}')
+    with tempfile.TemporaryDirectory() as tmp:
+        sub = subset(c, 20, ('improved',))
+        t0 = time.perf_counter()
+        run_campaign(sub, Path(tmp) / 'out', workers=args.workers, figures=False)
+        wall = time.perf_counter() - t0
+    print(f'campaign with feasibility checks: {len(sub.cases)} runs + their fields in '
+          f'{wall:.1f} s = {len(sub.cases) / wall:.1f} runs/s; {load()}')
+
+
+if __name__ == '__main__':
+    main()
