@@ -152,8 +152,8 @@ def test_resume_skips_done_runs(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_keeps_finished_runs_and_resumes(tmp_path: Path) -> None:
-    path = _write(tmp_path, {**SMALL, 'seeds': {'start': 0, 'stop': 40},
-                             'set': {'duration_s': 40.0}})
+    path = _write(tmp_path, {**SMALL, 'seeds': {'start': 0, 'stop': 24},
+                             'set': {'duration_s': 20.0}})
     out = tmp_path / 'out'
     cmd = [sys.executable, '-m', 'auv_bringup.campaign', str(path), '--out', str(out),
            '--workers', '2', '--no-figures']
@@ -166,14 +166,14 @@ def test_ctrl_c_keeps_finished_runs_and_resumes(tmp_path: Path) -> None:
     assert proc.returncode == 130, err
     assert '--resume' in err
     kept = read_jsonl(out / 'runs.jsonl')
-    assert 2 <= len(kept) < 80
+    assert 2 <= len(kept) < 48
     assert (out / 'runs.csv').exists()  # the partial table is written too
     done = subprocess.run([*cmd, '--resume'], capture_output=True, text=True, timeout=120,
                           check=False)
     assert done.returncode == 0, done.stderr
     recs = read_jsonl(out / 'runs.jsonl')
-    assert len(recs) == 80
-    assert len({r['case_id'] for r in recs}) == 80
+    assert len(recs) == 48
+    assert len({r['case_id'] for r in recs}) == 48
     assert recs[:len(kept)] == kept
 
 

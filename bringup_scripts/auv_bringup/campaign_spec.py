@@ -273,6 +273,8 @@ def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: st
                     sc = _with_field(sc, fam, seed)
                     fname = fam.name if fam else 'base'
                     sc['name'] = f'{name}-{fname}-s{seed}-{vname}'
+                    sc['description'] = (f'campaign {name}: family {fname}, seed {seed}, '
+                                         f'variant {vname}, sweep {dict(point)}')
                     cid = case_id(sc)
                     shape = case_id({**sc, 'name': fname, 'minefield': fname})  # once a shape
                     if shape not in checked:
