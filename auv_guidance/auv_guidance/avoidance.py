@@ -49,6 +49,7 @@ class AvoidanceMode(Enum):
 
     IMPROVED = 'improved'
     COTTLE1993 = 'cottle1993'
+    PLANNED = 'planned'  # route planning (planner, docs/planner.md); IMPROVED as inner layer
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,21 @@ class AvoidanceParams:
             for closer mines (IMPROVED; also the COTTLE1993 guard at R == R_avoid).
         closing_only: only mines whose range decreased since the previous step are used
             (SENSOR_M.M); applied by the path generator.
+        plan_margin_m: PLANNED: route search clearance beyond avoid_range_m (first try).
+        plan_rollout_margin_m: PLANNED: the path the generator will produce along a route
+            (rolled out) must keep avoid_range_m + this from every known mine; it covers the
+            vehicle's tracking error. Also the band in which the IMPROVED reflexive term acts
+            as the innermost layer (closing mines nearer than avoid_range_m + this).
+        plan_max_expansions: PLANNED: Hybrid A* budget per search (deterministic bound).
+        plan_replan_shift_m: PLANNED: an estimate that moved this far (or a new one) near the
+            remaining route triggers a replan.
+        plan_retry_s: PLANNED: while BLOCKED, the route to the goal is searched again at this
+            period (and whenever the estimates change).
+        plan_loiter_radius_factor: PLANNED: loiter circle radius in units of 1/kappa_max.
+        plan_speed_lever: PLANNED: where a route needs tighter curvature transitions than the
+            nominal speed allows, slow down to the track's speed_min_m_s; the |dkappa/ds|
+            limit per metre then grows as nominal speed / speed (the rudders' rate per second
+            is what is limited). Also slow while BLOCKED.
     """
 
     sensor_range_m: float = ft(50.0)
@@ -72,6 +88,13 @@ class AvoidanceParams:
     mode: AvoidanceMode = AvoidanceMode.IMPROVED
     saturation_margin_m: float = ft(1.0)
     closing_only: bool = True
+    plan_margin_m: float = ft(3.0)
+    plan_rollout_margin_m: float = ft(1.0)
+    plan_max_expansions: int = 6000
+    plan_replan_shift_m: float = 0.5
+    plan_retry_s: float = 5.0
+    plan_loiter_radius_factor: float = 1.25
+    plan_speed_lever: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.avoid_range_m) and self.avoid_range_m >= 0.0):
@@ -87,6 +110,23 @@ class AvoidanceParams:
         if not (math.isfinite(self.k_scale_per_m2) and self.k_scale_per_m2 >= 0.0):
             raise GuidanceError(f'AvoidanceParams.k_scale_per_m2 must be >= 0 (1/m^2), '
                                 f'got {self.k_scale_per_m2}')
+        if not (math.isfinite(self.plan_margin_m) and math.isfinite(self.plan_rollout_margin_m)
+                and self.plan_margin_m >= self.plan_rollout_margin_m >= 0.0):
+            raise GuidanceError('AvoidanceParams.plan_margin_m >= plan_rollout_margin_m >= 0 '
+                                f'(m) required, got {self.plan_margin_m}, '
+                                f'{self.plan_rollout_margin_m}')
+        if not (isinstance(self.plan_max_expansions, int) and self.plan_max_expansions >= 1):
+            raise GuidanceError('AvoidanceParams.plan_max_expansions must be an integer >= 1, '
+                                f'got {self.plan_max_expansions}')
+        for name in ('plan_replan_shift_m', 'plan_retry_s'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise GuidanceError(f'AvoidanceParams.{name} must be finite and > 0, got {v}')
+        if not (math.isfinite(self.plan_loiter_radius_factor)
+                and self.plan_loiter_radius_factor >= 1.0):
+            raise GuidanceError('AvoidanceParams.plan_loiter_radius_factor must be >= 1 (a '
+                                'loiter circle no tighter than 1/kappa_max), got '
+                                f'{self.plan_loiter_radius_factor}')
         if not isinstance(self.mode, AvoidanceMode):
             raise GuidanceError(f'AvoidanceParams.mode must be an AvoidanceMode, got {self.mode}')
 
@@ -133,7 +173,7 @@ def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
     r, b = r[keep], b[keep]
     if r.size == 0:
         return 0.0
-    if params.mode is AvoidanceMode.IMPROVED:
+    if params.mode is not AvoidanceMode.COTTLE1993:  # IMPROVED (PLANNED's inner layer)
         bf = np.maximum(1.0 - np.abs(b) / (0.5 * math.pi), 0.0)
         return float(-params.k_scale_per_m2 * np.sum(_range_factor(r, params) * bf * _sign(b)))
     # COTTLE1993: delKr = abs((Rs - R)./(R - Ra)); delKb = 1 - abs(BRG)*2/pi;

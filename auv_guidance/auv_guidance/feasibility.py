@@ -26,9 +26,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import PathState
-from auv_guidance.route_search import SearchResult, SearchSpec, min_clearance, search_route
+from auv_guidance.route_search import (SearchResult, SearchSpec, min_clearance, search_box,
+                                       search_route)
 
-__all__ = ['FeasibilityResult', 'check_feasibility', 'search_box']
+__all__ = ['FeasibilityResult', 'check_feasibility']
 
 FloatArray = NDArray[np.float64]
 
@@ -49,14 +50,6 @@ class FeasibilityResult:
     reason: str
     path_xy_m: FloatArray | None
     expansions: int
-
-
-def search_box(mines: FloatArray, points: FloatArray, pad_m: float
-               ) -> tuple[float, float, float, float]:
-    """(xmin, xmax, ymin, ymax) holding the mines and points with ``pad_m`` around them."""
-    allp = np.vstack([mines.reshape(-1, 2), points.reshape(-1, 2)])
-    lo, hi = allp.min(axis=0) - pad_m, allp.max(axis=0) + pad_m
-    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
 
 
 def _goal_covered(mines: FloatArray, goal: FloatArray, radius: float, avoid: float) -> bool:

@@ -34,13 +34,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from auv_dynamics.units import FT_TO_M, wrap_angle
-from auv_guidance.avoidance import AvoidanceParams, avoidance_dkds
+from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import (KinematicsMode, PathState, Reference, advance, reference,
                                      with_terms)
+from auv_guidance.planned_step import PlannerCore
+from auv_guidance.planner import FollowLimits, Route
 from auv_guidance.steering import (SteeringMode, along_track, signed_cross_track, steering_dkds,
                                    steering_dkds_saturated)
-from auv_guidance.waypoints import Track, TrackFollower
+from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFollower
 
 __all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
 
@@ -54,6 +56,7 @@ class GuidanceMode(Enum):
     AVOIDING = 'avoiding'
     FINISHED = 'finished'
     ALL_STOP = 'all_stop'
+    BLOCKED = 'blocked'  # planned mode: no safe route with what is known; holding clear
 
 
 @dataclass(frozen=True)
@@ -157,6 +160,18 @@ class PathGenerator:
         kmax = self.params.kappa_max_per_m
         self._state = replace(start, theta_rad=wrap_angle(start.theta_rad),
                               kappa_per_m=min(max(start.kappa_per_m, -kmax), kmax))
+        self._planner: PlannerCore | None = None
+        if self.params.avoidance.mode is AvoidanceMode.PLANNED:  # finished means arrived
+            track = replace(track, criterion=ReachedCriterion.RADIUS)
+            self._planner = PlannerCore(self.params.avoidance, FollowLimits(
+                k_per_m=self.params.k_per_m, kappa_max_per_m=kmax,
+                dkds_max_per_m2=self.params.dkds_max_per_m2, dt_s=self.params.dt_s,
+                approach_angle_max_rad=self.params.approach_angle_max_rad,
+                kinematics=self.params.kinematics,
+                speed_nominal_m_s=track.speed_m_s if self.params.avoidance.plan_speed_lever
+                else 0.0, speed_rate_m_s2=track.speed_rate_max_m_s2),
+                slow_speed_m_s=max(track.speed_min_m_s, 0.1 * track.speed_m_s)
+                if self.params.avoidance.plan_speed_lever else track.speed_m_s)
         self._follower = TrackFollower(track, start_speed_m_s=start_speed_m_s)
         self._prev_ranges: FloatArray = np.zeros(0)
         self._prev_ref: Reference | None = None
@@ -169,6 +184,21 @@ class PathGenerator:
     def state(self) -> PathState:
         """Current path state (the point the next reference is built at)."""
         return self._state
+
+    @property
+    def route(self) -> Route | None:
+        """Planned route (planned mode), else None."""
+        return None if self._planner is None else self._planner.route
+
+    @property
+    def route_version(self) -> int:
+        """Incremented whenever the planned route changes (0: never planned)."""
+        return 0 if self._planner is None else self._planner.route_version
+
+    @property
+    def planner(self) -> PlannerCore | None:
+        """Planned-mode state (replans, expansions), else None."""
+        return self._planner
 
     def resume(self) -> None:
         """Clear a latched ALL_STOP (operator action)."""
@@ -224,6 +254,8 @@ class PathGenerator:
         status = self._follower.update(st.x_m, st.y_m, st.t_s, p.dt_s)
         if status.finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
+        if self._planner is not None:
+            return self._step_planned(mines, ranges, bearings, prev, nearest, notes, status)
         leg = self.track.leg(status.leg_index)
         if self._stalled(status.leg_index, along_track(st.x_m, st.y_m, leg), st.t_s):
             self._stopped = True
@@ -270,3 +302,28 @@ class PathGenerator:
             notes.append(f'waypoint {status.waypoints_reached} reached, leg {status.leg_index}')
         return GuidanceOutput(ref, status.leg_index, status.waypoints_reached, False, mode,
                               nearest, '; '.join(notes), d, dtheta, n_used)
+
+    def _step_planned(self, mines: FloatArray, ranges: FloatArray, bearings: FloatArray,
+                      prev: FloatArray, nearest: float, notes: list[str],
+                      status: LegStatus) -> GuidanceOutput:
+        """Planned avoidance mode (``planned_step``)."""
+        assert self._planner is not None
+        st = self._state
+        known = mines[np.all(np.isfinite(mines), axis=1)]
+        with np.errstate(invalid='ignore'):
+            closing = ranges < prev
+        wp = self.track.waypoints[status.leg_index + 1]
+        out = self._planner.step(st, known, ranges, bearings, closing, goal=(wp.x_m, wp.y_m),
+                                 goal_radius_m=self.track.reached_radius_m,
+                                 leg_index=status.leg_index, speed=status.speed_m_s,
+                                 speed_rate=status.speed_rate_m_s2, previous=self._prev_ref)
+        self._state = out.state
+        self._prev_ref = out.reference
+        if status.switched:
+            notes.append(f'waypoint {status.waypoints_reached} reached, leg {status.leg_index}')
+        if out.message:
+            notes.append(out.message)
+        mode = GuidanceMode.BLOCKED if out.blocked else (
+            GuidanceMode.AVOIDING if out.reflexive_mines else GuidanceMode.TRACKING)
+        return GuidanceOutput(out.reference, status.leg_index, status.waypoints_reached, False,
+                              mode, nearest, '; '.join(notes), 0.0, 0.0, out.reflexive_mines)

@@ -10,9 +10,10 @@ exactly on a heading bin, so the primitives are precomputed per heading (a latti
 continuous in x, y). Frame ``map_ned`` (x north, y east, heading clockwise from north).
 
 Collision: every primitive is sampled ``samples`` times along its length; a sample is free
-when its distance to every mine is >= ``clearance_m``. A node that is already inside the
-clearance (a start inside R_avoid, a mine discovered close) may only move so that its
-clearance never decreases: the way out is the shortest one that opens the range.
+when its distance to every mine is >= ``clearance_m``. From a start already inside the
+clearance (a start inside R_avoid, a mine discovered close) the nodes inside may not come
+closer than the start's clearance less ``escape_slack_m``: the way out is the shortest one
+that does not close the range further.
 
 The search is bounded by ``max_expansions`` (never by wall time), so it is deterministic.
 """
@@ -30,7 +31,7 @@ from numpy.typing import NDArray
 
 from auv_guidance.errors import GuidanceError
 
-__all__ = ['SearchResult', 'SearchSpec', 'min_clearance', 'search_route']
+__all__ = ['SearchResult', 'SearchSpec', 'min_clearance', 'search_box', 'search_route']
 
 FloatArray = NDArray[np.float64]
 GoalTest = Callable[[float, float, int], bool]
@@ -47,6 +48,12 @@ class SearchSpec:
             length ``step_m = turn_bins * 2 pi / heading_bins / kappa_max``.
         curvature_fractions: primitive curvatures as fractions of kappa_max that turn an
             integral number of bins (fraction * turn_bins must be an integer).
+        clothoid: False: arcs of constant curvature (any fraction after any other: curvature
+            jumps, the feasibility check's |kappa|-only model). True: the node keeps its
+            curvature level and a primitive ramps it linearly to the same or an adjacent
+            level (a clothoid: continuous curvature, |dkappa/ds| = level step / step_m), so
+            a dkappa/ds-limited generator can follow the route closely; the state is then
+            (x, y, heading, curvature level).
         cell_m: x, y cell size of the closed set.
         samples: collision samples per primitive.
         heuristic_weight: weighted A* factor on the distance-to-goal heuristic (>= 1).
@@ -60,6 +67,7 @@ class SearchSpec:
     heading_bins: int = 72
     turn_bins: int = 4
     curvature_fractions: tuple[float, ...] = (-1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0)
+    clothoid: bool = False
     cell_m: float = 1.0
     samples: int = 3
     heuristic_weight: float = 1.5
@@ -73,14 +81,32 @@ class SearchSpec:
                                 f'got {self.kappa_max_per_m}')
         if self.heading_bins < 8 or self.turn_bins < 1 or self.samples < 1:
             raise GuidanceError('SearchSpec: heading_bins >= 8, turn_bins >= 1, samples >= 1')
-        for f in self.curvature_fractions:
+        fr = self.curvature_fractions
+        sums = [0.5 * (a + b) for a, b in itertools.pairwise(fr)] if self.clothoid else []
+        for f in (*fr, *sums):
             if not (-1.0 <= f <= 1.0 and abs(f * self.turn_bins - round(f * self.turn_bins))
                     < 1e-9):
                 raise GuidanceError(f'SearchSpec.curvature_fractions: {f} must be in [-1, 1] '
                                     f'and turn an integral number of bins ({self.turn_bins})')
+        if list(fr) != sorted(fr):
+            raise GuidanceError('SearchSpec.curvature_fractions must be increasing')
         if not (self.cell_m > 0.0 and self.heuristic_weight >= 1.0 and self.max_expansions >= 1):
             raise GuidanceError('SearchSpec: cell_m > 0, heuristic_weight >= 1, '
                                 'max_expansions >= 1')
+
+    def dkds_per_m2(self) -> float:
+        """Largest |dkappa/ds| of a clothoid primitive (0 for arcs)."""
+        if not self.clothoid:
+            return 0.0
+        gaps = np.diff(np.array(self.curvature_fractions))
+        return float(np.max(gaps, initial=0.0)) * self.kappa_max_per_m / self.step_m
+
+    def transitions(self, level: int) -> tuple[int, ...]:
+        """Levels a primitive may end at, from ``level``."""
+        n = len(self.curvature_fractions)
+        if not self.clothoid:
+            return tuple(range(n))
+        return tuple(j for j in (level - 1, level, level + 1) if 0 <= j < n)
 
     @property
     def step_m(self) -> float:
@@ -109,27 +135,54 @@ class SearchResult:
     headings_rad: FloatArray
 
 
+_Prims = tuple[list[list[FloatArray]], list[list[NDArray[np.int64]]],
+               list[list[FloatArray]], list[list[FloatArray]]]
+
+
 @lru_cache(maxsize=8)
-def _primitives(spec: SearchSpec) -> tuple[FloatArray, NDArray[np.int64], FloatArray,
-                                           FloatArray]:
-    """Per heading bin b and primitive j: sample offsets (B, P, S, 2), end bin (B, P),
-    sample headings (B, P, S) and curvature (P,)."""
-    nb, s_n = spec.heading_bins, spec.samples
+def _primitives(spec: SearchSpec) -> _Prims:
+    """Per heading bin b and start level i, over the transitions of i: sample offsets
+    (T, S, 2), end bins (T,), sample headings (T, S), curvature of each sample segment (T, S).
+    Clothoids are integrated with 16 substeps per sample (midpoint headings)."""
+    nb, s_n, step = spec.heading_bins, spec.samples, spec.step_m
     fr = np.array(spec.curvature_fractions)
-    kap = fr * spec.kappa_max_per_m
-    s = spec.step_m * np.arange(1, s_n + 1) / s_n  # (S,)
-    th0 = 2.0 * math.pi * np.arange(nb) / nb  # (B,)
-    dth = kap[:, None] * s[None, :]  # (P, S)
-    th = th0[:, None, None] + dth[None]  # (B, P, S)
-    half = 0.5 * dth
-    with np.errstate(invalid='ignore', divide='ignore'):
-        sinc = np.where(np.abs(half) < 1e-9, 1.0, np.sin(half) / np.where(half == 0, 1, half))
-    chord = s[None, :] * sinc  # (P, S)
-    mid = th0[:, None, None] + half[None]
-    off = np.stack([chord[None] * np.cos(mid), chord[None] * np.sin(mid)], axis=-1)
-    end_bin = (np.arange(nb)[:, None] + np.rint(fr * spec.turn_bins).astype(np.int64)[None]
-               ) % nb
-    return off, end_bin, th, kap
+    kmax = spec.kappa_max_per_m
+    sub = 16
+    u = (np.arange(s_n * sub) + 0.5) / (s_n * sub)  # midpoints of the substeps, in [0, 1]
+    offs: list[list[FloatArray]] = []
+    ends: list[list[NDArray[np.int64]]] = []
+    heads: list[list[FloatArray]] = []
+    kaps: list[list[FloatArray]] = []
+    for b in range(nb):
+        th0 = 2.0 * math.pi * b / nb
+        offs.append([])
+        ends.append([])
+        heads.append([])
+        kaps.append([])
+        for i in range(len(fr)):
+            tr = spec.transitions(i)
+            o = np.zeros((len(tr), s_n, 2))
+            hd = np.zeros((len(tr), s_n))
+            kp = np.zeros((len(tr), s_n))
+            eb = np.zeros(len(tr), dtype=np.int64)
+            for t, j in enumerate(tr):
+                k0 = fr[i] * kmax if spec.clothoid else fr[j] * kmax
+                k1 = fr[j] * kmax
+                th = th0 + step * (k0 * u + 0.5 * (k1 - k0) * u * u)
+                ds = step / (s_n * sub)
+                cx = np.cumsum(ds * np.cos(th)).reshape(s_n, sub)[:, -1]
+                cy = np.cumsum(ds * np.sin(th)).reshape(s_n, sub)[:, -1]
+                o[t] = np.column_stack([cx, cy])
+                us = np.arange(1, s_n + 1) / s_n
+                hd[t] = th0 + step * (k0 * us + 0.5 * (k1 - k0) * us * us)
+                kp[t] = k0 + (k1 - k0) * (np.arange(s_n) + 0.5) / s_n
+                turn = (0.5 * (fr[i] + fr[j]) if spec.clothoid else fr[j]) * spec.turn_bins
+                eb[t] = (b + round(turn)) % nb
+            offs[b].append(o)
+            ends[b].append(eb)
+            heads[b].append(hd)
+            kaps[b].append(kp)
+    return offs, ends, heads, kaps
 
 
 def min_clearance(points_xy: FloatArray, mines_xy: FloatArray) -> FloatArray:
@@ -142,11 +195,21 @@ def min_clearance(points_xy: FloatArray, mines_xy: FloatArray) -> FloatArray:
     return out
 
 
+def search_box(mines: FloatArray, points: FloatArray, pad_m: float
+               ) -> tuple[float, float, float, float]:
+    """(xmin, xmax, ymin, ymax) holding the mines and points with ``pad_m`` around them."""
+    allp = np.vstack([mines.reshape(-1, 2), points.reshape(-1, 2)])
+    lo, hi = allp.min(axis=0) - pad_m, allp.max(axis=0) + pad_m
+    return float(lo[0]), float(hi[0]), float(lo[1]), float(hi[1])
+
+
 def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
                  start_heading_rad: float, clearance_m: float, spec: SearchSpec,
                  goal_xy_m: tuple[float, float] | None = None, goal_radius_m: float = 0.0,
                  goal_test: GoalTest | None = None,
-                 bounds: tuple[float, float, float, float] | None = None) -> SearchResult:
+                 bounds: tuple[float, float, float, float] | None = None,
+                 escape_slack_m: float = 0.0, start_kappa_per_m: float = 0.0
+                 ) -> SearchResult:
     """Hybrid A* from the start pose to the goal disc (or the first node ``goal_test`` accepts).
 
     Args:
@@ -158,12 +221,17 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         goal_test: optional goal predicate (x, y, heading bin) used instead of the disc; with
             no goal disc the heuristic is 0 (Dijkstra: the nearest such node).
         bounds: (xmin, xmax, ymin, ymax) the route must stay in; None: unbounded.
+        escape_slack_m: a start inside the clearance may dip this far below its own
+            clearance on the way out (a pose heading at a mine cannot open the range at once).
+        start_kappa_per_m: clothoid mode: the start curvature (snapped to the nearest level).
     """
     mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
     mines = mines[np.all(np.isfinite(mines), axis=1)]
     off, end_bin, th_s, kap = _primitives(spec)
     nb, cell, step = spec.heading_bins, spec.cell_m, spec.step_m
     fr = np.array(spec.curvature_fractions)
+    lv0 = int(np.argmin(np.abs(fr * spec.kappa_max_per_m - start_kappa_per_m))) \
+        if spec.clothoid else int(np.argmin(np.abs(fr)))
     w = spec.heuristic_weight
     gx, gy = goal_xy_m if goal_xy_m is not None else (0.0, 0.0)
 
@@ -180,11 +248,12 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
     x0, y0 = float(start_xy_m[0]), float(start_xy_m[1])
     b0 = round(start_heading_rad / (2.0 * math.pi) * nb) % nb
     c0 = float(min_clearance(np.array([x0, y0]), mines))
-    # node: (x, y, bin, primitive index into by (-1 start), parent node id, clearance)
-    nodes: list[tuple[float, float, int, int, int, float]] = [(x0, y0, b0, -1, -1, c0)]
+    # node: (x, y, bin, curvature level, transition index (-1 start), parent id, clearance)
+    nodes: list[tuple[float, float, int, int, int, int, float]] = [(x0, y0, b0, lv0, -1, -1,
+                                                                     c0)]
     g_cost = [0.0]
-    best: dict[tuple[int, int, int], float] = {}
-    closed: set[tuple[int, int, int]] = set()
+    best: dict[tuple[int, int, int, int], float] = {}
+    closed: set[tuple[int, int, int, int]] = set()
     heap: list[tuple[float, int]] = [(h(x0, y0), 0)]
     expansions = 0
     goal_node = -1
@@ -192,28 +261,29 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         goal_node = 0
     while heap and goal_node < 0 and expansions < spec.max_expansions:
         _, nid = heapq.heappop(heap)
-        x, y, b, pj, _, c = nodes[nid]
-        key = (math.floor(x / cell), math.floor(y / cell), b)
+        x, y, b, lv, _, _, c = nodes[nid]
+        key = (math.floor(x / cell), math.floor(y / cell), b, lv if spec.clothoid else 0)
         if key in closed:
             continue
         closed.add(key)
         expansions += 1
-        pts = off[b] + (x, y)  # (P, S, 2)
+        pts = off[b][lv] + (x, y)  # (T, S, 2)
+        tr = spec.transitions(lv)
         clr = min_clearance(pts, mines)  # (P, S)
         if c >= clearance_m:
             ok = np.all(clr >= clearance_m, axis=1)
-        else:  # inside: only moves that never close the range
-            seq = np.concatenate([np.full((len(fr), 1), c), clr], axis=1)
-            ok = np.all(np.diff(seq, axis=1) >= -1e-9, axis=1)
+        else:  # inside: never below the start's clearance less escape_slack_m
+            ok = np.all(clr >= min(c0, clearance_m) - escape_slack_m, axis=1)
         if bounds is not None:
             ok &= ((pts[:, -1, 0] >= bounds[0]) & (pts[:, -1, 0] <= bounds[1])
                    & (pts[:, -1, 1] >= bounds[2]) & (pts[:, -1, 1] <= bounds[3]))
-        f_prev = fr[pj] if pj >= 0 else 0.0
-        for jj in np.flatnonzero(ok):
-            j = int(jj)
-            nx, ny = float(pts[j, -1, 0]), float(pts[j, -1, 1])
-            nbin = int(end_bin[b, j])
-            k2 = (math.floor(nx / cell), math.floor(ny / cell), nbin)
+        f_prev = fr[lv]
+        for tt in np.flatnonzero(ok):
+            t = int(tt)
+            j = tr[t]
+            nx, ny = float(pts[t, -1, 0]), float(pts[t, -1, 1])
+            nbin = int(end_bin[b][lv][t])
+            k2 = (math.floor(nx / cell), math.floor(ny / cell), nbin, j if spec.clothoid else 0)
             if k2 in closed:
                 continue
             g = g_cost[nid] + step * (1.0 + spec.turn_cost * abs(fr[j])
@@ -221,7 +291,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             if g >= best.get(k2, math.inf):
                 continue
             best[k2] = g
-            nodes.append((nx, ny, nbin, j, nid, float(clr[j, -1])))
+            nodes.append((nx, ny, nbin, j, t, nid, float(clr[t, -1])))
             g_cost.append(g)
             new_id = len(nodes) - 1
             if is_goal(nx, ny, nbin):
@@ -235,17 +305,18 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
     n = goal_node
     while n >= 0:
         chain.append(n)
-        n = nodes[n][4]
+        n = nodes[n][5]
     chain.reverse()
     pts_out = [(x0, y0)]
     heads = [2.0 * math.pi * b0 / nb]
     kaps: list[float] = []
     for a, bnode in itertools.pairwise(chain):
-        xa, ya, ba, _, _, _ = nodes[a]
-        jb = nodes[bnode][3]
+        xa, ya, ba, la, _, _, _ = nodes[a]
+        tb = nodes[bnode][4]
         for si in range(spec.samples):
-            pts_out.append((xa + float(off[ba, jb, si, 0]), ya + float(off[ba, jb, si, 1])))
-            heads.append(float(th_s[ba, jb, si]))
-            kaps.append(float(kap[jb]))
+            o = off[ba][la][tb, si]
+            pts_out.append((xa + float(o[0]), ya + float(o[1])))
+            heads.append(float(th_s[ba][la][tb, si]))
+            kaps.append(float(kap[ba][la][tb, si]))
     return SearchResult(True, False, expansions, np.array(pts_out), np.array(kaps),
                         np.array(heads))

@@ -15,7 +15,7 @@ import numpy as np
 
 from auv_bringup.record_types import FloatArray, MissionRecord, ReferenceMode
 
-__all__ = ['METRIC_KEYS', 'compute_metrics', 'write_metrics', 'point_polyline_distance',
+__all__ = ['METRIC_KEYS', 'OUTCOMES', 'compute_metrics', 'write_metrics', 'point_polyline_distance',
            'match_mines']
 
 METRIC_KEYS = (
@@ -26,7 +26,13 @@ METRIC_KEYS = (
     'rudder_saturation_fraction', 'rpm_saturation_fraction', 'goal_reached',
     'waypoints_reached', 'mines_total', 'mines_detected', 'localization_error_max_m',
     'localization_error_rms_m', 'sim_time_s', 'wall_time_s', 'real_time_factor',
+    'outcome', 'time_to_goal_s', 'path_length_ratio',
 )
+# Outcome classes, first match wins (docs/planner.md): the vehicle's start within R_avoid of
+# a true mine; the vehicle closer than R_avoid; the goal reached; the last reference BLOCKED;
+# ALL_STOP latched; the track FINISHED without the vehicle at the goal; none (time ran out).
+OUTCOMES = ('start_inside', 'violation', 'success', 'blocked', 'all_stop', 'goal_missed',
+            'timeout')
 _CHUNK = 1 << 18  # point-segment pairs per block (a few MB of temporaries)
 
 
@@ -90,6 +96,26 @@ def _at_limit(values: FloatArray, limit: float) -> Any:
     return np.abs(values) >= limit * (1.0 - 1e-9)
 
 
+def _outcome(r: MissionRecord, truth: FloatArray | None, avoid: float | None,
+             goal_reached: bool, violated: bool) -> str:
+    """Outcome class of the mission (:data:`OUTCOMES`, first match wins)."""
+    if truth is not None and len(truth) and avoid is not None and \
+            float(np.min(np.hypot(truth[:, 0] - r.x_m[0], truth[:, 1] - r.y_m[0]))) < avoid:
+        return 'start_inside'
+    if violated:
+        return 'violation'
+    if goal_reached:
+        return 'success'
+    last = int(r.mode[-1])
+    if last == ReferenceMode.BLOCKED:
+        return 'blocked'
+    if (r.mode == ReferenceMode.ALL_STOP).any():
+        return 'all_stop'
+    if (r.mode == ReferenceMode.FINISHED).any():
+        return 'goal_missed'
+    return 'timeout'
+
+
 def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
                     match_gate_m: float = 2.0) -> dict[str, Any]:
     """Metrics of one mission, keys :data:`METRIC_KEYS` in that order (SI; None if undefined).
@@ -140,10 +166,16 @@ def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
         rpm_sat = _at_limit(r.rpm, meta.rpm_max) | (np.abs(r.rpm) <= 1e-9 * meta.rpm_max)
     else:
         rpm_sat = r.saturated[:, 0]
+    time_to_goal = ratio = None
     if meta.waypoints_xy_m is not None and meta.goal_radius_m is not None:
         goal = meta.waypoints_xy_m[-1]
-        goal_reached = bool((np.hypot(r.x_m - goal[0], r.y_m - goal[1])
-                             <= meta.goal_radius_m).any())
+        at_goal = np.hypot(r.x_m - goal[0], r.y_m - goal[1]) <= meta.goal_radius_m
+        goal_reached = bool(at_goal.any())
+        if goal_reached:
+            time_to_goal = float(r.t_s[int(np.argmax(at_goal))] - r.t_s[0])
+        straight = math.hypot(goal[0] - r.x_m[0], goal[1] - r.y_m[0])
+        flown = float(np.sum(np.hypot(np.diff(r.x_m), np.diff(r.y_m))))
+        ratio = flown / straight if straight > 0.0 else None
     else:
         goal_reached = bool((r.mode == ReferenceMode.FINISHED).any())
     pairs = match_mines(truth, r.mine_estimates_xy_m, gate_m=match_gate_m) if has_mines else []
@@ -162,6 +194,9 @@ def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
         'sim_time_s': sim_time,
         'wall_time_s': wall,
         'real_time_factor': sim_time / wall if wall else None,
+        'outcome': _outcome(r, truth, avoid, goal_reached, bool(m['avoid_range_violated_vehicle'])),
+        'time_to_goal_s': time_to_goal,
+        'path_length_ratio': ratio,
     })
     assert tuple(m) == METRIC_KEYS
     return {k: _f(v) if isinstance(v, float) else v for k, v in m.items()}

@@ -35,7 +35,8 @@ __all__ = ['GuidanceStep', 'build_plant', 'build_controller', 'build_guidance', 
 MODE_CODES = {GuidanceMode.TRACKING: ReferenceMode.TRACKING,
               GuidanceMode.AVOIDING: ReferenceMode.AVOIDING,
               GuidanceMode.FINISHED: ReferenceMode.FINISHED,
-              GuidanceMode.ALL_STOP: ReferenceMode.ALL_STOP}
+              GuidanceMode.ALL_STOP: ReferenceMode.ALL_STOP,
+              GuidanceMode.BLOCKED: ReferenceMode.BLOCKED}
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ class ReferenceMode(IntEnum):
     AVOIDING = 1
     FINISHED = 2
     ALL_STOP = 3
+    BLOCKED = 4
 
 
 def _opt_positive(name: str, value: float | None) -> float | None:

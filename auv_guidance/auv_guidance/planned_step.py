@@ -1,0 +1,260 @@
+"""One step of the path generator in the ``planned`` avoidance mode (docs/planner.md).
+
+State kept between steps: the current ``Route`` and segment, the mine estimates it was planned
+with, BLOCKED state and its retry time. Per step:
+
+1. the mission waypoint criterion (radius only: finished means arrived);
+2. replan when there is no route, a mission waypoint was reached, a new or moved estimate
+   (``plan_replan_shift_m``) lies near the remaining route, a route ended short of the goal,
+   or the BLOCKED retry time came; a goal within R_avoid + margin of a known mine is replaced
+   by the closest safe point (reached: hold there, BLOCKED);
+3. no route found: BLOCKED, loiter on a clear circle (or go to where one is clear, turning
+   back), retry every ``plan_retry_s`` and on every change of the estimates;
+4. the steering law along the route (``planner.route_dkds``), the IMPROVED reflexive term for
+   closing mines nearer than R_avoid + ``plan_rollout_margin_m`` (innermost layer), then the
+   generator's clips and advance (``planner.integrate``).
+
+Never a latched coasting stop: ALL_STOP and the stall timer are not used in this mode.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
+from auv_guidance.kinematics import PathState, Reference, reference, with_terms
+from auv_guidance.planner import (FollowLimits, Route, approach_speed, closest_safe_point,
+                                  integrate,
+                                  loiter_route, plan_loiter, plan_route, rollout, route_dkds,
+                                  route_done)
+from auv_guidance.route_search import SearchSpec, min_clearance, search_box
+
+__all__ = ['PlannedStep', 'PlannerCore']
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PlannedStep:
+    """What one planned step produced for the generator."""
+
+    reference: Reference
+    state: PathState
+    blocked: bool
+    reflexive_mines: int
+    message: str
+
+
+class PlannerCore:
+    """Route state of the planned mode; ``step`` is called by ``PathGenerator.step``."""
+
+    def __init__(self, av: AvoidanceParams, lim: FollowLimits, *, slow_speed_m_s: float) -> None:
+        self.av, self.lim = av, lim
+        self.slow_speed_m_s = slow_speed_m_s
+        self.slow = False
+        self.speed: float | None = None
+        self.rejected: Route | None = None
+        self.reflex = replace(av, mode=AvoidanceMode.IMPROVED)
+        self.spec = SearchSpec(kappa_max_per_m=lim.kappa_max_per_m, clothoid=True,
+                               curvature_fractions=(-1.0, -0.5, 0.0, 0.5, 1.0),
+                               max_expansions=av.plan_max_expansions)
+        self.route: Route | None = None
+        self.route_version = 0
+        self.seg = 0
+        self.blocked = False
+        self.blocked_msg = ''
+        self.retry_t = -math.inf
+        self.plan_mines = np.zeros((0, 2))
+        self.replans = 0
+        self.expansions_total = 0
+        self.last_expansions = 0
+        self._target_leg = -1
+
+    @property
+    def loiter_radius_m(self) -> float:
+        """Radius of the holding circle."""
+        return self.av.plan_loiter_radius_factor / self.lim.kappa_max_per_m
+
+    def _changed_near_route(self, known: FloatArray, st: PathState) -> bool:
+        old = self.plan_mines
+        n_old = min(len(old), len(known))
+        moved = np.zeros(len(known), dtype=bool)
+        moved[n_old:] = True
+        if n_old:
+            with np.errstate(invalid='ignore'):
+                d = np.hypot(*(known[:n_old] - old[:n_old]).T)
+            moved[:n_old] = ~(d <= self.av.plan_replan_shift_m) & np.isfinite(known[:n_old, 0])
+        if not np.any(moved):
+            return False
+        cand = known[moved]
+        cand = cand[np.all(np.isfinite(cand), axis=1)]
+        if len(cand) == 0 or self.route is None:
+            return len(cand) > 0
+        pts = self.route.points_xy_m if self.route.cyclic else self.route.points_xy_m[self.seg:]
+        pts = np.vstack([[st.x_m, st.y_m], pts])
+        near = self.av.avoid_range_m + self.av.plan_margin_m + 2.0 * self.spec.step_m
+        return bool(np.min(min_clearance(pts, cand)) < near)
+
+    def _search(self, st: PathState, mines: FloatArray, goal: tuple[float, float],
+                radius: float, speed: float, purpose: str) -> tuple[Route | None, str]:
+        pad = self.av.avoid_range_m + 4.0 / self.lim.kappa_max_per_m
+        box = search_box(mines, np.array([[st.x_m, st.y_m], goal]), pad)
+        rm = self.av.plan_rollout_margin_m
+        cur = speed if self.speed is None else self.speed
+        targets = (speed, min(speed, self.slow_speed_m_s))
+        route, v, exp, why = plan_route(
+            st, mines, goal, radius, avoid_m=self.av.avoid_range_m,
+            margins_m=(self.av.plan_margin_m, rm, 0.5 * rm), rollout_margin_m=rm,
+            spec=self.spec, speed_m_s=cur, targets_m_s=targets, lim=self.lim,
+            purpose=purpose, bounds=box, escape_slack_m=rm)
+        self.last_expansions += exp
+        self.rejected = None
+        if route is not None and route.purpose == 'rejected':
+            self.rejected, route = route, None
+        if route is not None:
+            self.slow = v < speed
+            self.retry_t = st.t_s + self.av.plan_retry_s
+        return route, why
+
+    def _replan(self, st: PathState, known: FloatArray, goal: tuple[float, float],
+                radius: float, speed: float, *, changed: bool) -> str:
+        self.replans += 1
+        self.last_expansions = 0
+        av = self.av
+        clear = av.avoid_range_m + av.plan_margin_m
+        target, purpose, note = goal, 'goal', ''
+        if len(known) and float(min_clearance(np.array(goal), known)) < \
+                av.avoid_range_m + av.plan_rollout_margin_m:
+            target = closest_safe_point(goal, known, clear)
+            purpose = 'safe_point'
+            note = (f'goal inside R_avoid + margin of a known mine: going to the closest safe '
+                    f'point ({target[0]:.2f}, {target[1]:.2f}) m, '
+                    f'{math.hypot(target[0] - goal[0], target[1] - goal[1]):.2f} m from the goal')
+        route, why = self._search(st, known, target, radius, speed, purpose)
+        self.plan_mines = known.copy()
+        if route is not None:
+            was = self.blocked
+            self._set_route(route)
+            self.blocked = False
+            self.blocked_msg = ''
+            return '; '.join(m for m in (note, 'route found, BLOCKED cleared' if was
+                                         else f'route planned ({route.purpose})') if m)
+        self.retry_t = st.t_s + av.plan_retry_s
+        msg = f'BLOCKED: no safe route to ({target[0]:.2f}, {target[1]:.2f}) m ({why})'
+        if self.blocked and self.route is not None and not changed and \
+                self.route.rollout_clearance_m >= clear:
+            self.blocked_msg = msg + '; holding on the clear loiter circle'
+            return self.blocked_msg
+        self.blocked = True
+        self.slow = True
+        pad = av.avoid_range_m + 4.0 / self.lim.kappa_max_per_m
+        loiter, exp = plan_loiter(st, known, clear_m=clear, radius_m=self.loiter_radius_m,
+                                  spec=self.spec, bounds=search_box(
+                                      known, np.array([[st.x_m, st.y_m]]), pad))
+        self.last_expansions += exp
+        if loiter is None:  # nothing clear: the least bad, re-judged at every retry
+            loiter, keep = self._best_effort(st, known)
+            msg += ('; no clear loiter circle found: taking the manoeuvre of largest clearance '
+                    f'({loiter.rollout_clearance_m:.2f} m, {loiter.purpose})')
+            if keep:
+                self.blocked_msg = msg
+                return msg
+        elif loiter.cyclic:
+            loiter = replace(loiter, rollout_clearance_m=clear)
+            msg += '; loitering on a clear circle'
+        else:
+            msg += '; moving to clear water to loiter (turning back)'
+        self._set_route(loiter)
+        self.blocked_msg = msg
+        return msg
+
+    def _best_effort(self, st: PathState, known: FloatArray) -> tuple[Route, bool]:
+        """Of the rejected goal route, the tightest circles to either side and the current
+        route carried on, the one whose rollout keeps the largest clearance (nothing keeps
+        R_avoid + margin); True when it is the current route."""
+        cur = self.lim.speed_nominal_m_s if self.speed is None else self.speed
+
+        def clr(r: Route, seg: int = 0) -> float:
+            path = rollout(st, r, cur, self.slow_speed_m_s, self.lim, 400, seg)
+            return float(np.min(min_clearance(path, known))) if len(known) else math.inf
+        cands: list[tuple[float, int, Route]] = []
+        if self.rejected is not None:
+            cands.append((clr(self.rejected), 1, replace(self.rejected, purpose='goal')))
+        for i, side in enumerate((1.0, -1.0)):
+            r = loiter_route(st, side, 1.0 / self.lim.kappa_max_per_m)
+            cands.append((clr(r), 2 + i, r))
+        if self.route is not None:
+            cands.append((clr(self.route, self.seg), 0, self.route))
+        c, _, best = max(cands, key=lambda t: (t[0], -t[1]))
+        return replace(best, rollout_clearance_m=c), best is self.route
+
+    def _set_route(self, route: Route) -> None:
+        self.route = route
+        self.seg = 0
+        self.route_version += 1
+
+    def step(self, st: PathState, known: FloatArray, ranges: FloatArray, bearings: FloatArray,
+             closing: NDArray[np.bool_], *, goal: tuple[float, float], goal_radius_m: float,
+             leg_index: int, speed: float, speed_rate: float,
+             previous: Reference | None) -> PlannedStep:
+        """One planned step from path state ``st`` (module docstring).
+
+        ``known``: finite mine estimates (N, 2); ``ranges``/``bearings``/``closing``: per row
+        of the generator's mine array (non-finite rows have infinite range).
+        """
+        notes: list[str] = []
+        need = self.route is None or leg_index != self._target_leg
+        changed = need or self._changed_near_route(known, st)
+        need = need or changed
+        if self.route is not None and route_done(st, self.route, self.seg):
+            if self.route.purpose == 'to_loiter':
+                side = 1.0 if self.route.curvatures_per_m[-1] >= 0.0 else -1.0
+                self._set_route(loiter_route(st, side, self.loiter_radius_m))
+            elif self.route.purpose == 'safe_point' and not self.blocked:
+                self.blocked = True
+                self.blocked_msg = ('BLOCKED: goal inside R_avoid of a known mine; holding at '
+                                    'the closest safe point')
+                self._set_route(loiter_route(st, 1.0, self.loiter_radius_m))
+                notes.append(self.blocked_msg)
+                self.retry_t = st.t_s + self.av.plan_retry_s
+            elif self.route.purpose == 'goal':
+                need = changed = True
+        if self.blocked and st.t_s >= self.retry_t:
+            need = True
+        elif not need and st.t_s >= self.retry_t and self.route is not None and \
+                self.slow_speed_m_s < speed:  # speed lever: slow only where the route is tight
+            self.retry_t = st.t_s + self.av.plan_retry_s
+            cur = speed if self.speed is None else self.speed
+            horizon = round(2.0 * self.av.plan_retry_s / self.lim.dt_s)
+            path = rollout(st, self.route, cur, speed, self.lim, horizon, self.seg)
+            tight = len(known) > 0 and float(np.min(min_clearance(path, known))) < \
+                self.av.avoid_range_m + self.av.plan_rollout_margin_m
+            if tight != self.slow:
+                self.slow = tight
+                notes.append('route tight ahead at the nominal speed: slowing down' if tight
+                             else 'route clear ahead at the nominal speed: speeding up')
+        if need:
+            self._target_leg = leg_index
+            notes.append(self._replan(st, known, goal, goal_radius_m, speed, changed=changed))
+        else:
+            self.last_expansions = 0
+        assert self.route is not None
+        dkp, self.seg = route_dkds(st, self.route, self.seg, self.lim)
+        band = self.av.avoid_range_m + self.av.plan_rollout_margin_m
+        use = (ranges < band) & closing
+        dka = avoidance_dkds(ranges[use], bearings[use], self.reflex)
+        if self.speed is None:
+            self.speed = speed
+        else:
+            target = min(speed, self.slow_speed_m_s) if self.slow else speed
+            self.speed, speed_rate = approach_speed(self.speed, target, self.lim)
+        speed = self.speed
+        total, new = integrate(st, dkp + dka, speed, self.lim)
+        ref = reference(st, speed_m_s=speed, speed_rate_m_s2=speed_rate, dkds_per_m2=total,
+                        dt_s=self.lim.dt_s, mode=self.lim.kinematics, previous=previous)
+        ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
+        return PlannedStep(ref, new, self.blocked, int(np.count_nonzero(use)),
+                           '; '.join(n for n in notes if n))
