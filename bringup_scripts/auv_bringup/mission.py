@@ -28,7 +28,8 @@ from auv_bringup.graph_params import (
     write_parameter_files,
 )
 from auv_bringup.offline import mission_meta
-from auv_bringup.scenario import Scenario, load_scenario
+from auv_bringup.overrides import add_override_arguments, load_scenario_with
+from auv_bringup.scenario import Scenario
 from auv_bringup.supervise import Stopped, StopSignals, child_preexec
 
 __all__ = ['END_REASONS', 'MissionResult', 'main', 'run_mission']
@@ -614,9 +615,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--namespace', default='', metavar='NS',
                     help="ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in "
                          "the same domain (default: none, topics /auv/...)")
+    add_override_arguments(ap)
     args = ap.parse_args(argv)
     try:
-        sc = load_scenario(args.scenario)
+        sc = load_scenario_with(args.scenario, args.set, args.seed)
         print(f'auv-mission: {sc.name} ({sc.duration_s:.0f} s simulated) -> {args.out}',
               flush=True)
         res = run_mission(sc, args.out, realtime=args.realtime, storage=args.storage,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from auv_bringup.errors import BringupError
 from auv_bringup.offline import run_offline
-from auv_bringup.scenario import load_scenario
+from auv_bringup.overrides import add_override_arguments, load_scenario_with
 
 __all__ = ['main']
 
@@ -32,9 +32,10 @@ def main(argv: list[str] | None = None) -> int:
                     help='figure length units (default m; ft as in the thesis)')
     ap.add_argument('--format', choices=['png', 'svg', 'pdf'], default='png',
                     help='figure file format (default png)')
+    add_override_arguments(ap)
     args = ap.parse_args(argv)
     try:
-        sc = load_scenario(args.scenario)
+        sc = load_scenario_with(args.scenario, args.set, args.seed)
         t0 = time.perf_counter()
         last = [t0]
 
