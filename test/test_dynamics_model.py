@@ -139,7 +139,7 @@ def test_plant_yaml_holds_the_dataclass_defaults() -> None:
     def group(prefix: str) -> dict[str, object]:
         return {k[len(prefix):]: v for k, v in params.items() if k.startswith(prefix)}
 
-    assert VehicleParams.from_mapping(group('vehicle.')) == P
+    assert not group('vehicle.')  # the coefficients are not node parameters
     assert ActuatorLimits.from_mapping(group('limits.')) == ActuatorLimits()
     assert Current(**group('current.')) == Current()  # type: ignore[arg-type]
     assert params['integrator'] == 'rk4' and params['integration_step_s'] == 0.01

@@ -29,12 +29,14 @@ def _check(obj: Any, params: dict[str, Any]) -> None:
             assert ref == val, key
 
 
-@pytest.mark.parametrize(('path', 'node', 'params'), [
-    ('auv_guidance/config/path_generator.yaml', 'path_generator', PathGeneratorParams()),
-    ('auv_sonar_sim/config/sonar.yaml', 'sonar', SonarParams()),
-    ('auv_sonar_sim/config/localization.yaml', 'localization', LocalizationParams()),
+@pytest.mark.parametrize(('path', 'node', 'prefix', 'params'), [
+    ('auv_guidance/config/path_generator.yaml', 'path_generator', '', PathGeneratorParams()),
+    ('auv_sonar_sim/config/sonar.yaml', 'sonar', 'sonar', SonarParams()),
+    ('auv_sonar_sim/config/localization.yaml', 'localization', 'localization',
+     LocalizationParams()),
 ])
-def test_yaml_matches_defaults(path: str, node: str, params: Any) -> None:
+def test_yaml_matches_defaults(path: str, node: str, prefix: str, params: Any) -> None:
     """Every scalar in the file equals the corresponding dataclass default."""
     data = yaml.safe_load((ROOT / path).read_text())
-    _check(params, data[node]['ros__parameters'])
+    values = data[node]['ros__parameters']
+    _check(params, values[prefix] if prefix else values)

@@ -34,13 +34,18 @@ from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage, open_
 from auv_bridge.protocol import parse_endpoint
 from auv_bridge.security import Receiver, Sender, load_key
 from auv_bridge.watchdog import CommandWatchdog
+from auv_dynamics.params import ActuatorLimits
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, ns_to_stamp,
+from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass,
+                                     ns_to_stamp,
                                      odometry_from_state, stamp_to_ns)
 
 __all__ = ['VehicleBridge', 'command_is_valid', 'main']
 
 _OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+
+#: The bridge checks commands against the limits; the vehicle applies its own actuator lags.
+_LAGS = frozenset({'rudder_time_constant_s', 'rpm_time_constant_s'})
 
 
 def command_is_valid(rpm: float, bow: float, stern: float, *, rpm_max: float,
@@ -100,9 +105,8 @@ class VehicleBridge(Node):
         self.state_timeout_s = float(d('link.state_timeout_s', 1.0, 'vehicle silent -> ERROR'))
         wd_timeout = float(d('watchdog.timeout_s', 0.5, 'no ROS command -> safe command [s]'))
         self.period_s = float(d('watchdog.period_s', 0.05, 'watchdog / housekeeping period'))
-        self.rpm_max = float(d('limits.rpm_max', 500.0, 'rpm limit [rev/min]'))
-        self.rudder_limit_rad = float(d('limits.rudder_limit_rad', math.radians(25.0),
-                                        'rudder limit [rad]'))
+        limits: ActuatorLimits = declare_dataclass(self, ActuatorLimits, 'limits', skip=_LAGS)
+        self.rpm_max, self.rudder_limit_rad = limits.rpm_max, limits.rudder_limit_rad
         self.allow_reverse = bool(d('limits.allow_reverse', False, 'allow rpm < 0'))
         safe_rpm = float(d('watchdog.safe_rpm', 0.0, 'rpm of the safe command'))
         diag_period_s = float(d('diagnostics.period_s', 1.0, 'diagnostics period [s]'))

@@ -38,6 +38,7 @@ from auv_bridge.security import Receiver, Sender, load_key
 from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.errors import DynamicsError
 from auv_dynamics.integrator import IntegratorMode
+from auv_dynamics.param_schema import from_flat, param_specs
 from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 
@@ -281,6 +282,9 @@ def _parser() -> argparse.ArgumentParser:
                    help='initial state, SI (default: as the plant node, 2 ft/s surge)')
     p.add_argument('--current', type=_csv(2), default=[0.0, 0.0], metavar='X,Y',
                    help='water current in map_ned [m/s]')
+    for spec in param_specs(ActuatorLimits, 'limits'):  # --limits.rpm_max 500 etc.
+        p.add_argument(f'--{spec.name}', dest=spec.name, type=float, default=spec.default,
+                       help=f'{spec.description()} (default {spec.default:g})')
     p.add_argument('--dt', type=float, default=0.01, help='plant RK4 substep [s]')
     p.add_argument('--integrator', choices=[m.value for m in IntegratorMode], default='rk4')
     p.add_argument('--duration', type=float, default=0.0,
@@ -345,7 +349,8 @@ def main(argv: list[str] | None = None) -> int:
             watchdog_timeout_s=args.watchdog_timeout_s, safe_rpm=args.safe_rpm, t0_ns=t0_ns,
             max_backstep_ns=args.max_backstep_ns, duration_s=args.duration)
         u, v, r, psi, x, y = args.initial
-        plant = Plant(VehicleParams.from_thesis(), limits=ActuatorLimits(),
+        limits = from_flat(ActuatorLimits, vars(args), 'limits')
+        plant = Plant(VehicleParams.from_thesis(), limits=limits,
                       current=Current(*args.current),
                       integrator=IntegratorMode(args.integrator), dt_s=args.dt,
                       state0=VehicleState(t_s=t0_ns * 1e-9, u_m_s=u, v_m_s=v, r_rad_s=r,

@@ -21,7 +21,7 @@ path_generator:
       closing_only: true                   # only mines with decreasing range (SENSOR_M.M)
     track:                                 # auv_guidance.waypoints.Track options
       speed_m_s: 0.6096                    # nominal speed, 2 ft/s
-      reached_radius_m: 0.6096             # waypoint reached radius, 2 ft
+      reached_radius_m: 1.524              # waypoint reached radius, 5 ft
       speed_min_m_s: 0.3048                # 1 ft/s
       speed_max_m_s: 0.70104               # 2.3 ft/s (Appendix A Umax)
       speed_rate_max_m_s2: 0.06096         # 0.2 ft/s^2

@@ -10,11 +10,14 @@ from typing import Any
 
 import yaml
 
+from auv_autopilot.node_params import AutopilotNodeParams, GainOverride, OpenLoopCommand
 from auv_dynamics.flat_params import to_flat
+from auv_dynamics.plant_node_params import InitialState, PlantNodeParams
 
 from auv_bringup.scenario import GuidanceKind, Scenario
 
-__all__ = ['node_parameters', 'write_minefield', 'write_parameter_files', 'ODOMETRY_SUBSCRIBERS']
+__all__ = ['node_parameters', 'bridge_parameters', 'emulator_arguments', 'write_minefield',
+           'write_parameter_files', 'ODOMETRY_SUBSCRIBERS', 'BRIDGE_SKIPS']
 
 #: Nodes of the graph that subscribe odometry (the plant waits for all of them + runner).
 ODOMETRY_SUBSCRIBERS = ('sonar', 'localization', 'autopilot')
@@ -23,32 +26,26 @@ ODOMETRY_SUBSCRIBERS = ('sonar', 'localization', 'autopilot')
 def node_parameters(sc: Scenario, *, minefield_file: Path,
                     lockstep: bool = True) -> dict[str, dict[str, Any]]:
     """``{node_name: {parameter: value}}`` for plant, autopilot, path_generator, sonar and
-    localization. The sonar reads the simulated minefield from ``minefield_file`` (write it
-    with :func:`write_minefield`)."""
+    localization, each from the node's parameter dataclass or the core dataclasses it declares
+    (:func:`to_flat`, so the names and types are the node's). The sonar reads the simulated
+    minefield from ``minefield_file`` (write it with :func:`write_minefield`)."""
     x, y, psi = sc.initial_pose
-    plant = {
-        'lockstep': lockstep, 'dt_s': sc.dt_s, 'duration_s': sc.duration_s,
-        'integrator': sc.integrator.value, 'integration_step_s': sc.integration_step_s,
-        'initial.x_m': x, 'initial.y_m': y, 'initial.heading_rad': psi,
-        'initial.u_m_s': sc.initial_u_m_s, 'initial.v_m_s': sc.initial.v_m_s,
-        'initial.r_rad_s': sc.initial.r_rad_s,
-        'current.x_m_s': sc.current.x_m_s, 'current.y_m_s': sc.current.y_m_s,
-        **to_flat(sc.limits, 'limits'),
-    }
-    autopilot = {
-        'lockstep': lockstep, 'min_speed_m_s': sc.min_speed_m_s,
-        'gains.lambda': list(sc.gains.lambda_), 'gains.eta': list(sc.gains.eta),
-        'gains.phi': list(sc.gains.phi),
-        'limits.rudder_limit_rad': sc.limits.rudder_limit_rad,
-        'limits.rpm_max': sc.limits.rpm_max,
-        'open_loop.enabled': sc.open_loop is not None,
-    }
-    if sc.open_loop is not None:
-        autopilot.update(to_flat(sc.open_loop, 'open_loop'))
+    plant = to_flat(PlantNodeParams(
+        lockstep=lockstep, dt_s=sc.dt_s, duration_s=sc.duration_s, integrator=sc.integrator,
+        integration_step_s=sc.integration_step_s,
+        initial=InitialState(x_m=x, y_m=y, heading_rad=psi, u_m_s=sc.initial_u_m_s,
+                             v_m_s=sc.initial.v_m_s, r_rad_s=sc.initial.r_rad_s),
+        current=sc.current, limits=sc.limits), '')
+    ol = sc.open_loop
+    autopilot = to_flat(AutopilotNodeParams(
+        lockstep=lockstep, min_speed_m_s=sc.min_speed_m_s, limits=sc.limits,
+        gain_override=GainOverride(lambda_=sc.gains.lambda_, eta=sc.gains.eta,
+                                   phi=sc.gains.phi),
+        open_loop=OpenLoopCommand() if ol is None else OpenLoopCommand(
+            enabled=True, rpm=ol.rpm, bow_rudder_rad=ol.bow_rudder_rad,
+            stern_rudder_rad=ol.stern_rudder_rad)), '')
     guidance: dict[str, Any] = {
-        'lockstep': lockstep, 'dt_s': sc.dt_s,
-        'start.x_m': sc.start.x_m, 'start.y_m': sc.start.y_m,
-        'start.heading_rad': sc.start.theta_rad, 'start.kappa_per_m': sc.start.kappa_per_m,
+        'lockstep': lockstep, **to_flat(sc.start, 'start', skip={'s_m', 't_s'}),
         **to_flat(sc.path_params, ''),
     }
     if sc.guidance_kind is GuidanceKind.TRACK:
@@ -70,6 +67,21 @@ def node_parameters(sc: Scenario, *, minefield_file: Path,
     localization = {'lockstep': lockstep, **to_flat(sc.localization, 'localization')}
     return {'plant': plant, 'autopilot': autopilot, 'path_generator': guidance,
             'sonar': sonar, 'localization': localization}
+
+
+#: ActuatorLimits fields the bridge does not declare (the vehicle has its own actuator lags).
+BRIDGE_SKIPS = frozenset({'rudder_time_constant_s', 'rpm_time_constant_s'})
+
+
+def bridge_parameters(sc: Scenario, *, lockstep: bool = True) -> dict[str, Any]:
+    """The scenario's parameters of ``vehicle_bridge`` (its command limits)."""
+    return {'lockstep': lockstep, **to_flat(sc.limits, 'limits', skip=set(BRIDGE_SKIPS))}
+
+
+def emulator_arguments(sc: Scenario) -> list[str]:
+    """The scenario's ``--limits.<field> VALUE`` options of ``auv-vehicle-emulator``."""
+    return [a for name, value in to_flat(sc.limits, 'limits').items()
+            for a in (f'--{name}', repr(float(value)))]
 
 
 def write_minefield(sc: Scenario, path: Path) -> Path:

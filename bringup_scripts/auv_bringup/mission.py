@@ -22,7 +22,8 @@ from typing import Any
 
 from auv_bringup.errors import BringupError, MissionError
 from auv_bringup.graph_params import (
-    ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
+    ODOMETRY_SUBSCRIBERS, bridge_parameters, emulator_arguments, node_parameters, write_minefield,
+    write_parameter_files)
 from auv_bringup.offline import mission_meta
 from auv_bringup.scenario import Scenario, load_scenario
 
@@ -377,12 +378,14 @@ def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_
                                      p['initial.x_m'], p['initial.y_m'])),
         '--current', f"{p['current.x_m_s']!r},{p['current.y_m_s']!r}",
         '--integrator', p['integrator'], '--dt', repr(p['integration_step_s']),
-        '--duration', repr(sc.duration_s)])
+        '--duration', repr(sc.duration_s), *emulator_arguments(sc)])
     graph.start('vehicle_bridge', [
         *executable('vehicle_bridge'),
         '--ros-args', '-p', f'key_file:={key}', '-p', 'lockstep:=true',
         '-p', f'link.bind:={bridge}', '-p', f'link.peer:={vehicle}',
-        '-p', f"lockstep.min_subscribers:={p['lockstep.min_subscribers']}"])
+        '-p', f"lockstep.min_subscribers:={p['lockstep.min_subscribers']}",
+        *(a for name, value in bridge_parameters(sc).items() if name != 'lockstep'
+          for a in ('-p', f'{name}:={value!r}'))])
 
 
 def _dead_report(children: list[Child]) -> str:

@@ -172,6 +172,12 @@ def _build(cls: type, data: Any, where: str, *, skip: set[str] = frozenset(),  #
         raise ScenarioError(f'{where}: unknown key(s) {sorted(unknown)}; allowed: '
                             f'{sorted(names)}')
     kwargs = {k: _coerce(v, hints[k], _path(where, k)) for k, v in data.items()}
+    missing = [f.name for f in dataclasses.fields(cls) if f.init and f.name in names
+               and f.name not in kwargs and f.default is dataclasses.MISSING
+               and f.default_factory is dataclasses.MISSING]
+    if missing:
+        raise ScenarioError(f'{where}: missing required key(s) {missing}'
+                            f' ({", ".join(_path(where, m) for m in missing)})')
     try:
         return cls(**kwargs, **fixed)
     except (ValueError, TypeError) as err:
