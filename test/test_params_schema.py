@@ -341,11 +341,16 @@ def test_descriptors_carry_unit_and_range(rclpy_context: None) -> None:
         node.destroy_node()
 
 
-def test_an_unknown_params_file_key_exits_2_naming_it(tmp_path: Path) -> None:
-    params = tmp_path / 'plant.yaml'
-    params.write_text(yaml.safe_dump({'plant': {'ros__parameters': {
-        'vehicle.mass_kg': 9999.0, 'limits.rpm_max': 400.0}}}))
-    run = subprocess.run([str(ros2_run_path('auv_dynamics', 'plant')), '--ros-args',
+@pytest.mark.parametrize(('package', 'name'), [('auv_dynamics', 'plant'),
+                                             ('auv_sonar_sim', 'sonar'),
+                                             ('auv_bridge', 'vehicle_bridge')])
+def test_an_unknown_params_file_key_exits_2_naming_it(
+        tmp_path: Path, package: str, name: str, bridge_overrides: dict[str, Any]) -> None:
+    params = tmp_path / f'{name}.yaml'
+    known = bridge_overrides if name == 'vehicle_bridge' else {}
+    params.write_text(yaml.safe_dump({name: {'ros__parameters': {
+        'vehicle.mass_kg': 9999.0, 'lockstep': True, **known}}}))
+    run = subprocess.run([str(ros2_run_path(package, name)), '--ros-args',
                           '--params-file', str(params)], env=ros_env(), capture_output=True,
                          text=True, timeout=60, check=False)
     assert run.returncode == 2, run.stdout + run.stderr

@@ -25,6 +25,7 @@ import rclpy
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -37,8 +38,8 @@ from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.params import ActuatorLimits
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass,
-                                     ns_to_stamp,
-                                     odometry_from_state, stamp_to_ns)
+                                     ns_to_stamp, odometry_from_state, stamp_to_ns,
+                                     unknown_parameters)
 
 __all__ = ['VehicleBridge', 'command_is_valid', 'main']
 
@@ -356,10 +357,13 @@ def main(args: list[str] | None = None) -> int:
     node: VehicleBridge | None = None
     try:
         node = VehicleBridge()
+        unknown = unknown_parameters(node)
+        if unknown:
+            raise ConfigError(f'invalid configuration: unknown parameter(s) {unknown}')
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except (BridgeError, OSError) as exc:
+    except (OSError, ValueError, ParameterException) as exc:  # BridgeError is a ValueError
         print(f'vehicle_bridge: {exc}', file=sys.stderr, flush=True)
         return 2
     finally:

@@ -33,7 +33,7 @@ from auv_guidance.profiles import CurvatureProfile, ProfileKind, ProfileReferenc
 from auv_guidance.waypoints import Track, Waypoint
 from auv_msgs.msg import GuidanceReference, MineEstimates
 
-__all__ = ['PathGeneratorNode', 'reference_to_msg', 'main']
+__all__ = ['PathGeneratorNode', 'reference_to_msg', 'main', 'NODE_DEFAULTS']
 
 FloatArray = np.ndarray
 
@@ -42,6 +42,10 @@ _THESIS_TRACK_M = [ft(-50.0), ft(50.0)]
 _THESIS_START = PathState(x_m=ft(-50.0), y_m=ft(-50.0), theta_rad=math.pi / 4.0)
 _THESIS_TRACK = Track([Waypoint(ft(-50.0), ft(-50.0)), Waypoint(ft(50.0), ft(50.0))],
                       speed_m_s=ft(2.0), reached_radius_m=ft(5.0))
+#: Defaults of the dataclass-declared parameters start.*, track.*, profile.* (the waypoints
+#: are the track.waypoints_* arrays).
+NODE_DEFAULTS = {'start': _THESIS_START, 'track': _THESIS_TRACK,
+                 'profile': CurvatureProfile(ProfileKind.ZERO)}
 
 
 def _estimates_problem(msg: MineEstimates) -> Problem | None:
@@ -123,7 +127,8 @@ class PathGeneratorNode(Node):
                                  warn_throttle_s=throttle_s)
         params: PathGeneratorParams = declare_dataclass(self, PathGeneratorParams)
         dt_s = params.dt_s
-        start: PathState = declare_dataclass(self, _THESIS_START, 'start', skip={'s_m', 't_s'})
+        start: PathState = declare_dataclass(self, NODE_DEFAULTS['start'], 'start',
+                                             skip={'s_m', 't_s'})
         track = self._declare_track()
         profile, profile_speed = self._declare_profile()
         self._gen: PathGenerator | None = None
@@ -164,12 +169,11 @@ class PathGeneratorNode(Node):
                              'must have the same length')
         wps = [Waypoint(x, y, times[i] if times and times[i] >= 0.0 else None)
                for i, (x, y) in enumerate(zip(xs, ys, strict=False))]
-        track: Track = declare_dataclass(self, _THESIS_TRACK, 'track', waypoints=wps)
+        track: Track = declare_dataclass(self, NODE_DEFAULTS['track'], 'track', waypoints=wps)
         return track
 
     def _declare_profile(self) -> tuple[CurvatureProfile, float]:
-        profile: CurvatureProfile = declare_dataclass(self, CurvatureProfile(ProfileKind.ZERO),
-                                                      'profile')
+        profile: CurvatureProfile = declare_dataclass(self, NODE_DEFAULTS['profile'], 'profile')
         speed = float(declare(self, 'profile.speed_m_s', ft(2.0),
                               'profile mode: constant path speed [m/s]'))
         return profile, speed
