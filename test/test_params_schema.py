@@ -30,6 +30,7 @@ from auv_bridge.bridge_node import VehicleBridge
 from auv_bridge.protocol import free_udp_ports
 from auv_bringup.graph_params import (BRIDGE_SKIPS, bridge_parameters, emulator_arguments,
                                       node_parameters)
+from auv_bringup.param_tables import DOCS, blocks, tables
 from auv_bringup.scenario import scenario_from_dict
 from auv_dynamics.flat_params import to_flat
 from auv_dynamics.param_schema import ParamSpec, from_flat, param_specs
@@ -398,3 +399,12 @@ def test_scenario_error_names_the_missing_field() -> None:
     with pytest.raises(ValueError, match=r"guidance\.track: missing required key\(s\) "
                                          r"\['reached_radius_m'\]"):
         scenario_from_dict(copy.deepcopy(d))
+
+
+def test_doc_parameter_tables_are_the_schema() -> None:
+    """The generated blocks of the docs equal the schema (regenerate them with
+    ``python -m auv_bringup.param_tables --write``)."""
+    found: dict[str, str] = {}
+    for doc in DOCS:
+        found.update(blocks((ROOT / doc).read_text()))
+    assert found == tables()

@@ -74,12 +74,13 @@ def tables() -> dict[str, str]:
 
 
 def _pattern(name: str) -> re.Pattern[str]:
-    return re.compile(rf'(<!-- params:{name} -->\n)(.*?)(\n<!-- /params:{name} -->)', re.S)
+    return re.compile(rf'(<!-- params:{name} -->\n)(.*?)(<!-- /params:{name} -->)', re.S)
 
 
 def blocks(text: str) -> dict[str, str]:
     """The generated blocks found in a document."""
-    return {name: m.group(2) for name in tables() if (m := _pattern(name).search(text))}
+    return {name: m.group(2).rstrip('\n') for name in tables()
+            if (m := _pattern(name).search(text))}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -96,7 +97,8 @@ def main(argv: list[str] | None = None) -> int:
         path = args.root / doc
         text = path.read_text()
         for name, table in tables().items():
-            text = _pattern(name).sub(lambda m, t=table: m.group(1) + t + m.group(3), text)
+            text = _pattern(name).sub(lambda m, t=table: m.group(1) + t + '\n' + m.group(3),
+                                      text)
         path.write_text(text)
     return 0
 
