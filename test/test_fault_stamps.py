@@ -20,15 +20,15 @@ import uuid
 from pathlib import Path
 
 import numpy as np
-import yaml
-
 import rclpy
-from auv_msgs.msg import ActuatorCommand as CommandMsg
-from auv_msgs.msg import GuidanceReference, MineEstimates, SonarDetections
+import yaml
 from nav_msgs.msg import Odometry
+from node_test_util import Graph, status_value, topic_overrides, unique_topics
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from test_bridge_node import KEY, STEP_NS, Harness, harness  # noqa: F401  (fixture)
+from test_bridge_support import DeadlineProcess, bridge_args, free_udp_ports, make_key
 
 from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage
 from auv_bridge.security import Receiver, Sender
@@ -37,15 +37,19 @@ from auv_bringup.mission import run_mission
 from auv_bringup.offline import mission_rows, run_offline
 from auv_bringup.scenario import scenario_from_dict
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (FRAME_BODY, QOS_STREAM, TOPICS, ns_to_stamp,
-                                     odometry_from_state, stamp_to_ns)
+from auv_dynamics.ros_common import (
+    FRAME_BODY,
+    QOS_STREAM,
+    TOPICS,
+    ns_to_stamp,
+    odometry_from_state,
+    stamp_to_ns,
+)
 from auv_guidance.path_generator_node import PathGeneratorNode
+from auv_msgs.msg import ActuatorCommand as CommandMsg
+from auv_msgs.msg import GuidanceReference, MineEstimates, SonarDetections
 from auv_sonar_sim.localization_node import LocalizationNode
 from auv_sonar_sim.sonar_node import SonarNode
-from node_test_util import Graph, status_value, topic_overrides, unique_topics
-from test_bridge_node import KEY, STEP_NS, harness  # noqa: F401  (fixture)
-from test_bridge_node import Harness
-from test_bridge_support import DeadlineProcess, bridge_args, free_udp_ports, make_key
 
 REPO = Path(__file__).resolve().parents[1]
 V2 = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
@@ -132,12 +136,13 @@ def test_fault2_future_nan_command_does_not_disable_realtime_bridge(
     cmd_rx = Receiver(KEY, expect=MessageKind.CMD, peer=bridge_addr)
     cmds: list[CommandMessage] = []
     tx = Sender(KEY)
-    t_vehicle = [10 * STEP_NS]
+    t_start, t_vehicle = time.monotonic(), [0]
 
-    def vehicle() -> None:  # one STATE per call (the vehicle's clock advances), read CMDs
-        t_vehicle[0] += STEP_NS // 10
-        sock.sendto(tx.seal(StateMessage(0, t_vehicle[0], 0.6, 0.0, 0.0, 0.0, 0.0, 0.0)),
-                    bridge_addr)
+    def vehicle() -> None:  # a STATE every 20 ms of the vehicle's clock (wall rate); CMDs
+        t = 10 * STEP_NS + int((time.monotonic() - t_start) * 1e9)
+        if t - t_vehicle[0] >= STEP_NS // 5:
+            t_vehicle[0] = t
+            sock.sendto(tx.seal(StateMessage(0, t, 0.6, 0.0, 0.0, 0.0, 0.0, 0.0)), bridge_addr)
         while True:
             try:
                 data, source = sock.recvfrom(4096)
@@ -172,7 +177,8 @@ def test_fault2_future_nan_command_does_not_disable_realtime_bridge(
         sock.close()
         bridge.stop()
     diag = harness.diagnostics[-1]
-    assert diag['unexpected_stamps'] == '0' and diag['invalid_commands'] == '0'
+    assert diag['unexpected_stamps'] == '0'
+    assert diag['invalid_commands'] == '0'
     assert all(math.isfinite(c.rpm) for c in cmds)
 
 
@@ -228,9 +234,12 @@ def test_fault3_odometry_from_the_future_does_not_make_real_input_stale(rclpy_co
     assert not stale, [s.message for s in stale]
     # the path generator took every estimate after the forged one (it rejected none) and
     # steps with the latest: the last honest one
-    assert gen.rejected_count == 0 and gen._estimates_ns == after[-1]
-    assert got['reference'] and max(got['reference']) > after[0]
+    assert gen.rejected_count == 0
+    assert gen._estimates_ns == after[-1]
+    assert got['reference']
+    assert max(got['reference']) > after[0]
     # the message 5 s ahead was dropped and counted, naming the field (sonar, localization)
     future = [s for s in diags if 'in the future' in s.message]
     assert [status_value(s, 'field') for s in future] == ['header.stamp'] * 2
-    assert sonar.rejected_count == 1 and loc.rejected_count == 1
+    assert sonar.rejected_count == 1
+    assert loc.rejected_count == 1

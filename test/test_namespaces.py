@@ -56,7 +56,8 @@ def test_two_namespaced_lockstep_missions_share_a_domain(tmp_path: Path, ros_env
                                           err_msg=f'{ns} {field}')
         with open_bag(out / 'bag') as (reader, _):
             topics = {c.topic for c in reader.connections}
-        assert f'{ns}/clock' in topics and f'{ns}/auv/odometry' in topics
+        assert f'{ns}/clock' in topics
+        assert f'{ns}/auv/odometry' in topics
         assert all(t.startswith(ns + '/') or t == '/diagnostics' for t in topics), topics
         for log in (out / 'logs').glob('*.log'):
             assert 'Traceback' not in log.read_text(errors='replace'), log

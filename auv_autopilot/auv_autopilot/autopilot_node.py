@@ -66,8 +66,8 @@ _PARAMETERS: dict[str, tuple[object, str]] = {
     'stale.hold_after_s': (0.3, 'real time: reference age that holds the command [s]'),
     'stale.safe_after_s': (1.0, 'real time: input age that safes the command [s]'),
     'stale.check_period_s': (0.1, 'real time: period of the odometry-age timer [s]'),
-    'input.max_future_s': (1.0, 'reject a stamp this far ahead [s] (lockstep: of the last step '
-                           'answered, or 0; real time: of the clock)'),
+    'input.max_future_s': (1.0, ('reject a stamp this far ahead [s] (lockstep: of the last '
+                                 'step answered, or 0; real time: of the clock)')),
     'topic.odometry': (TOPICS['odometry'], 'odometry topic (in)'),
     'topic.reference': (TOPICS['reference'], 'guidance reference topic (in)'),
     'topic.command': (TOPICS['command'], 'actuator command topic (out)'),

@@ -37,7 +37,8 @@ REFERENCE_FIELDS = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m
 #: (an unwrapped path heading of ~1600 turns), positions 1e6 m, rates 100 rad/s and m/s,
 #: accelerations 1000 rad/s^2 and m/s^2.
 REFERENCE_BOUNDS = dict(zip(REFERENCE_FIELDS, (1e4, MAX_POSITION_M, MAX_POSITION_M, 100.0,
-                                               100.0, 100.0, 1000.0, 1000.0, 1000.0)))
+                                               100.0, 100.0, 1000.0, 1000.0, 1000.0),
+                            strict=True))
 
 
 def _value(msg: object, path: str) -> float:

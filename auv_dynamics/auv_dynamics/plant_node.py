@@ -170,14 +170,13 @@ class PlantNode(Node):
         """Frame and range problems of a finite command (empty: it can be integrated)."""
         out = []
         if msg.header.frame_id != self._frames.base_link:
-            out.append(('header.frame_id', f"'{msg.header.frame_id}', expected "
-                        f"'{self._frames.base_link}'"))
+            out.append(('header.frame_id', (f"'{msg.header.frame_id}', expected "
+                                            f"'{self._frames.base_link}'")))
         rpm_max, rudder = self._limits.rpm_max, self._limits.rudder_limit_rad
         if not -_LIMIT_TOL * rpm_max <= msg.propeller_rpm <= rpm_max * (1 + _LIMIT_TOL):
             out.append(('propeller_rpm', f'{msg.propeller_rpm!r} outside [0, {rpm_max!r}]'))
-        for f in COMMAND_FIELDS[1:]:
-            if abs(getattr(msg, f)) > rudder * (1 + _LIMIT_TOL):
-                out.append((f, f'{getattr(msg, f)!r} outside +-{rudder!r} rad'))
+        out.extend((f, f'{getattr(msg, f)!r} outside +-{rudder!r} rad')
+                   for f in COMMAND_FIELDS[1:] if abs(getattr(msg, f)) > rudder * (1 + _LIMIT_TOL))
         return out
 
     def _realtime_stamp_problem(self, stamp: int) -> str | None:

@@ -270,6 +270,6 @@ def quiet_teardown(node: Node | None) -> None:
     try:
         if node is not None:
             node.destroy_node()
-    except Exception as exc:  # noqa: BLE001 - shutting down: report, never a traceback
+    except Exception as exc:  # shutting down: report, never a traceback
         rclpy.logging.get_logger('run_node').warning(f'destroy_node: {exc}')
     rclpy.try_shutdown()

@@ -276,16 +276,15 @@ class _Run:
         meta_json.write_text(json.dumps(mission_meta(self.sc).to_dict()))
         recorder = self.graph.start('recorder', [str(Path(sys.prefix) / 'bin' / 'auv-record'),
                                                  '--out', str(bag), '--storage', storage,
-                                                 '--meta-json', str(meta_json)]
-                                    + _recorder_topics(self.namespace))
+                                                 '--meta-json', str(meta_json),
+                                                 *_recorder_topics(self.namespace)])
         ns_args = _namespace_args(self.namespace)
         for name in ('sonar', 'localization', 'path_generator', 'autopilot'):
-            self.graph.start(name, executable(name) + ['--ros-args', '--params-file',
-                                                       str(self.files[name])] + ns_args)
+            self.graph.start(name, [*executable(name), '--ros-args', '--params-file',
+                                    str(self.files[name]), *ns_args])
         if plant == 'sim':
-            self.graph.start('plant', executable('plant') + ['--ros-args', '--params-file',
-                                                             str(self.files['plant'])]
-                             + ns_args)
+            self.graph.start('plant', [*executable('plant'), '--ros-args', '--params-file',
+                                       str(self.files['plant']), *ns_args])
         else:
             _start_bridge(self.graph, self.sc, self.params['plant'], self.out_dir, ns_args)
         _wait_line(recorder, 'recorder ready', 30.0)
@@ -357,6 +356,9 @@ class _Run:
                 print(f'  t = {sim_t:6.1f} / {self.sc.duration_s:.1f} s simulated, real-time '
                       f'factor {sim_t / max(now - self.first_wall, 1e-9):5.1f}x', flush=True)
         self.run_wall_s = time.monotonic() - (self.first_wall or self.t0)
+        settle = time.monotonic() + 0.25  # the last step's messages reach the recorder before
+        while time.monotonic() < settle:  # the nodes are stopped (a loaded machine lags)
+            self.executor.spin_once(timeout_sec=0.05)
         if self.dropped_stamps and not self.quiet:
             print(f'  ignored {self.dropped_stamps} runner inputs stamped outside the graph '
                   'time', flush=True)
@@ -514,8 +516,8 @@ def main(argv: list[str] | None = None) -> int:
                     help='simulated plant node, or vehicle_bridge + the vehicle emulator')
     ap.add_argument('--no-figures', action='store_true')
     ap.add_argument('--namespace', default='', metavar='NS',
-                    help="ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in "
-                         "the same domain (default: none, topics /auv/...)")
+                    help='ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in '
+                         'the same domain (default: none, topics /auv/...)')
     args = ap.parse_args(argv)
     try:
         sc = load_scenario(args.scenario)
