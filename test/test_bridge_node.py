@@ -13,12 +13,13 @@ import socket
 import statistics
 import time
 from collections.abc import Callable, Iterator
+from typing import Any
 from pathlib import Path
 
 import pytest
 
 from test_bridge_support import (DeadlineProcess, bridge_args, emulator_args, free_udp_ports,
-                                 make_key, set_ros_env_in_process)
+                                 make_key, realtime_bridge, set_ros_env_in_process)
 
 set_ros_env_in_process()
 
@@ -71,6 +72,16 @@ class Harness:
             if done():
                 return True
         return False
+
+    def link(self, bridge_addr: tuple[str, int]) -> tuple[list[int], Any, Receiver]:
+        """Odometry stamps received (filled while spinning), a command publisher, and a
+        receiver of the bridge's CMD datagrams."""
+        odoms: list[int] = []
+        self.node.create_subscription(Odometry, TOPICS['odometry'],
+                                      lambda m: odoms.append(stamp_to_ns(m.header.stamp)),
+                                      QOS_STREAM)
+        pub = self.node.create_publisher(CommandMsg, TOPICS['command'], QOS_STREAM)
+        return odoms, pub, Receiver(KEY, expect=MessageKind.CMD, peer=bridge_addr)
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -170,22 +181,10 @@ def test_lockstep_bridge_equals_the_plant(tmp_path: Path, harness: Harness) -> N
 
 def test_realtime_bridge_rejects_bad_states_and_trips_its_watchdog(
         tmp_path: Path, harness: Harness) -> None:
-    key_file = make_key(tmp_path / 'key', KEY)
-    vehicle_port, bridge_port = free_udp_ports(2)
-    bridge_addr = ('127.0.0.1', bridge_port)
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(('127.0.0.1', vehicle_port))
-    sock.setblocking(False)
-    bridge = DeadlineProcess(bridge_args(
-        key_file, bridge_port, vehicle_port, 'lockstep:=false', 'watchdog.timeout_s:=0.3',
-        'watchdog.period_s:=0.05', 'diagnostics.period_s:=0.2'), tmp_path, 'bridge_rt',
-        deadline_s=60)
-    node = harness.node
-    odoms: list[int] = []
-    node.create_subscription(Odometry, TOPICS['odometry'],
-                             lambda m: odoms.append(stamp_to_ns(m.header.stamp)), QOS_STREAM)
-    pub = node.create_publisher(CommandMsg, TOPICS['command'], QOS_STREAM)
-    cmd_rx = Receiver(KEY, expect=MessageKind.CMD, peer=bridge_addr)
+    sock, bridge_addr, bridge = realtime_bridge(
+        tmp_path, KEY, 'watchdog.timeout_s:=0.3', 'watchdog.period_s:=0.05',
+        'diagnostics.period_s:=0.2')
+    odoms, pub, cmd_rx = harness.link(bridge_addr)
     cmds: list[tuple[float, CommandMessage]] = []
 
     def read_udp() -> None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -121,3 +122,17 @@ def bridge_args(key_file: Path, bind_port: int, peer_port: int, *params: str) ->
     for p in params:
         args += ['-p', p]
     return args
+
+
+def realtime_bridge(tmp_path: Path, key: bytes, *params: str
+                    ) -> tuple[socket.socket, tuple[str, int], DeadlineProcess]:
+    """A real-time bridge process and the test's vehicle socket (non-blocking, bound to the
+    bridge's peer port): (socket, the bridge's address, the process)."""
+    key_file = make_key(tmp_path / 'key', key)
+    vehicle_port, bridge_port = free_udp_ports(2)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(('127.0.0.1', vehicle_port))
+    sock.setblocking(False)
+    bridge = DeadlineProcess(bridge_args(key_file, bridge_port, vehicle_port, 'lockstep:=false',
+                                         *params), tmp_path, 'bridge_rt', deadline_s=60)
+    return sock, ('127.0.0.1', bridge_port), bridge

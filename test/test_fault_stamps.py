@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import math
-import socket
 import threading
 import time
 import uuid
@@ -28,10 +27,10 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from test_bridge_node import KEY, STEP_NS, Harness, harness  # noqa: F401  (fixture)
-from test_bridge_support import DeadlineProcess, bridge_args, free_udp_ports, make_key
+from test_bridge_support import realtime_bridge
 
-from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage
-from auv_bridge.security import Receiver, Sender
+from auv_bridge.protocol import CommandMessage, StateMessage
+from auv_bridge.security import Sender
 from auv_bringup.bag_io import read_mission
 from auv_bringup.mission import run_mission
 from auv_bringup.offline import mission_rows, run_offline
@@ -119,21 +118,9 @@ def test_fault1_command_stamped_1000s_does_not_end_a_lockstep_mission(tmp_path: 
 
 def test_fault2_future_nan_command_does_not_disable_realtime_bridge(
         tmp_path: Path, harness: Harness) -> None:  # noqa: F811
-    key_file = make_key(tmp_path / 'key', KEY)
-    vehicle_port, bridge_port = free_udp_ports(2)
-    bridge_addr = ('127.0.0.1', bridge_port)
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(('127.0.0.1', vehicle_port))
-    sock.setblocking(False)
-    bridge = DeadlineProcess(bridge_args(
-        key_file, bridge_port, vehicle_port, 'lockstep:=false', 'watchdog.timeout_s:=0.5',
-        'diagnostics.period_s:=0.2'), tmp_path, 'bridge_rt', deadline_s=60)
-    node = harness.node
-    odoms: list[int] = []
-    node.create_subscription(Odometry, TOPICS['odometry'],
-                             lambda m: odoms.append(stamp_to_ns(m.header.stamp)), QOS_STREAM)
-    pub = node.create_publisher(CommandMsg, TOPICS['command'], QOS_STREAM)
-    cmd_rx = Receiver(KEY, expect=MessageKind.CMD, peer=bridge_addr)
+    sock, bridge_addr, bridge = realtime_bridge(tmp_path, KEY, 'watchdog.timeout_s:=0.5',
+                                                'diagnostics.period_s:=0.2')
+    odoms, pub, cmd_rx = harness.link(bridge_addr)
     cmds: list[CommandMessage] = []
     tx = Sender(KEY)
     t_start, t_vehicle = time.monotonic(), [0]
