@@ -450,6 +450,9 @@ class _Run:
                 print(f'  t = {sim_t:6.1f} / {self.sc.duration_s:.1f} s simulated, real-time '
                       f'factor {sim_t / max(now - self.first_wall, 1e-9):5.1f}x', flush=True)
         self.run_wall_s = time.monotonic() - (self.first_wall or self.t0)
+        settle = time.monotonic() + 0.25  # the last step's messages reach the recorder before
+        while time.monotonic() < settle:  # the nodes are stopped (a loaded machine lags)
+            self.executor.spin_once(timeout_sec=0.05)
 
     def _sim_time_s(self) -> float:
         """Simulated time of the latest odometry (real time: since the first one)."""
@@ -613,8 +616,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--units', choices=['m', 'ft'], default='m',
                     help='figure length units (default m; ft as in the thesis)')
     ap.add_argument('--namespace', default='', metavar='NS',
-                    help="ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in "
-                         "the same domain (default: none, topics /auv/...)")
+                    help='ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in '
+                         'the same domain (default: none, topics /auv/...)')
     add_override_arguments(ap)
     args = ap.parse_args(argv)
     try:
