@@ -129,5 +129,7 @@ def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # 
     metrics = json.loads((out / 'metrics.json').read_text())
     assert metrics['run_status'] == 'complete'
     assert metrics['end_reason'] in ('duration', 'finished')
-    # the whole mission was flown: 60 s, or the track finished (V-2 does not within 60 s)
-    assert metrics['sim_time_s'] == pytest.approx(60.0, abs=0.05)
+    # the whole mission was flown (it ended at 41.6 of 88 s before); the last step or two may
+    # miss the bag when the nodes stop before the recorder has them all, under load
+    assert metrics['end_reason'] == 'duration'
+    assert metrics['sim_time_s'] >= 59.5, metrics
