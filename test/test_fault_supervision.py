@@ -4,12 +4,14 @@ readable with rosbags' AnyReader and metrics.json says why the run ended
 (docs/reliability.md, "Supervision")."""
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -133,3 +135,34 @@ def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # 
     # miss the bag when the nodes stop before the recorder has them all, under load
     assert metrics['end_reason'] == 'duration'
     assert metrics['sim_time_s'] >= 59.5, metrics
+
+
+def test_a_stalled_graph_is_cut_short_and_says_so(tmp_path: Path) -> None:
+    """The plant is frozen (SIGSTOP) mid-run: the runner reports the stall, exit non-zero."""
+    sc = scenario_from_dict(dict(V2, duration_s=300.0))
+    out = tmp_path / 'out'
+    frozen: list[int] = []
+
+    def freeze() -> None:
+        params = out / 'params' / 'plant.yaml'
+        if wait_until(lambda: bool(_children(params)) and (out / 'bag').exists(), 60.0):
+            time.sleep(4.0)  # start-up and a few seconds of flight
+            for pid in _children(params):
+                os.kill(pid, signal.SIGSTOP)
+                frozen.append(pid)
+
+    thread = threading.Thread(target=freeze, daemon=True)
+    thread.start()
+    try:
+        with pytest.raises(MissionError, match='stalled'):
+            run_mission(sc, out, figures=False, quiet=True, stall_timeout_s=3.0)
+    finally:
+        thread.join(timeout=60)
+        for pid in frozen:  # the runner SIGKILLs it past its deadline; make sure
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+    assert frozen
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert metrics['run_status'] == 'cut_short'
+    assert metrics['end_reason'] == 'stalled'
+    assert 0.0 < metrics['sim_time_s'] < 300.0
