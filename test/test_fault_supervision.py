@@ -166,3 +166,23 @@ def test_a_stalled_graph_is_cut_short_and_says_so(tmp_path: Path) -> None:
     assert metrics['run_status'] == 'cut_short'
     assert metrics['end_reason'] == 'stalled'
     assert 0.0 < metrics['sim_time_s'] < 300.0
+
+
+def test_a_crash_of_the_runner_stops_every_child(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """An exception inside the runner (here injected into its flight loop) propagates, after
+    every child was stopped."""
+    from auv_bringup import mission
+
+    def crash(run: mission._Run) -> None:
+        end = time.monotonic() + 2.0
+        while time.monotonic() < end:
+            run.executor.spin_once(timeout_sec=0.05)
+        raise RuntimeError('injected runner crash')
+
+    monkeypatch.setattr(mission._Run, 'fly', crash)
+    out = tmp_path / 'out'
+    with pytest.raises(RuntimeError, match='injected'):
+        run_mission(scenario_from_dict(dict(V2, duration_s=100.0)), out, figures=False,
+                    quiet=True)
+    assert (out / 'logs' / 'plant.log').exists()
+    assert _children(out) == []

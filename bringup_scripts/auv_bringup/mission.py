@@ -170,8 +170,8 @@ def _wait_line(child: Child, text: str, timeout_s: float) -> None:
         if child.popen.poll() is not None:
             break
         time.sleep(0.02)
-    raise MissionError(f'{child.name} did not report {text!r} within {timeout_s} s:\n'
-                       + child.log.read_text(errors='replace')[-2000:])
+    raise _failed('startup_failed', f'{child.name} did not report {text!r} within '
+                  f'{timeout_s} s:\n' + child.log.read_text(errors='replace')[-2000:])
 
 
 def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage: str = 'mcap',
