@@ -25,29 +25,11 @@ from enum import Enum
 from pathlib import Path
 
 from auv_bridge.errors import ConfigError, KeyFileError, ProtocolError, SecurityError
-from auv_bridge.protocol import (
-    INT_MAX,
-    WIRE_LIMITS,
-    Message,
-    MessageKind,
-    WireLimits,
-    encode_body,
-    format_datagram,
-    parse_datagram,
-    signed_part,
-)
+from auv_bridge.protocol import (INT_MAX, WIRE_LIMITS, Message, MessageKind, WireLimits,
+                                 encode_body, format_datagram, parse_datagram, signed_part)
 
-__all__ = [
-    'MIN_KEY_BYTES',
-    'KeyFileWarning',
-    'Receiver',
-    'RejectReason',
-    'Sender',
-    'keygen_main',
-    'load_key',
-    'mac_hex',
-    'write_key_file',
-]
+__all__ = ['MIN_KEY_BYTES', 'KeyFileWarning', 'load_key', 'write_key_file', 'mac_hex',
+           'RejectReason', 'Sender', 'Receiver', 'keygen_main']
 
 MIN_KEY_BYTES = 16
 MAX_KEY_FILE_BYTES = 4096

@@ -20,24 +20,15 @@ from typing import Any
 
 from auv_bringup.errors import BringupError, MissionError
 from auv_bringup.graph_params import (
-    ODOMETRY_SUBSCRIBERS,
-    node_parameters,
-    write_minefield,
-    write_parameter_files,
-)
+    ODOMETRY_SUBSCRIBERS, node_parameters, write_minefield, write_parameter_files)
 from auv_bringup.offline import mission_meta
 from auv_bringup.scenario import Scenario, load_scenario
-from auv_bringup.supervise import Stopped, StopSignals, child_preexec
+from auv_bringup.supervise import Stopped, StopSignals, child_preexec, end_status, failed, stopped
 
-__all__ = ['END_REASONS', 'MissionResult', 'main', 'run_mission']
+__all__ = ['main', 'run_mission', 'MissionResult']
 
 #: Lockstep: how far past the graph's own time a stamp may be before the runner ignores it.
 LOCKSTEP_SLACK_NS = 1_000_000_000
-
-#: ``end_reason`` in metrics.json: the first two complete a run (``run_status: complete``),
-#: every other one cuts it short (``run_status: cut_short``, non-zero exit).
-END_REASONS = ('duration', 'finished', 'stalled', 'node_exited', 'plant_step_failed',
-               'signal', 'startup_failed', 'error')
 
 EXECUTABLES = {'plant': ('auv_dynamics', 'plant'), 'autopilot': ('auv_autopilot', 'autopilot'),
                'path_generator': ('auv_guidance', 'path_generator'),
@@ -170,7 +161,7 @@ def _wait_line(child: Child, text: str, timeout_s: float) -> None:
         if child.popen.poll() is not None:
             break
         time.sleep(0.02)
-    raise _failed('startup_failed', f'{child.name} did not report {text!r} within '
+    raise failed('startup_failed', f'{child.name} did not report {text!r} within '
                   f'{timeout_s} s:\n' + child.log.read_text(errors='replace')[-2000:])
 
 
@@ -199,7 +190,7 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
             failure = err
         except (Stopped, KeyboardInterrupt) as err:
             signum = err.signum if isinstance(err, Stopped) else signal.SIGINT
-            failure = _stopped(signum)
+            failure = stopped(signum)
         except Exception as err:  # the runner's own crash: the children still go, below
             failure = MissionError(f'auv-mission failed: {type(err).__name__}: {err}')
             failure.end_reason = 'error'  # type: ignore[attr-defined]
@@ -208,8 +199,8 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
             with signals.shield():  # a second Ctrl-C must not leave a child behind
                 run.shutdown()
         if failure is None and signals.first is not None:
-            failure = _stopped(signals.first)
-    status = _end_status(failure, run)
+            failure = stopped(signals.first)
+    status = end_status(failure, run.end_reason)
     try:
         result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime,
                           status=status)
@@ -230,24 +221,6 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
               f'{result.metrics.get("real_time_factor"):.1f}x), start-up to the first step '
               f'{run.startup_s:.2f} s', flush=True)
     return result
-
-
-def _stopped(signum: int) -> MissionError:
-    name = signal.Signals(signum).name
-    err = MissionError(f'interrupted ({name})' + (' (Ctrl-C)' if signum == signal.SIGINT else ''))
-    err.interrupted = True  # type: ignore[attr-defined]
-    err.exit_code = 128 + signum  # type: ignore[attr-defined]
-    err.end_reason = 'signal'  # type: ignore[attr-defined]
-    return err
-
-
-def _end_status(failure: MissionError | None, run: _Run) -> dict[str, Any]:
-    """``run_status``, ``end_reason`` and ``end_detail`` for metrics.json."""
-    if failure is None:
-        return {'run_status': 'complete', 'end_reason': run.end_reason or 'duration',
-                'end_detail': ''}
-    reason = getattr(failure, 'end_reason', None) or run.end_reason or 'error'
-    return {'run_status': 'cut_short', 'end_reason': reason, 'end_detail': str(failure)}
 
 
 class _Run:
@@ -338,7 +311,7 @@ class _Run:
             self.executor.spin_once(timeout_sec=0.05)
             self._check_alive()
             if time.monotonic() > end:
-                raise _failed('startup_failed', 'the graph did not come up within 30 s: '
+                raise failed('startup_failed', 'the graph did not come up within 30 s: '
                               + _dead_report(self.graph.children))
         settle = time.monotonic() + 0.3  # let every participant match what it discovered
         while time.monotonic() < settle:
@@ -406,7 +379,7 @@ class _Run:
                                       QOS_STREAM)
         self.node.create_subscription(Odometry, TOPICS['odometry'], on_odometry, QOS_STREAM)
         self.stamp_wall = last_print = time.monotonic()
-        end_ns = int(round(self.sc.duration_s * 1e9))
+        end_ns = round(self.sc.duration_s * 1e9)
         end_wall = time.monotonic() + self.sc.duration_s
 
         def done() -> bool:
@@ -428,10 +401,10 @@ class _Run:
             now = time.monotonic()
             self._check_alive()
             if self.plant_failure:
-                raise _failed('plant_step_failed', f'the plant step failed at t = '
+                raise failed('plant_step_failed', f'the plant step failed at t = '
                               f'{self._sim_time_s():.1f} s: {self.plant_failure}')
             if now - self.stamp_wall > self.stall_timeout_s:
-                raise _failed('stalled', f'the run stalled at t = {self._sim_time_s():.1f} s '
+                raise failed('stalled', f'the run stalled at t = {self._sim_time_s():.1f} s '
                               f'(no odometry for {self.stall_timeout_s:.0f} s)')
             if not self.quiet and now - last_print > 2.0 and self.first_wall is not None:
                 last_print = now
@@ -450,7 +423,7 @@ class _Run:
     def _check_alive(self) -> None:
         dead = self.graph.dead()
         if dead:
-            raise _failed('node_exited', f'node {", ".join(c.name for c in dead)} exited: '
+            raise failed('node_exited', f'node {", ".join(c.name for c in dead)} exited: '
                           + _dead_report(dead))
 
     def shutdown(self) -> None:
@@ -467,12 +440,6 @@ class _Run:
         self.executor.remove_node(self.node)
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
-
-
-def _failed(reason: str, text: str) -> MissionError:
-    err = MissionError(text)
-    err.end_reason = reason  # type: ignore[attr-defined]
-    return err
 
 
 def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path, *,

@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
-from auv_bringup.errors import ScenarioError
 from auv_dynamics.integrator import IntegratorMode
 from auv_dynamics.params import ActuatorLimits, Current
 from auv_dynamics.safe_yaml import YamlLimitError, read_yaml_file
@@ -29,16 +28,10 @@ from auv_sonar_sim.localization import LocalizationParams
 from auv_sonar_sim.minefield import Minefield, minefield_from_dict
 from auv_sonar_sim.sonar import SonarParams
 
-__all__ = [
-    'MAX_STEPS',
-    'MAX_SUBSTEPS',
-    'MAX_WAYPOINTS',
-    'RANGES',
-    'GuidanceKind',
-    'Scenario',
-    'load_scenario',
-    'scenario_from_dict',
-]
+from auv_bringup.errors import ScenarioError
+
+__all__ = ['Scenario', 'GuidanceKind', 'load_scenario', 'scenario_from_dict', 'MAX_STEPS',
+           'MAX_SUBSTEPS', 'MAX_WAYPOINTS', 'RANGES']
 
 #: Bounds on the work a scenario may ask for (docs/reliability.md, "File limits").
 MAX_STEPS = 100_000          # duration_s / dt_s (10 000 s at 10 Hz)

@@ -6,6 +6,8 @@
 - :class:`StopSignals`: SIGTERM, SIGINT and SIGHUP raise :class:`Stopped` once in the main
   thread; a repeated signal (a double Ctrl-C) is only counted, and :meth:`StopSignals.shield`
   keeps the shutdown of the children from being interrupted at all.
+- How a run ended: :data:`END_REASONS`, :func:`failed`, :func:`stopped`, :func:`end_status`
+  (the ``run_status``, ``end_reason``, ``end_detail`` keys of metrics.json).
 """
 from __future__ import annotations
 
@@ -19,7 +21,15 @@ from contextlib import contextmanager
 from types import FrameType
 from typing import Any
 
-__all__ = ['STOP_SIGNALS', 'StopSignals', 'Stopped', 'child_preexec']
+from auv_bringup.errors import MissionError
+
+__all__ = ['END_REASONS', 'STOP_SIGNALS', 'StopSignals', 'Stopped', 'child_preexec',
+           'end_status', 'failed', 'stopped']
+
+#: ``end_reason`` in metrics.json: the first two complete a run (``run_status: complete``),
+#: every other one cuts it short (``run_status: cut_short``, non-zero exit).
+END_REASONS = ('duration', 'finished', 'stalled', 'node_exited', 'plant_step_failed',
+               'signal', 'startup_failed', 'error')
 
 STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
 _PR_SET_PDEATHSIG = 1
@@ -92,3 +102,34 @@ class StopSignals:
             yield
         finally:
             self._shielded = False
+
+
+def failed(reason: str, text: str) -> MissionError:
+    """A MissionError that cut the run short for ``reason`` (one of :data:`END_REASONS`)."""
+    err = MissionError(text)
+    err.end_reason = reason  # type: ignore[attr-defined]
+    return err
+
+
+def stopped(signum: int) -> MissionError:
+    """The MissionError of a run stopped by ``signum`` (exit code 128 + signum)."""
+    name = signal.Signals(signum).name
+    err = failed('signal', f'interrupted ({name})'
+                 + (' (Ctrl-C)' if signum == signal.SIGINT else ''))
+    err.interrupted = True  # type: ignore[attr-defined]
+    err.exit_code = 128 + signum  # type: ignore[attr-defined]
+    return err
+
+
+def end_status(failure: MissionError | None, end_reason: str) -> dict[str, Any]:
+    """``run_status``, ``end_reason`` and ``end_detail`` for metrics.json.
+
+    Args:
+        failure: what cut the run short, or None.
+        end_reason: the runner's own end condition reached ('' if none).
+    """
+    if failure is None:
+        return {'run_status': 'complete', 'end_reason': end_reason or 'duration',
+                'end_detail': ''}
+    reason = getattr(failure, 'end_reason', None) or end_reason or 'error'
+    return {'run_status': 'cut_short', 'end_reason': reason, 'end_detail': str(failure)}
