@@ -83,7 +83,7 @@ def test_chunks_are_zstd_and_log_times_are_the_stamps(mission):
     odom = [t for t, _ in msgs['/auv/odometry']]
     assert max(odom) - min(odom) >= int((DURATION_S - 0.1) * 1e9)
     # diagnostics (if any) are on the same clock: within the simulated span
-    for t, m in msgs.get('/diagnostics', []):
+    for t, _ in msgs.get('/diagnostics', []):
         assert min(odom) <= t <= max(odom) + 10**9
 
 
@@ -196,7 +196,7 @@ def test_foxglove_layout_names_only_what_a_mission_bag_has(mission):
     panels = layout['configById']
     assert any(k.startswith('3D!') for k in panels) and sum(k.startswith('Plot!')
                                                             for k in panels) >= 4
-    for key, panel in panels.items():
+    for panel in panels.values():
         for path in panel.get('paths', []):
             topic, _, field = path['value'].partition('.')
             value = msgs[topic][0][1]

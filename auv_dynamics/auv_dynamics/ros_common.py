@@ -30,8 +30,9 @@ from auv_dynamics.plant import VehicleState
 
 __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
-    'stamp_to_ns', 'ns_to_stamp', 'graph_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
+    'stamp_to_ns', 'ns_to_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
     'declare', 'make_executor', 'run_node', 'StampCache', 'is_finite', 'diagnostic',
+    'graph_stamp',
 ]
 
 # Default topic names (each node takes them as parameters named topic.<key>).

@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ['ROUTE_TOPIC', 'VIZ_TOPICS', 'FRAME_ENU', 'VizDeriver', 'make_message', 'ellipse_points']
+__all__ = ['FRAME_ENU', 'ROUTE_TOPIC', 'VIZ_TOPICS', 'VizDeriver', 'ellipse_points',
+           'make_message']
 
 FRAME_ENU = 'map'
 #: The planned route (nav_msgs/Path in map_ned), recorded when a planner publishes it.

@@ -13,10 +13,10 @@ arrive before the first graph-clock stamp are held and logged at it. ``log_time=
 is the receive wall time. MCAP chunks are zstd-compressed (``compress=True``). TF, markers and
 the generated path are derived from the recorded messages (:mod:`auv_bringup.bag_viz`) and
 written beside them; they are also published live where their message types import (the
-PyPI install has no tf2_msgs: no live /tf there). Each connection carries rosbags' message definition and
-RIHS01 hash; the hash reported by the live publisher is compared with it (they agree for
-every contract type on Jazzy; a mismatch is reported on stderr and the computed hash, the
-one consistent with the stored definition, is written).
+PyPI install has no tf2_msgs: no live /tf there). Each connection carries rosbags' message
+definition and RIHS01 hash; the hash reported by the live publisher is compared with it (they
+agree for every contract type on Jazzy; a mismatch is reported on stderr and the computed
+hash, the one consistent with the stored definition, is written).
 
 EventsExecutor: the node is added to the executor *before* the subscriptions are created. The
 other way round, a message arriving before ``add_node`` (the latched truth does) wedged the
@@ -47,10 +47,11 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
                                 QosTime)
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import (CompressionFormat, CompressionMode, StoragePlugin, Writer,
+                             WriterError)
 
-from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES, WALL_SPAN_KEY,
-                                auv_typestore)
+from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
+                                WALL_SPAN_KEY, auv_typestore)
 from auv_bringup.bag_viz import ROUTE_TOPIC, VIZ_TOPICS, VizDeriver
 from auv_bringup.errors import BringupError
 from auv_bringup.record_types import MissionMeta
@@ -185,7 +186,7 @@ class Recorder:
                          for t, ty in self.topics.items()}
         # contract key of each topic: the default name it ends with (any namespace)
         self._keys = {t: k for t in self.topics for k, name in DEFAULT_TOPICS.items()
-                      if t == name or t.endswith(name) and t[-len(name) - 1:-len(name)] != '_'}
+                      if t == name or (t.endswith(name) and t[-len(name) - 1:-len(name)] != '_')}
         self._clock_topics = {t for t, k in self._keys.items() if k in ('clock', 'odometry')}
         self._viz = VizDeriver(self._typestore, self._keys, avoid_range_m=meta_obj.avoid_range_m,
                                sensor_range_m=meta_obj.sensor_range_m) if viz else None
@@ -295,7 +296,7 @@ class Recorder:
         if self._viz is not None and self._keys.get(topic) in _DERIVE_FROM:
             try:
                 msg = self._typestore.deserialize_cdr(data, self.topics[topic])
-            except Exception as err:  # noqa: BLE001 - a malformed sample must not stop recording
+            except Exception as err:  # a malformed sample must not stop the recording
                 print(f'auv-record: {topic}: not derived ({err})', file=sys.stderr)
                 return
             self._write_derived(self._viz.derive(topic, log_ns, msg))
