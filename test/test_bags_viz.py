@@ -82,9 +82,11 @@ def test_chunks_are_zstd_and_log_times_are_the_stamps(mission):
     # simulated time: the log span is the run's simulated span, not its (shorter) wall time
     odom = [t for t, _ in msgs['/auv/odometry']]
     assert max(odom) - min(odom) >= int((DURATION_S - 0.1) * 1e9)
-    # diagnostics (if any) are on the same clock: within the simulated span
-    for t, _ in msgs.get('/diagnostics', []):
-        assert min(odom) <= t <= max(odom) + 10**9
+    # diagnostics are stamped on the same (simulated) clock: within the run's simulated span
+    assert msgs['/diagnostics']  # the autopilot's state change to ACTIVE at least
+    for t, m in msgs['/diagnostics']:
+        assert min(odom) <= _ns(m.header.stamp) <= max(odom)
+        assert t == _ns(m.header.stamp)
 
 
 def test_tf_chain_puts_the_vehicle_where_odometry_says(mission):
