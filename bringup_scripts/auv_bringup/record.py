@@ -6,10 +6,8 @@ subscriptions exist, writes each message's CDR bytes as it arrives and closes th
 SIGINT/SIGTERM *before* destroying its node (FastDDS may hang in destroy).
 
 Log time (``log_time='stamp'``, the default) is the graph's clock: the message's header stamp
-(simulated in lockstep, wall-clock in real time). The graph clock is the latest ``/clock`` or
-odometry stamp; a message without a stamp, with a zero stamp, or stamped more than
-``STAMP_TOLERANCE_NS`` away from the graph clock is logged at the graph clock; messages that
-arrive before the first graph-clock stamp are held and logged at it. ``log_time='receive'``
+(simulated in lockstep, wall-clock in real time), placed by :class:`auv_bringup.bag_clock.
+GraphClock` (the graph clock is the latest ``/clock`` or odometry stamp). ``log_time='receive'``
 is the receive wall time. MCAP chunks are zstd-compressed (``compress=True``). TF, markers and
 the generated path are derived from the recorded messages (:mod:`auv_bringup.bag_viz`) and
 written beside them; they are also published live where their message types import (the
@@ -52,6 +50,7 @@ from rosbags.rosbag2 import (CompressionFormat, CompressionMode, StoragePlugin, 
 
 from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
                                 WALL_SPAN_KEY, auv_typestore)
+from auv_bringup.bag_clock import GraphClock, cdr_stamp_ns
 from auv_bringup.bag_viz import ROUTE_TOPIC, VIZ_TOPICS, VizDeriver
 from auv_bringup.errors import BringupError
 from auv_bringup.record_types import MissionMeta
@@ -103,10 +102,6 @@ def _rosbags_qos(p: QoSProfile) -> Qos:
                bool(p.avoid_ros_namespace_conventions))
 
 
-#: A stamp farther than this from the graph clock is logged at the graph clock [ns].
-STAMP_TOLERANCE_NS = 10_000_000_000
-#: Messages held before the first graph-clock stamp (beyond: logged at their receive time).
-PENDING_MAX = 10_000
 _STAMPED = ('std_msgs/msg/Header', 'builtin_interfaces/msg/Time')
 _DERIVE_FROM = ('odometry', 'reference', 'truth', 'estimates', 'detections')
 LogTime = Literal['stamp', 'receive']
@@ -203,9 +198,7 @@ class Recorder:
         self.counts: dict[str, int] = {t: 0 for t in self.topics if not t.endswith(ROUTE_TOPIC)}
         self.derived_counts: dict[str, int] = {}
         self.hash_mismatches: dict[str, list[str]] = {}
-        self.restamped = 0  # messages logged at the graph clock instead of their own stamp
-        self._graph_ns: int | None = None
-        self._pending: list[tuple[str, bytes, int | None]] = []
+        self.clock = GraphClock()
         self._wall_span: list[int] = []
         self._closed = False
         self._t_open = time.monotonic()
@@ -246,14 +239,6 @@ class Recorder:
         return self._writer.add_connection(topic, type_name, msgdef=msgdef, rihs01=computed,
                                            offered_qos_profiles=qos)
 
-    def _stamp_of(self, topic: str, data: bytes) -> int | None:
-        """Header stamp (or Clock time) at CDR offset 4 of a stamped type; None otherwise."""
-        if not self._stamped[topic] or len(data) < 12:
-            return None
-        sec = int.from_bytes(data[4:8], 'little', signed=True)
-        ns = sec * 1_000_000_000 + int.from_bytes(data[8:12], 'little')
-        return ns if ns >= 0 else None
-
     def _on_message(self, topic: str, data: bytes) -> None:
         with self._lock:
             if self._closed:
@@ -263,29 +248,11 @@ class Recorder:
             if self.log_time == 'receive':
                 self._write(topic, data, wall)
                 return
-            stamp = self._stamp_of(topic, data)
-            if topic in self._clock_topics and stamp is not None:
-                self._graph_ns = max(stamp, self._graph_ns or 0)
-                if self._pending:
-                    self._write_pending()
-            elif stamp == 0:
-                stamp = None  # unstamped (e.g. the latched truth): the graph clock
-            elif stamp is not None and self._graph_ns is not None and \
-                    abs(stamp - self._graph_ns) > STAMP_TOLERANCE_NS:
-                stamp = None
-                self.restamped += 1
-            if self._graph_ns is None:
-                if len(self._pending) < PENDING_MAX:
-                    self._pending.append((topic, data, stamp))
-                else:
-                    self._write(topic, data, stamp or wall)
-                return
-            self._write(topic, data, stamp if stamp is not None else self._graph_ns)
-
-    def _write_pending(self) -> None:
-        held, self._pending = self._pending, []
-        for topic, data, _ in held:
-            self._write(topic, data, self._graph_ns or 0)
+            stamp = cdr_stamp_ns(data) if self._stamped[topic] else None
+            for (name, payload), log_ns in self.clock.place(
+                    (topic, data), stamp_ns=stamp, is_clock=topic in self._clock_topics,
+                    wall_ns=wall):
+                self._write(name, payload, log_ns)
 
     def _write(self, topic: str, data: bytes, log_ns: int) -> None:
         conn = self._conns.get(topic)
@@ -333,12 +300,10 @@ class Recorder:
                 self._closed = True
                 if self._timer is not None:
                     self._timer.cancel()
-                if self._pending:  # no graph clock ever came: log at the stamps (or 0)
-                    held, self._pending = self._pending, []
-                    for topic, data, stamp in held:
-                        self._write(topic, data, stamp or 0)
+                for (topic, data), log_ns in self.clock.drain():  # the clock never started
+                    self._write(topic, data, log_ns)
                 if self._viz is not None:
-                    self._write_derived(self._viz.finish(self._graph_ns or 0))
+                    self._write_derived(self._viz.finish(self.clock.now_ns or 0))
                 if self._wall_span:
                     span = (self._wall_span[-1] - self._wall_span[0]) * 1e-9
                     self._writer.set_custom_data(WALL_SPAN_KEY, repr(span))
@@ -352,7 +317,7 @@ class Recorder:
         derived = ' '.join(f'{t}={n}' for t, n in self.derived_counts.items())
         return (f'recorded {total} messages in {time.monotonic() - self._t_open:.1f} s '
                 f'to {self.path}: {per}; derived: {derived or "none"}; '
-                f'logged at the graph clock: {self.restamped}')
+                f'logged at the graph clock: {self.clock.restamped}')
 
 
 _EXAMPLES = """examples:
