@@ -37,9 +37,9 @@ from auv_dynamics.plant import VehicleState
 __all__ = [
     'TOPICS', 'FRAME_MAP', 'FRAME_BODY', 'QOS_STREAM', 'QOS_LATCHED', 'QOS_CLOCK',
     'QOS_SENSOR', 'Frames', 'declare_frames', 'odometry_qos',
-    'stamp_to_ns', 'ns_to_stamp', 'graph_stamp', 'seconds_to_ns', 'odometry_from_state', 'state_from_odometry',
-    'declare', 'declare_specs', 'declare_dataclass', 'unknown_parameters', 'make_executor',
-    'run_node', 'quiet_teardown', 'StampCache', 'is_finite', 'diagnostic',
+    'stamp_to_ns', 'ns_to_stamp', 'graph_stamp', 'seconds_to_ns', 'odometry_from_state',
+    'state_from_odometry', 'declare', 'declare_specs', 'declare_dataclass', 'unknown_parameters',
+    'make_executor', 'run_node', 'quiet_teardown', 'StampCache', 'is_finite', 'diagnostic',
 ]
 
 # Default topic names (each node takes them as parameters named topic.<key>). The graph's
