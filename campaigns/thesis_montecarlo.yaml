@@ -5,7 +5,7 @@
 # draws and redrawn so that no mine lies within 25 ft of the start or the goal (6 families).
 # Regenerate the table: .venv/bin/auv-campaign campaigns/thesis_montecarlo.yaml --out out/mc
 name: thesis_montecarlo
-description: "Reflexive avoidance, cottle1993 vs improved, 6 random-field families x 200"
+description: "Avoidance modes cottle1993, improved and planned; 6 random-field families x 200"
 base: ../scenarios/V-5_ten_random_mines.yaml
 set:
   duration_s: 150.0
@@ -30,4 +30,5 @@ families:
 variants:
   cottle1993: {guidance.avoidance.mode: cottle1993}
   improved: {guidance.avoidance.mode: improved}
+  planned: {guidance.avoidance.mode: planned}      # route planning (docs/planner.md)
 success: {goal_radius: 10.0, units: ft, clear_of_avoid_range: true}

@@ -76,7 +76,7 @@ def format_table(summary: dict[str, Any]) -> str:
     groups = summary['groups'].values()
     outcomes = sorted({o for g in groups for o in g['outcomes']})
     head = (f"{'variant':<12} {'family':<18} {'n':>5} {'success':>8} {'95% CI':>14} " +
-            ' '.join(f'{o[:11]:>11}' for o in outcomes) +
+            ' '.join(f'{o[:13]:>13}' for o in outcomes) +
             f" {'no_route':>9} {'method':>7} {'p05 m':>6} {'p50 m':>6} {'p95 m':>6}")
     lines = [head, '-' * len(head)]
     for g in groups:
@@ -86,7 +86,7 @@ def format_table(summary: dict[str, Any]) -> str:
         lines.append(
             f"{g['variant']:<12} {g['family']:<18} {g['n']:>5} {rate:>8} "
             f"{f'{100 * lo:.1f}-{100 * hi:.1f}%':>14} " +
-            ' '.join(f"{g['outcomes'].get(o, 0):>11}" for o in outcomes) +
+            ' '.join(f"{g['outcomes'].get(o, 0):>13}" for o in outcomes) +
             f" {g['failures_no_route']:>9} {g['failures_method']:>7} " +
             ' '.join(f'{q[k]:6.2f}' if k in q else f"{'-':>6}" for k in ('p05', 'p50', 'p95')))
     return '\n'.join(lines)
