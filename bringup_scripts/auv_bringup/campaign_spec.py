@@ -28,10 +28,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from auv_bringup.errors import ScenarioError
-from auv_bringup.overrides import apply_overrides, read_scenario_dict, set_minefield_seed
+from auv_bringup.overrides import (
+    apply_overrides,
+    read_scenario_dict,
+    read_yaml_mapping,
+    set_minefield_seed,
+)
 from auv_bringup.scenario import Scenario, scenario_from_dict
 from auv_dynamics.units import FT_TO_M
 
@@ -292,16 +295,10 @@ def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: st
 def load_campaign(path: str | Path, *, seeds: str | None = None) -> Campaign:
     """Read and validate a campaign YAML file; ``seeds`` ``'A:B'`` replaces its seeds."""
     p = Path(path)
-    try:
-        data = yaml.safe_load(p.read_text())
-    except OSError as err:
-        raise CampaignError(f'campaign file {p}: {err.strerror}') from err
-    except yaml.YAMLError as err:
-        raise CampaignError(f'campaign file {p}: not valid YAML ({err})') from err
+    data = read_yaml_mapping(p, 'campaign', CampaignError)
     if seeds is not None:
         a, sep, b = seeds.partition(':')
         if not (sep and a.isdigit() and b.isdigit()):
             raise CampaignError(f'--seeds: must be START:STOP (STOP excluded), got {seeds!r}')
-        if isinstance(data, dict):
-            data['seeds'] = {'start': int(a), 'stop': int(b)}
+        data['seeds'] = {'start': int(a), 'stop': int(b)}
     return campaign_from_dict(data, base_dir=p.parent, source_name=p.stem)

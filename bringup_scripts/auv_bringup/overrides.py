@@ -94,18 +94,24 @@ def set_minefield_seed(d: dict[str, Any], seed: int) -> None:
     inner['random_uniform']['seed'] = seed
 
 
-def read_scenario_dict(path: str | Path) -> dict[str, Any]:
-    """The parsed (not yet validated) mapping of a scenario file."""
+def read_yaml_mapping(path: str | Path, kind: str = 'scenario',
+                      error: type[ScenarioError] = ScenarioError) -> dict[str, Any]:
+    """The parsed (not yet validated) mapping of a YAML file; ``error`` names the file."""
     p = Path(path)
     try:
         data = yaml.safe_load(p.read_text())
     except OSError as err:
-        raise ScenarioError(f'scenario file {p}: {err.strerror}') from err
+        raise error(f'{kind} file {p}: {err.strerror}') from err
     except yaml.YAMLError as err:
-        raise ScenarioError(f'scenario file {p}: not valid YAML ({err})') from err
+        raise error(f'{kind} file {p}: not valid YAML ({err})') from err
     if not isinstance(data, dict):
-        raise ScenarioError(f'scenario file {p}: must be a mapping, got {type(data).__name__}')
+        raise error(f'{kind} file {p}: must be a mapping, got {type(data).__name__}')
     return data
+
+
+def read_scenario_dict(path: str | Path) -> dict[str, Any]:
+    """The parsed (not yet validated) mapping of a scenario file."""
+    return read_yaml_mapping(path)
 
 
 def load_scenario_with(path: str | Path, sets: Iterable[str] = (),
