@@ -19,11 +19,12 @@ from enum import Enum
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 
-from auv_dynamics.ros_common import (FRAME_MAP, QOS_STREAM, TOPICS, declare, ns_to_stamp,
-                                     run_node, stamp_to_ns)
+from auv_dynamics.ros_common import (FRAME_MAP, QOS_LATCHED, QOS_STREAM, TOPICS, declare,
+                                     ns_to_stamp, run_node, stamp_to_ns)
 from auv_dynamics.ros_input import (InputGuard, Problem, declare_float_array,
                                     declare_input_parameters, first_nonfinite, odometry_problem)
 from auv_dynamics.units import ft
@@ -80,7 +81,8 @@ def _estimates_problem(msg: MineEstimates) -> Problem | None:
 _MODE = {GuidanceMode.TRACKING: GuidanceReference.MODE_TRACKING,
          GuidanceMode.AVOIDING: GuidanceReference.MODE_AVOIDING,
          GuidanceMode.FINISHED: GuidanceReference.MODE_FINISHED,
-         GuidanceMode.ALL_STOP: GuidanceReference.MODE_ALL_STOP}
+         GuidanceMode.ALL_STOP: GuidanceReference.MODE_ALL_STOP,
+         GuidanceMode.BLOCKED: GuidanceReference.MODE_BLOCKED}
 
 
 _REF_FIELDS = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s', 'y_rate_m_s',
@@ -167,6 +169,10 @@ class PathGeneratorNode(Node):
         self._note = ''
         self._pub = self.create_publisher(GuidanceReference, self._topics['reference'],
                                           QOS_STREAM)
+        self._route_topic = str(declare(self, 'topic.route', '/auv/guidance/route',
+                                        'planned route (nav_msgs/Path, map_ned, latched)'))
+        self._route_pub = self.create_publisher(Path, self._route_topic, QOS_LATCHED)
+        self._route_version = 0
         self._subs = [self.create_subscription(MineEstimates, self._topics['estimates'],
                                                self._on_estimates, QOS_STREAM)]
         if self._lockstep and self._step_on == 'odometry':
@@ -181,9 +187,19 @@ class PathGeneratorNode(Node):
             'sensor_range_m': 'Rh_sensor: mines within this range are avoided [m]',
             'avoid_range_m': 'Rh_avoid: minimum allowed range to a mine [m]',
             'k_scale_per_m2': 'Kscale of IV-24 [1/m^2]',
-            'mode': "'improved' or 'cottle1993' (Appendix B as printed)",
+            'mode': "'improved', 'cottle1993' (Appendix B as printed) or 'planned' (route "
+                    "planning, docs/planner.md)",
             'saturation_margin_m': 'range factor held at its value at Rh_avoid + margin [m]',
-            'closing_only': 'avoid only mines whose range decreases (SENSOR_M.M)'}))
+            'closing_only': 'avoid only mines whose range decreases (SENSOR_M.M)',
+            'plan_margin_m': 'planned: route search clearance beyond Rh_avoid [m]',
+            'plan_rollout_margin_m': 'planned: clearance of the rolled-out path beyond Rh_avoid '
+                                     '[m]; reflexive band',
+            'plan_max_expansions': 'planned: Hybrid A* expansions per search',
+            'plan_replan_shift_m': 'planned: estimate shift that triggers a replan [m]',
+            'plan_retry_s': 'planned: BLOCKED retry period [s]',
+            'plan_loiter_radius_factor': 'planned: loiter radius in units of 1/kappa_max',
+            'plan_speed_lever': 'planned: slow down where the route is tight (dkappa/ds per '
+                                'metre grows as 1/speed)'}))
         return PathGeneratorParams(dt_s=dt_s, avoidance=avoidance, **_declare_fields(
             self, '', PathGeneratorParams(), {
                 'k_per_m': 'maneuver sharpness k of IV-15 [1/m]',
@@ -296,6 +312,8 @@ class PathGeneratorNode(Node):
                                    waypoints_reached=out.waypoints_reached,
                                    nearest_mine_range_m=out.nearest_mine_range_m)
             self._report(out)
+            if self._gen.route_version != self._route_version:
+                self._publish_route(stamp)
         else:
             assert self._profile is not None
             msg = reference_to_msg(self._profile.step(), stamp, mode=GuidanceMode.TRACKING)
@@ -305,6 +323,27 @@ class PathGeneratorNode(Node):
         self._last = (stamp, msg)
         self._pub.publish(msg)
 
+    def _publish_route(self, stamp: int) -> None:
+        """The planned route as nav_msgs/Path (map_ned, heading along each segment)."""
+        assert self._gen is not None
+        self._route_version = self._gen.route_version
+        route = self._gen.route
+        msg = Path()
+        msg.header.stamp = ns_to_stamp(stamp)
+        msg.header.frame_id = FRAME_MAP
+        if route is not None:
+            pts = route.points_xy_m
+            heads = np.arctan2(np.diff(pts[:, 1]), np.diff(pts[:, 0]))
+            heads = np.append(heads, heads[-1:])
+            for (x, y), h in zip(pts, heads, strict=True):
+                ps = PoseStamped()
+                ps.header = msg.header
+                ps.pose.position.x, ps.pose.position.y = float(x), float(y)
+                ps.pose.orientation.z = math.sin(0.5 * float(h))  # about z-down (map_ned)
+                ps.pose.orientation.w = math.cos(0.5 * float(h))
+                msg.poses.append(ps)
+        self._route_pub.publish(msg)
+
     def _report(self, out: GuidanceOutput) -> None:
         """Log and publish the core's message (waypoint reached, ALL_STOP, ...) when it changes."""
         if not out.message or out.message == self._note:
@@ -312,7 +351,9 @@ class PathGeneratorNode(Node):
             return
         self._note = out.message
         self.get_logger().info(f'{out.mode.value}: {out.message}')
-        level = DiagnosticStatus.WARN if out.mode is GuidanceMode.ALL_STOP else DiagnosticStatus.OK
+        stop = (GuidanceMode.ALL_STOP, GuidanceMode.BLOCKED)
+        level = DiagnosticStatus.WARN if out.mode in stop \
+            else DiagnosticStatus.OK
         self._guard.publish(level, 'guidance', out.message,
                             (('mode', out.mode.value), ('leg_index', str(out.leg_index)),
                              ('waypoints_reached', str(out.waypoints_reached))))

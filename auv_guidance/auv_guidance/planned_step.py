@@ -133,7 +133,14 @@ class PlannerCore:
             note = (f'goal inside R_avoid + margin of a known mine: going to the closest safe '
                     f'point ({target[0]:.2f}, {target[1]:.2f}) m, '
                     f'{math.hypot(target[0] - goal[0], target[1] - goal[1]):.2f} m from the goal')
-        route, why = self._search(st, known, target, radius, speed, purpose)
+        if purpose == 'safe_point' and self.blocked and self.route is not None and \
+                self.route.cyclic and math.hypot(st.x_m - target[0], st.y_m - target[1]) <= \
+                2.0 * self.loiter_radius_m + radius and not changed:
+            self.retry_t = st.t_s + av.plan_retry_s
+            return ''  # holding at the closest safe point (message given when it started)
+        # aim at the inner half of the reached disc: the path follows the route to within
+        # tracking of the steering law, and must fall inside the reached radius
+        route, why = self._search(st, known, target, 0.5 * radius, speed, purpose)
         self.plan_mines = known.copy()
         if route is not None:
             was = self.blocked
@@ -159,7 +166,8 @@ class PlannerCore:
             loiter, keep = self._best_effort(st, known)
             msg += ('; no clear loiter circle found: taking the manoeuvre of largest clearance '
                     f'({loiter.rollout_clearance_m:.2f} m, {loiter.purpose})')
-            if keep:
+            if keep:  # carrying on: same route and segment, its clearance re-judged
+                self.route = loiter
                 self.blocked_msg = msg
                 return msg
         elif loiter.cyclic:
