@@ -173,7 +173,8 @@ def test_thesis_modes_keep_their_finishing_criterion() -> None:
                   reached_radius_m=0.5)
     pg = PathGenerator(track, PathGeneratorParams(avoidance=av), start=PathState(0.0, 5.0, 0.0))
     assert pg.track.criterion.value == 'radius_or_perpendicular'
-    assert pg.route is None and pg.route_version == 0
+    assert pg.route is None
+    assert pg.route_version == 0
 
 
 # ---- feasibility (full knowledge) ----
@@ -188,7 +189,7 @@ def _feas(mines: np.ndarray, **kw: object):  # type: ignore[no-untyped-def]
 def test_feasible_certificate_keeps_r_avoid_and_ends_in_the_goal_disc() -> None:
     mines = np.array([(0.0, 0.0), (5.0, -3.0), (-6.0, 6.0)])
     r = _feas(mines)
-    assert r.verdict == 'feasible' and r.reason == 'path found'
+    assert (r.verdict, r.reason) == ('feasible', 'path found')
     p = r.path_xy_m
     assert p is not None
     d = np.min(np.hypot(p[:, None, 0] - mines[None, :, 0], p[:, None, 1] - mines[None, :, 1]),
@@ -218,7 +219,7 @@ def test_infeasible_ring_is_a_point_robot_disconnection() -> None:
 def test_budget_gives_undetermined() -> None:
     mines = np.array([(x, y) for x in (-8.0, 8.0) for y in (-8.0, 8.0)] + [(0.0, 0.0)])
     r = _feas(mines, max_expansions=3)
-    assert r.verdict == 'undetermined' and r.reason == 'budget' and r.expansions == 3
+    assert (r.verdict, r.reason, r.expansions) == ('undetermined', 'budget', 3)
 
 
 def test_search_spec_rejects_off_bin_curvatures() -> None:

@@ -53,6 +53,21 @@ def test_graph_mission_equals_offline_simulation(tmp_path: Path, storage: str) -
     assert (tmp_path / 'out' / 'metrics.json').exists()
 
 
+def test_graph_mission_in_planned_mode_equals_offline(tmp_path: Path) -> None:
+    data = yaml.safe_load((REPO / 'scenarios' / 'planned_ten_random_mines.yaml').read_text())
+    sc = scenario_from_dict(dict(data, duration_s=30.0))  # the first replans after detections
+    result = run_mission(sc, tmp_path / 'out', figures=False, quiet=True)
+    graph = mission_rows(read_mission(result.bag), sc)
+    offline = run_offline(sc)
+    assert graph.n_steps == offline.n_steps == 301
+    for name in ('x_m', 'y_m', 'ref_x_m', 'ref_y_m', 'ref_speed_m_s', 'curvature_per_m',
+                 'dkds_per_m2', 'mode', 'rpm', 'bow_rudder_rad', 'stern_rudder_rad'):
+        np.testing.assert_array_equal(getattr(graph, name), getattr(offline, name), err_msg=name)
+    # the route is not the straight track: the planner steered around detected mines
+    assert np.max(np.abs(offline.curvature_per_m)) > 0.01
+    assert result.metrics['min_mine_range_vehicle_m'] > sc.path_params.avoidance.avoid_range_m
+
+
 def _start_cli(scenario: Path, out: Path, env: dict[str, str]) -> subprocess.Popen[str]:
     return subprocess.Popen([str(Path(sys.prefix) / 'bin' / 'auv-mission'), str(scenario),
                              '--out', str(out), '--no-figures'], env=env, text=True,

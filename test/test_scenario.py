@@ -21,7 +21,7 @@ BASE = yaml.safe_load((Path(__file__).resolve().parents[1] / 'scenarios'
 
 
 def test_one_scenario_per_thesis_figure() -> None:
-    figures = {load_scenario(p).figure for p in SCENARIOS}
+    figures = {load_scenario(p).figure for p in SCENARIOS} - {''}  # '': not a thesis figure
     assert figures == FIGURES
 
 
