@@ -68,7 +68,8 @@ SCHEMAS: list[tuple[Any, str, set[str]]] = [
 # own bounds; the dataclass refuses the combination, naming the field).
 CROSS_FIELD = {'avoidance.sensor_range_m', 'avoidance.avoid_range_m', 'all_stop_range_m',
                'track.speed_min_m_s', 'track.speed_max_m_s', 'track.speed_m_s',
-               'stale.safe_after_s', 'sensor_range_m'}
+               'stale.safe_after_s', 'sensor_range_m', 'avoidance.plan_margin_m',
+               'avoidance.plan_rollout_margin_m'}
 
 
 def _ids(case: tuple[Any, str, set[str]]) -> str:

@@ -26,7 +26,7 @@ METRIC_KEYS = (
     'rudder_saturation_fraction', 'rpm_saturation_fraction', 'goal_reached',
     'waypoints_reached', 'mines_total', 'mines_detected', 'localization_error_max_m',
     'localization_error_rms_m', 'sim_time_s', 'wall_time_s', 'real_time_factor',
-    'invalid_rows', 'outcome', 'time_to_goal_s', 'path_length_ratio',
+    'outcome', 'time_to_goal_s', 'path_length_ratio', 'invalid_rows',
 )
 _NEEDS_REFERENCE = ('position_error_max_m', 'position_error_rms_m', 'cross_track_error_max_m',
                     'cross_track_error_rms_m', 'heading_error_max_rad',
