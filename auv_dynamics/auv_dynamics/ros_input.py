@@ -48,7 +48,7 @@ def declare_float_array(node: Node, name: str, description: str, *,
     if default:
         return [float(v) for v in declare(node, name, default, description)]  # type: ignore[attr-defined]
     node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY,
-                           ParameterDescriptor(description=description))
+                           ParameterDescriptor(description=description, read_only=True))
     try:
         value = node.get_parameter(name).value
     except ParameterUninitializedException:

@@ -38,7 +38,6 @@ __all__ = ['PathGeneratorNode', 'reference_to_msg', 'main', 'NODE_DEFAULTS']
 FloatArray = np.ndarray
 
 # Defaults: the AVOID2.M run (track (-50, -50) -> (50, 50) ft, U = 2 ft/s, heading pi/4).
-_THESIS_TRACK_M = [ft(-50.0), ft(50.0)]
 _THESIS_START = PathState(x_m=ft(-50.0), y_m=ft(-50.0), theta_rad=math.pi / 4.0)
 _THESIS_TRACK = Track([Waypoint(ft(-50.0), ft(-50.0)), Waypoint(ft(50.0), ft(50.0))],
                       speed_m_s=ft(2.0), reached_radius_m=ft(5.0))
@@ -156,10 +155,11 @@ class PathGeneratorNode(Node):
                                f'step_on={self._step_on if self._lockstep else "timer"}')
 
     def _declare_track(self) -> Track:
+        default = NODE_DEFAULTS['track'].waypoints
         xs = declare_float_array(self, 'track.waypoints_x_m', 'waypoint x (north) [m], map_ned',
-                                 default=_THESIS_TRACK_M)
+                                 default=[w.x_m for w in default])
         ys = declare_float_array(self, 'track.waypoints_y_m', 'waypoint y (east) [m], map_ned',
-                                 default=_THESIS_TRACK_M)
+                                 default=[w.y_m for w in default])
         times = declare_float_array(self, 'track.times_s',
                                     'scheduled arrival time per waypoint [s, path clock]; '
                                     'empty: unscheduled; an entry < 0: that one unscheduled')
