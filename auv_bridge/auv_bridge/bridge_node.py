@@ -37,6 +37,7 @@ from auv_bridge.security import Receiver, Sender, load_key
 from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.params import ActuatorLimits
 from auv_dynamics.plant import VehicleState
+from auv_dynamics.plant_node_params import LockstepTiming
 from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass,
                                      ns_to_stamp, odometry_from_state, stamp_to_ns,
                                      unknown_parameters)
@@ -88,11 +89,11 @@ class VehicleBridge(Node):
             return declare(self, name, default, text)
 
         self.lockstep = bool(d('lockstep', True, 'lockstep (CONTRACT.md) or real time'))
-        self.start_delay_s = float(d('lockstep.start_delay_s', 0.0, 'wait before step 0 [s]'))
-        self.min_subscribers = int(d('lockstep.min_subscribers', 1,
-                                     'odometry subscriptions needed before step 0'))
-        self.resend_timeout_s = float(d('lockstep.resend_timeout_s', 1.0,
-                                        'republish odometry k without command k [s]'))
+        # the plant's lockstep.* parameters: same names, defaults and ranges (one schema)
+        timing: LockstepTiming = declare_dataclass(self, LockstepTiming, 'lockstep')
+        self.start_delay_s = timing.start_delay_s
+        self.min_subscribers = timing.min_subscribers
+        self.resend_timeout_s = timing.resend_timeout_s
         topics = {key: str(d(f'topic.{key}', TOPICS[key], f'{key} topic'))
                   for key in ('odometry', 'command', 'clock', 'diagnostics')}
         key_file = str(d('key_file', '', 'shared key file (mode 0600, >= 16 bytes)'))

@@ -41,6 +41,7 @@ from auv_dynamics.integrator import IntegratorMode
 from auv_dynamics.param_schema import from_flat, param_specs
 from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
+from auv_dynamics.plant_node_params import PlantNodeParams
 
 __all__ = ['TimingMode', 'EmulatorConfig', 'VehicleEmulator', 'main']
 
@@ -268,25 +269,34 @@ def _parser() -> argparse.ArgumentParser:
     mode.add_argument('--realtime', dest='mode', action='store_const',
                       const=TimingMode.REALTIME, help='integrate on the wall clock')
     p.set_defaults(mode=TimingMode.LOCKSTEP)
-    p.add_argument('--step-s', type=float, default=0.1, help='lockstep step per command [s]')
-    p.add_argument('--resend-timeout-s', type=float, default=1.0)
+    plant = PlantNodeParams()  # the defaults of the plant node it stands in for
+    p.add_argument('--step-s', type=float, default=plant.dt_s,
+                   help='lockstep step per command [s]')
+    p.add_argument('--resend-timeout-s', type=float,
+                   default=plant.lockstep_timing.resend_timeout_s)
     p.add_argument('--tick-s', type=float, default=0.01, help='realtime integration tick [s]')
     p.add_argument('--state-period-s', type=float, default=0.1, help='realtime STATE period')
-    p.add_argument('--watchdog-timeout-s', type=float, default=0.5)
-    p.add_argument('--safe-rpm', type=float, default=0.0, help='rpm on command loss')
+    p.add_argument('--watchdog-timeout-s', type=float, default=plant.watchdog.timeout_s)
+    p.add_argument('--safe-rpm', type=float, default=plant.watchdog.safe_rpm,
+                   help='rpm on command loss')
     p.add_argument('--t0-ns', type=int, default=None,
                    help='first stamp (default: 0 in lockstep, the wall clock in realtime)')
     p.add_argument('--max-backstep-ns', type=int, default=0)
-    p.add_argument('--initial', type=_csv(6), default=[0.6096, 0.0, 0.0, 0.0, 0.0, 0.0],
+    i = plant.initial
+    p.add_argument('--initial', type=_csv(6),
+                   default=[i.u_m_s, i.v_m_s, i.r_rad_s, i.heading_rad, i.x_m, i.y_m],
                    metavar='U,V,R,PSI,X,Y',
                    help='initial state, SI (default: as the plant node, 2 ft/s surge)')
     p.add_argument('--current', type=_csv(2), default=[0.0, 0.0], metavar='X,Y',
                    help='water current in map_ned [m/s]')
     for spec in param_specs(ActuatorLimits, 'limits'):  # --limits.rpm_max 500 etc.
         p.add_argument(f'--{spec.name}', dest=spec.name, type=float, default=spec.default,
+                       metavar='VALUE',
                        help=f'{spec.description()} (default {spec.default:g})')
-    p.add_argument('--dt', type=float, default=0.01, help='plant RK4 substep [s]')
-    p.add_argument('--integrator', choices=[m.value for m in IntegratorMode], default='rk4')
+    p.add_argument('--dt', type=float, default=plant.integration_step_s,
+                   help='plant RK4 substep [s]')
+    p.add_argument('--integrator', choices=[m.value for m in IntegratorMode],
+                   default=plant.integrator.value)
     p.add_argument('--duration', type=float, default=0.0,
                    help='stop stepping after this simulated time [s] (0: never)')
     p.add_argument('--allow-non-loopback', action='store_true',
