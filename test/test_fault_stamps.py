@@ -1,7 +1,7 @@
 """Issue 11 faults 1-3: one message with a bad stamp must not sink a mission (fault, then fix).
 
 1. A command stamped 1000 s (and odometry stamped 1000 s) injected into a lockstep mission used
-   to end the run early with exit 0 (the runner took it as the last command): the mission now
+   to end the run early with exit 0 (31 of 121 steps with the injection at 3 s) (the runner took it as the last command): the mission now
    runs to its end and its trajectory equals the offline run, bit for bit.
 2. A NaN command stamped in the future to the real-time bridge used to become the bridge's
    expected stamp, so every later honest command counted as ``unexpected_stamps``: it is now
@@ -101,8 +101,8 @@ class Injector:
 
 
 def test_fault1_command_stamped_1000s_does_not_end_a_lockstep_mission(tmp_path: Path) -> None:
-    sc = scenario_from_dict(dict(V2, duration_s=12.0))
-    injector = Injector(at_ns=3 * 10**9)
+    sc = scenario_from_dict(dict(V2, duration_s=20.0))
+    injector = Injector(at_ns=10**9)
     try:
         result = run_mission(sc, tmp_path / 'out', figures=False, quiet=True)
     finally:
@@ -110,10 +110,10 @@ def test_fault1_command_stamped_1000s_does_not_end_a_lockstep_mission(tmp_path: 
     assert injector.sent >= 1, 'the forged messages were never sent'
     graph = mission_rows(read_mission(result.bag), sc)
     offline = run_offline(sc)
-    assert graph.n_steps == offline.n_steps == 121  # ran to its end, not cut at ~3 s
+    assert graph.n_steps == offline.n_steps == 201  # ran to its end, not cut at ~1 s
     for name in ('x_m', 'y_m', 'u_m_s', 'r_rad_s', 'rpm', 'bow_rudder_rad', 'stern_rudder_rad'):
         np.testing.assert_array_equal(getattr(graph, name), getattr(offline, name), err_msg=name)
-    assert result.metrics['sim_time_s'] >= 12.0 - 1e-9
+    assert result.metrics['sim_time_s'] >= 20.0 - 1e-9
 
 
 def test_fault2_future_nan_command_does_not_disable_realtime_bridge(
