@@ -13,12 +13,13 @@ import socket
 import statistics
 import time
 from collections.abc import Callable, Iterator
+from typing import Any
 from pathlib import Path
 
 import pytest
 
 from test_bridge_support import (DeadlineProcess, bridge_args, emulator_args, free_udp_ports,
-                                 make_key, set_ros_env_in_process)
+                                 make_key, realtime_bridge, set_ros_env_in_process)
 
 set_ros_env_in_process()
 
@@ -71,6 +72,16 @@ class Harness:
             if done():
                 return True
         return False
+
+    def link(self, bridge_addr: tuple[str, int]) -> tuple[list[int], Any, Receiver]:
+        """Odometry stamps received (filled while spinning), a command publisher, and a
+        receiver of the bridge's CMD datagrams."""
+        odoms: list[int] = []
+        self.node.create_subscription(Odometry, TOPICS['odometry'],
+                                      lambda m: odoms.append(stamp_to_ns(m.header.stamp)),
+                                      QOS_STREAM)
+        pub = self.node.create_publisher(CommandMsg, TOPICS['command'], QOS_STREAM)
+        return odoms, pub, Receiver(KEY, expect=MessageKind.CMD, peer=bridge_addr)
 
     def close(self) -> None:
         self.executor.shutdown()
@@ -125,6 +136,7 @@ def test_lockstep_bridge_equals_the_plant(tmp_path: Path, harness: Harness) -> N
         if k < n_steps:   # answer (again) with the same command k: lockstep idempotence
             out = CommandMsg()
             out.header.stamp = msg.header.stamp
+            out.header.frame_id = 'base_link_frd'
             out.propeller_rpm, out.bow_rudder_rad, out.stern_rudder_rad = command_for(k)
             sent_at.setdefault(k, time.perf_counter())
             pub.publish(out)
@@ -169,22 +181,10 @@ def test_lockstep_bridge_equals_the_plant(tmp_path: Path, harness: Harness) -> N
 
 def test_realtime_bridge_rejects_bad_states_and_trips_its_watchdog(
         tmp_path: Path, harness: Harness) -> None:
-    key_file = make_key(tmp_path / 'key', KEY)
-    vehicle_port, bridge_port = free_udp_ports(2)
-    bridge_addr = ('127.0.0.1', bridge_port)
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    sock.bind(('127.0.0.1', vehicle_port))
-    sock.setblocking(False)
-    bridge = DeadlineProcess(bridge_args(
-        key_file, bridge_port, vehicle_port, 'lockstep:=false', 'watchdog.timeout_s:=0.3',
-        'watchdog.period_s:=0.05', 'diagnostics.period_s:=0.2'), tmp_path, 'bridge_rt',
-        deadline_s=60)
-    node = harness.node
-    odoms: list[int] = []
-    node.create_subscription(Odometry, TOPICS['odometry'],
-                             lambda m: odoms.append(stamp_to_ns(m.header.stamp)), QOS_STREAM)
-    pub = node.create_publisher(CommandMsg, TOPICS['command'], QOS_STREAM)
-    cmd_rx = Receiver(KEY, expect=MessageKind.CMD, peer=bridge_addr)
+    sock, bridge_addr, bridge = realtime_bridge(
+        tmp_path, KEY, 'watchdog.timeout_s:=0.3', 'watchdog.period_s:=0.05',
+        'diagnostics.period_s:=0.2')
+    odoms, pub, cmd_rx = harness.link(bridge_addr)
     cmds: list[tuple[float, CommandMessage]] = []
 
     def read_udp() -> None:
@@ -229,6 +229,7 @@ def test_realtime_bridge_rejects_bad_states_and_trips_its_watchdog(
         for i in range(12):             # ROS commands at ~20 Hz, one of them NaN
             out = CommandMsg()
             out.header.stamp = ns_to_stamp(30 * STEP_NS)
+            out.header.frame_id = 'base_link_frd'
             out.propeller_rpm = math.nan if i == 4 else 300.0
             out.bow_rudder_rad = 0.05
             pub.publish(out)
