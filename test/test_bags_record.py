@@ -61,7 +61,8 @@ TYPES = {'odometry': Odometry, 'reference': GuidanceReference, 'command': Actuat
 def namespace(monkeypatch):
     ns = f'/t{os.getpid()}_{next(_COUNTER)}'
     monkeypatch.setattr(sys.modules[__name__], 'NS', ns)
-    monkeypatch.setattr(sys.modules[__name__], 'TOP', {k: ns + v for k, v in DEFAULT_TOPICS.items()})
+    monkeypatch.setattr(sys.modules[__name__], 'TOP',
+                        {k: ns + v for k, v in DEFAULT_TOPICS.items()})
     return ns
 
 
@@ -269,7 +270,7 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
 
 def test_default_topics_match_the_contract():
     # TOPICS are relative (namespaces); DEFAULT_TOPICS are their names in the root namespace
-    assert DEFAULT_TOPICS == {k: v if v.startswith('/') else '/' + v for k, v in TOPICS.items()}
+    assert {k: v if v.startswith('/') else '/' + v for k, v in TOPICS.items()} == DEFAULT_TOPICS
 
 
 def _start_recorder(out: Path, *extra: str, timeout_s: float = 30.0) -> subprocess.Popen:

@@ -16,7 +16,7 @@ import threading
 import time
 from pathlib import Path
 
-from auv_bridge.protocol import free_udp_ports  # noqa: F401  (re-exported for the tests)
+from auv_bridge.protocol import free_udp_ports  # also re-exported for the tests
 from typing import IO
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,7 +1,8 @@
 """Issue 11 faults 1-3: one message with a bad stamp must not sink a mission (fault, then fix).
 
 1. A command stamped 1000 s (and odometry stamped 1000 s) injected into a lockstep mission used
-   to end the run early with exit 0 (31 of 121 steps with the injection at 3 s) (the runner took it as the last command): the mission now
+   to end the run early with exit 0 (31 of 121 steps with the injection at 3 s) (the runner
+   took it as the last command): the mission now
    runs to its end and its trajectory equals the offline run, bit for bit.
 2. A NaN command stamped in the future to the real-time bridge used to become the bridge's
    expected stamp, so every later honest command counted as ``unexpected_stamps``: it is now

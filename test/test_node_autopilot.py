@@ -422,7 +422,8 @@ def expected_problems(odom: Odometry, ref: GuidanceReference) -> set[str]:
         if m is not None and m.header.stamp.nanosec >= 10**9:
             out.add(f'{kind}.header.stamp.nanosec')
     if ref is not None:
-        ref_bounds = dict(zip(REF_FIELDS, (1e4, 1e6, 1e6, 100, 100, 100, 1e3, 1e3, 1e3)))
+        ref_bounds = dict(zip(REF_FIELDS, (1e4, 1e6, 1e6, 100, 100, 100, 1e3, 1e3, 1e3),
+                              strict=True))
         out |= {'reference.' + k for k in REF_FIELDS if not math.isfinite(getattr(ref, k))
                 or abs(getattr(ref, k)) > ref_bounds[k]}
     return out
