@@ -9,8 +9,8 @@ vehicle_bridge:
     lockstep.resend_timeout_s: 1.0     # republish odometry k when no command k came [s]
     key_file: ''                       # required: shared key file (bridge_keygen PATH)
     topic:
-      odometry: /auv/odometry
-      command: /auv/actuator_command
+      odometry: auv/odometry           # relative: follows the node's namespace
+      command: auv/actuator_command
       clock: /clock
       diagnostics: /diagnostics
     link:
