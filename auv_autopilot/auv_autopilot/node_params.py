@@ -93,7 +93,8 @@ class InputTiming:
     """Lockstep stamp check."""
 
     max_future_s: float = field(default=1.0, metadata=meta(
-        'lockstep: reject a stamp this far after the last step', 's', gt=0.0))
+        'reject a stamp this far ahead (lockstep: of the last step answered; real time: of '
+        'the clock)', 's', gt=0.0))
 
     def __post_init__(self) -> None:
         validate_fields(self, ParameterError)
