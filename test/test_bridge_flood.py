@@ -97,3 +97,49 @@ def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path
     assert int(bridge['rx_missing']) == 0
     assert int(bridge['link_peer_kernel_drops']) == 0
     assert int(bridge['link_foreign_sources']) >= SOURCES
+
+
+def test_link_socket_keeps_the_peer_first_and_accounts_for_every_foreign_datagram() -> None:
+    """In-process: 3 foreign sources send 60 000 datagrams around 200 from the peer; every
+    peer datagram arrives in order, every foreign one is counted (read or kernel-dropped),
+    and a peer over its rate is cut to the burst."""
+    import socket
+
+    from auv_bridge.link import LinkSocket
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    peer.bind(('127.0.0.1', 0))
+    link = LinkSocket(('127.0.0.1', 0), peer.getsockname(), rate_per_s=1.0, burst=150.0,
+                      intake_budget=64, intake_period_s=0.0)
+    strangers = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(3)]
+    got: list[bytes] = []
+    try:
+        for i in range(200):
+            for s in strangers:
+                for _ in range(100):
+                    s.sendto(b'garbage', link.address)
+            peer.sendto(b'peer %d' % i, link.address)
+            if i % 50 == 49:  # the receiver is busy elsewhere meanwhile: queues fill up
+                got += [d for d, src in link.receive() if src == peer.getsockname()]
+        for _ in range(2000):
+            items = link.receive()
+            got += [d for d, src in items if src == peer.getsockname()]
+            if not items and link.counters['foreign'] + link.counters['foreign_kernel_drops'] \
+                    >= 60_000:
+                break
+        link.refresh_drops()
+        link.send(b'reply')
+        reply, source = peer.recvfrom(100)
+    finally:
+        link.close()
+        peer.close()
+        for s in strangers:
+            s.close()
+    assert reply == b'reply'
+    assert source[1] == link.address[1]  # sent from the bound port
+    # burst 150 and almost no refill: the first 150 peer datagrams pass, in order
+    assert got == [b'peer %d' % i for i in range(len(got))]
+    assert 150 <= len(got) <= 151
+    assert link.counters['rate_limited'] == 200 - len(got)
+    assert link.counters['peer_kernel_drops'] == 0
+    assert link.counters['foreign'] + link.counters['foreign_kernel_drops'] == 60_000
+    assert len(link.sources) == 3

@@ -303,6 +303,7 @@ class VehicleBridge(Node):
         """Every counter and latency summary reported in the diagnostics."""
         out: dict[str, Any] = {**self.counters}
         out.update({f'rx_{k}': v for k, v in self.receiver.counters.items()})
+        self._link.refresh_drops()
         out.update({f'link_{k}': v for k, v in self._link.counters.items()})
         out['link_foreign_sources'] = len(self._link.sources)
         out.update({f'state_to_odometry_{k}': v for k, v in self._latency_rx.summary().items()})

@@ -360,6 +360,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         _serve(emu, link)
     finally:
+        link.refresh_drops()
         link.close()
         print(json.dumps({**emu.stats(), 'link': dict(link.counters),
                           'link_foreign_sources': len(link.sources)}), flush=True)

@@ -10,8 +10,9 @@ Two sockets share the bound port (``SO_REUSEPORT``, same user only):
 - the *intake socket* gets everything else. It is read at most :attr:`intake_budget`
   datagrams every :attr:`intake_period_s`: those are counted (``foreign``, per source in
   :attr:`sources`) and discarded without parsing, and what the kernel dropped because the
-  intake queue was full is counted too (``foreign_kernel_drops``, from ``SO_RXQ_OVFL``). A
-  flood therefore costs the receiver a bounded amount of work, whatever its rate.
+  intake queue was full is counted too (``foreign_kernel_drops``: from ``SO_RXQ_OVFL`` as
+  datagrams are read, exactly from ``/proc/net/udp`` on :meth:`refresh_drops`). A flood
+  therefore costs the receiver a bounded amount of work, whatever its rate.
 
 The peer socket sends (its source port is the bound port, as the protocol requires).
 Datagrams from the peer that reach the intake (before ``connect``) are passed on as usual.
@@ -19,6 +20,7 @@ Datagrams from the peer that reach the intake (before ``connect``) are passed on
 from __future__ import annotations
 
 import contextlib
+import os
 import select
 import socket
 import struct
@@ -79,6 +81,27 @@ class LinkSocket:
         self._buckets: dict[tuple[str, int], list[float]] = {}
         self._next_intake_s = 0.0
 
+    def refresh_drops(self) -> None:
+        """Bring the ``*_kernel_drops`` counters up to date from ``/proc/net/udp`` (Linux).
+
+        ``SO_RXQ_OVFL`` reports the drops only with the next datagram queued; this reads the
+        kernel's per-socket count at once (for diagnostics and exit statistics).
+        """
+        try:
+            with open('/proc/net/udp', encoding='ascii') as f:
+                rows = [line.split() for line in f.readlines()[1:]]
+        except OSError:
+            return
+        drops = {row[9]: int(row[12]) for row in rows if len(row) > 12 and row[12].isdigit()}
+        for sock, key in ((self._intake, 'foreign_kernel_drops'),
+                          (self._sock, 'peer_kernel_drops')):
+            try:
+                inode = str(os.fstat(sock.fileno()).st_ino)
+            except (OSError, ValueError):
+                continue
+            if inode in drops:
+                self.counters[key] = max(self.counters[key], drops[inode])
+
     def fileno(self) -> int:
         """The peer socket's descriptor (for ``select``)."""
         return self._sock.fileno()
@@ -138,7 +161,8 @@ class LinkSocket:
             return None
         for level, kind, value in anc:
             if level == socket.SOL_SOCKET and kind == _SO_RXQ_OVFL and len(value) >= 4:
-                self.counters[drops_key] = struct.unpack('=I', value[:4])[0]
+                self.counters[drops_key] = max(self.counters[drops_key],
+                                               struct.unpack('=I', value[:4])[0])
         return data, source[:2]
 
     def _allow(self, source: tuple[str, int], now: float) -> bool:
