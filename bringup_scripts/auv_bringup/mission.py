@@ -280,8 +280,9 @@ class _Run:
 
     def start(self, bag: Path, storage: str, plant: str) -> None:
         """Start the recorder, then the nodes; wait until the graph is discovered."""
-        from auv_dynamics.ros_common import FRAME_MAP, QOS_LATCHED, TOPICS
         from auv_msgs.msg import MineEstimate, MineEstimates
+
+        from auv_dynamics.ros_common import FRAME_MAP, QOS_LATCHED, TOPICS
         truth = MineEstimates()
         truth.header.frame_id = FRAME_MAP
         truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
@@ -332,11 +333,11 @@ class _Run:
 
     def fly(self) -> None:
         """Complete the plant's subscriber count (step 0 starts) and run to the end."""
+        from auv_msgs.msg import ActuatorCommand, GuidanceReference
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
 
         from auv_dynamics.ros_common import QOS_STREAM, TOPICS, stamp_to_ns
-        from auv_msgs.msg import ActuatorCommand, GuidanceReference
         dt_ns = round(self.sc.dt_s * 1e9)
 
         def on_odometry(msg: Odometry) -> None:
