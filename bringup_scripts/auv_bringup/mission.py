@@ -14,6 +14,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -153,9 +154,11 @@ def _signal(child: Child, sig: int) -> None:
         pass
 
 
-def _wait_line(child: Child, text: str, timeout_s: float) -> None:
+def _wait_line(child: Child, text: str, timeout_s: float,
+               check: Callable[[], None] = lambda: None) -> None:
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
+        check()
         if text in child.log.read_text(errors='replace'):
             return
         if child.popen.poll() is not None:
@@ -181,7 +184,8 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
         raise MissionError(f'{bag} exists: choose a fresh --out directory (bags are never '
                            'overwritten)')
     with StopSignals() as signals:
-        run = _Run(sc, out_dir, realtime=realtime, quiet=quiet, stall_timeout_s=stall_timeout_s)
+        run = _Run(sc, out_dir, realtime=realtime, quiet=quiet, stall_timeout_s=stall_timeout_s,
+                   check=signals.check)
         failure: MissionError | None = None
         try:
             run.start(bag, storage, plant)
@@ -227,12 +231,13 @@ class _Run:
     """One mission's processes and the runner's own node (progress, truth, end of run)."""
 
     def __init__(self, sc: Scenario, out_dir: Path, *, realtime: bool, quiet: bool,
-                 stall_timeout_s: float) -> None:
+                 stall_timeout_s: float, check: Callable[[], None] = lambda: None) -> None:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
         self.sc, self.out_dir, self.realtime, self.quiet = sc, out_dir, realtime, quiet
         self.stall_timeout_s = stall_timeout_s
+        self.check = check  # raises Stopped once a stop signal came
         self.t0 = time.monotonic()
         self.startup_s = 0.0
         self.run_wall_s = 0.0
@@ -302,7 +307,7 @@ class _Run:
         else:
             _start_bridge(self.graph, self.sc, self.params['plant'], self.out_dir,
                           realtime=self.realtime)
-        _wait_line(recorder, 'recorder ready', 30.0)
+        _wait_line(recorder, 'recorder ready', 30.0, self.check)
         expect = {TOPICS['odometry']: (1, self.n_subs - 1), TOPICS['command']: (1, 2),
                   TOPICS['reference']: (1, 2), TOPICS['detections']: (1, 2),
                   TOPICS['estimates']: (1, 2)}
@@ -310,6 +315,7 @@ class _Run:
         while not all(self.node.count_publishers(t) >= p and self.node.count_subscribers(t) >= s
                       for t, (p, s) in expect.items()):
             self.executor.spin_once(timeout_sec=0.05)
+            self.check()
             self._check_alive()
             if time.monotonic() > end:
                 raise failed('startup_failed', 'the graph did not come up within 30 s: '
@@ -317,6 +323,7 @@ class _Run:
         settle = time.monotonic() + 0.3  # let every participant match what it discovered
         while time.monotonic() < settle:
             self.executor.spin_once(timeout_sec=0.05)
+            self.check()
 
     def _plausible(self, stamp: int, latest_ns: int) -> bool:
         """Whether a stamp can be the graph's own time (docs/reliability.md, "Supervision").
@@ -399,6 +406,7 @@ class _Run:
 
         while not done():
             self.executor.spin_once(timeout_sec=0.05)
+            self.check()
             now = time.monotonic()
             self._check_alive()
             if self.plant_failure:

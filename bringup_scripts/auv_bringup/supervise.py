@@ -3,9 +3,11 @@
 - :func:`child_preexec`: each child asks the kernel for a signal when its parent dies
   (``prctl(PR_SET_PDEATHSIG)``), so even a SIGKILL of ``auv-mission`` leaves nothing running:
   the nodes get SIGKILL, the recorder SIGTERM (it closes its bag).
-- :class:`StopSignals`: SIGTERM, SIGINT and SIGHUP raise :class:`Stopped` once in the main
-  thread; a repeated signal (a double Ctrl-C) is only counted, and :meth:`StopSignals.shield`
-  keeps the shutdown of the children from being interrupted at all.
+- :class:`StopSignals`: SIGTERM, SIGINT and SIGHUP are recorded by the handler, which never
+  raises (an exception raised inside rclpy's C++ callbacks comes out as a RuntimeError);
+  the runner's loops call :meth:`StopSignals.check`, which raises :class:`Stopped` once. A
+  repeated signal (a double Ctrl-C) is only counted, and :meth:`StopSignals.shield` keeps the
+  shutdown of the children from being interrupted at all.
 - How a run ended: :data:`END_REASONS`, :func:`failed`, :func:`stopped`, :func:`end_status`
   (the ``run_status``, ``end_reason``, ``end_detail`` keys of metrics.json).
 """
@@ -71,6 +73,7 @@ class StopSignals:
     def __init__(self) -> None:
         self.received: list[int] = []
         self._shielded = False
+        self._raised = False
         self._previous: dict[int, Any] = {}
 
     def __enter__(self) -> StopSignals:
@@ -91,8 +94,12 @@ class StopSignals:
 
     def _handler(self, signum: int, _frame: FrameType | None) -> None:
         self.received.append(signum)
-        if len(self.received) == 1 and not self._shielded:
-            raise Stopped(signum)
+
+    def check(self) -> None:
+        """Raise :class:`Stopped` for the first stop signal, once (not while shielded)."""
+        if self.received and not self._raised and not self._shielded:
+            self._raised = True
+            raise Stopped(self.received[0])
 
     @contextmanager
     def shield(self) -> Iterator[None]:
