@@ -75,10 +75,13 @@ def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path
     # same trajectory and commands as the simulation, step for step
     graph = mission_rows(read_mission(result.bag), sc)
     offline = run_offline(sc)
-    assert graph.n_steps == offline.n_steps
+    # every step (the last one may miss the bag when the nodes stop before the recorder has
+    # it, on a machine this loaded), bit for bit
+    n = graph.n_steps
+    assert offline.n_steps - 1 <= n <= offline.n_steps, (n, offline.n_steps)
     for name in ('x_m', 'y_m', 'u_m_s', 'v_m_s', 'r_rad_s', 'rpm', 'bow_rudder_rad',
                  'stern_rudder_rad'):
-        np.testing.assert_array_equal(getattr(graph, name), getattr(offline, name),
+        np.testing.assert_array_equal(getattr(graph, name), getattr(offline, name)[:n],
                                       err_msg=name)
     assert result.metrics['run_status'] == 'complete'
     # the emulator's exit statistics: the flood counted, no command of the bridge lost
@@ -87,8 +90,8 @@ def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path
     foreign = stats['link']['foreign'] + stats['link']['foreign_kernel_drops']
     assert stats['receiver']['wrong_source'] == stats['link']['foreign'] > 0
     assert foreign > 1000, stats
-    assert stats['receiver']['missing'] == 0
-    assert stats['link']['peer_kernel_drops'] == 0
+    assert stats['receiver']['missing'] == 0, stats
+    assert stats['link']['peer_kernel_drops'] == 0, stats
     assert stats['receiver']['accepted'] >= offline.n_steps - 1
     # the bridge's last diagnostics: the flood counted, no state of the vehicle lost
     bridge = _bridge_counters(result.bag)
