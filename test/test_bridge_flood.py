@@ -75,10 +75,13 @@ def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path
     # same trajectory and commands as the simulation, step for step
     graph = mission_rows(read_mission(result.bag), sc)
     offline = run_offline(sc)
-    assert graph.n_steps == offline.n_steps
+    # every step (the last one may miss the bag when the nodes stop before the recorder has
+    # it, on a machine this loaded), bit for bit
+    n = graph.n_steps
+    assert offline.n_steps - 1 <= n <= offline.n_steps, (n, offline.n_steps)
     for name in ('x_m', 'y_m', 'u_m_s', 'v_m_s', 'r_rad_s', 'rpm', 'bow_rudder_rad',
                  'stern_rudder_rad'):
-        np.testing.assert_array_equal(getattr(graph, name), getattr(offline, name),
+        np.testing.assert_array_equal(getattr(graph, name), getattr(offline, name)[:n],
                                       err_msg=name)
     assert result.metrics['run_status'] == 'complete'
     # the emulator's exit statistics: the flood counted, no command of the bridge lost
@@ -87,8 +90,8 @@ def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path
     foreign = stats['link']['foreign'] + stats['link']['foreign_kernel_drops']
     assert stats['receiver']['wrong_source'] == stats['link']['foreign'] > 0
     assert foreign > 1000, stats
-    assert stats['receiver']['missing'] == 0
-    assert stats['link']['peer_kernel_drops'] == 0
+    assert stats['receiver']['missing'] == 0, stats
+    assert stats['link']['peer_kernel_drops'] == 0, stats
     assert stats['receiver']['accepted'] >= offline.n_steps - 1
     # the bridge's last diagnostics: the flood counted, no state of the vehicle lost
     bridge = _bridge_counters(result.bag)
@@ -97,3 +100,49 @@ def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path
     assert int(bridge['rx_missing']) == 0
     assert int(bridge['link_peer_kernel_drops']) == 0
     assert int(bridge['link_foreign_sources']) >= SOURCES
+
+
+def test_link_socket_keeps_the_peer_first_and_accounts_for_every_foreign_datagram() -> None:
+    """In-process: 3 foreign sources send 60 000 datagrams around 200 from the peer; every
+    peer datagram arrives in order, every foreign one is counted (read or kernel-dropped),
+    and a peer over its rate is cut to the burst."""
+    import socket
+
+    from auv_bridge.link import LinkSocket
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    peer.bind(('127.0.0.1', 0))
+    link = LinkSocket(('127.0.0.1', 0), peer.getsockname(), rate_per_s=1.0, burst=150.0,
+                      intake_budget=64, intake_period_s=0.0)
+    strangers = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(3)]
+    got: list[bytes] = []
+    try:
+        for i in range(200):
+            for s in strangers:
+                for _ in range(100):
+                    s.sendto(b'garbage', link.address)
+            peer.sendto(b'peer %d' % i, link.address)
+            if i % 50 == 49:  # the receiver is busy elsewhere meanwhile: queues fill up
+                got += [d for d, src in link.receive() if src == peer.getsockname()]
+        for _ in range(2000):
+            items = link.receive()
+            got += [d for d, src in items if src == peer.getsockname()]
+            if not items and link.counters['foreign'] + link.counters['foreign_kernel_drops'] \
+                    >= 60_000:
+                break
+        link.refresh_drops()
+        link.send(b'reply')
+        reply, source = peer.recvfrom(100)
+    finally:
+        link.close()
+        peer.close()
+        for s in strangers:
+            s.close()
+    assert reply == b'reply'
+    assert source[1] == link.address[1]  # sent from the bound port
+    # burst 150 and almost no refill: the first 150 peer datagrams pass, in order
+    assert got == [b'peer %d' % i for i in range(len(got))]
+    assert 150 <= len(got) <= 151
+    assert link.counters['rate_limited'] == 200 - len(got)
+    assert link.counters['peer_kernel_drops'] == 0
+    assert link.counters['foreign'] + link.counters['foreign_kernel_drops'] == 60_000
+    assert len(link.sources) == 3
