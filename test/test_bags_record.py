@@ -247,7 +247,7 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
     rec_node, pub_node, executor = ros.node('recorder'), ros.node('publisher'), ros.executor
     meta = {'scenario_name': 'synthetic', 'avoid_range_m': 3.0, 'rudder_limit_rad': 0.4363}
     recorder = Recorder(rec_node, tmp_path / 'bag', storage=storage, meta=meta,
-                        topics=contract_topics(namespace=NS))
+                        topics=contract_topics(namespace=NS), namespace=NS)
     sent = publish_mission(pub_node, executor)
     expected = {TOP[k]: n for k, n in sent.items()}
     spin_until(executor, lambda: recorder.counts == expected)
@@ -258,7 +258,10 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
     assert recorder.hash_mismatches == {}
     with AnyReader([tmp_path / 'bag']) as reader:
         digests = {c.topic: c.digest for c in reader.connections
-                   if c.topic not in VIZ_TOPICS}  # the derived ones: test_bags_viz
+                   if c.topic.removeprefix(NS) not in VIZ_TOPICS}  # derived: test_bags_viz
+        derived = {c.topic for c in reader.connections} - set(digests)
+        # /viz/* under the recorder's namespace, TF global (tf2 expects /tf and /tf_static)
+        assert {'/tf', '/tf_static', f'{NS}/viz/mines', f'{NS}/viz/path'} <= derived
         truth_qos = next(c for c in reader.connections if c.topic == TOP['truth'])
         assert truth_qos.ext.offered_qos_profiles[0].durability.name == 'TRANSIENT_LOCAL'
     assert digests == live  # rosbags' computed RIHS01 equals the live publishers' hash

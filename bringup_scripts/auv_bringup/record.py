@@ -107,8 +107,9 @@ _DERIVE_FROM = ('odometry', 'reference', 'truth', 'estimates', 'detections')
 LogTime = Literal['stamp', 'receive']
 
 
-def _live_publishers(node: Node, topics: Mapping[str, str]) -> dict[str, Any]:
-    """Publishers of the derived topics whose message types import (raw CDR is published)."""
+def _live_publishers(node: Node, topics: Mapping[str, str], prefix: str) -> dict[str, Any]:
+    """Publishers of the derived topics whose message types import (raw CDR is published);
+    /viz/* under ``prefix``."""
     out = {}
     for topic, type_name in topics.items():
         try:
@@ -116,7 +117,8 @@ def _live_publishers(node: Node, topics: Mapping[str, str]) -> dict[str, Any]:
         except (ImportError, AttributeError):
             continue  # e.g. tf2_msgs is not in the PyPI install
         latched = topic == '/tf_static'
-        out[topic] = node.create_publisher(cls, topic, QoSProfile(
+        name = prefix + topic if topic.startswith('/viz/') else topic
+        out[topic] = node.create_publisher(cls, name, QoSProfile(
             history=HistoryPolicy.KEEP_LAST, depth=1 if latched else 100,
             reliability=ReliabilityPolicy.RELIABLE,
             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
@@ -146,7 +148,8 @@ class Recorder:
         compress: zstd chunk compression of an MCAP bag.
         viz: Derive and write TF, markers and the path (:mod:`auv_bringup.bag_viz`).
         live_viz: Also publish the derived messages whose types import.
-        namespace: Prefix of the default contract names (when ``topics`` is not given).
+        namespace: Prefix of the default contract names (when ``topics`` is not given) and of
+            the derived /viz/* topics (/tf and /tf_static stay global, as tf2 expects).
     """
 
     def __init__(self, node: Node, out_dir: str | Path, *, storage: Storage = 'mcap',
@@ -202,7 +205,10 @@ class Recorder:
         self._wall_span: list[int] = []
         self._closed = False
         self._t_open = time.monotonic()
-        self._live = _live_publishers(node, VIZ_TOPICS) if viz and live_viz else {}
+        # /viz/* under the namespace (a second vehicle); /tf and /tf_static stay global (tf2)
+        self._viz_prefix = namespace.rstrip('/')
+        self._live = (_live_publishers(node, VIZ_TOPICS, self._viz_prefix)
+                      if viz and live_viz else {})
         if latched is None:
             latched = [t for t in self.topics if t.endswith(DEFAULT_TOPICS['truth'])]
         for topic in self.topics:
@@ -274,7 +280,8 @@ class Recorder:
             data = self._typestore.serialize_cdr(msg, type_name)
             conn = self._conns.get(topic)
             if conn is None:
-                conn = self._conns[topic] = self._connection(topic, type_name)
+                name = self._viz_prefix + topic if topic.startswith('/viz/') else topic
+                conn = self._conns[topic] = self._connection(name, type_name)
             self._writer.write(conn, log_ns, data)
             self.derived_counts[topic] = self.derived_counts.get(topic, 0) + 1
             if topic in self._live:
