@@ -257,7 +257,8 @@ def test_an_enu_bag_is_refused_naming_the_frame(tmp_path, capsys):
                          '--no-figures', '--namespace', NS])
     assert code == 2
     err = capsys.readouterr().err
-    assert "header.frame_id 'map'" in err and "['map_ned']" in err
+    assert "header.frame_id 'map'" in err
+    assert "['map_ned']" in err
     assert not (tmp_path / 'out' / 'metrics.json').exists()
     # a frame the user declares NED is read
     assert analyze_main([str(tmp_path / 'bag'), '--out', str(tmp_path / 'out'),

@@ -122,7 +122,8 @@ def test_markers_show_mines_circles_estimates_and_path(mission):
     (_, truth), = msgs['/viz/mines']
     by_ns = {m.ns: m for m in truth.markers}
     mine = by_ns['mines_true']
-    assert mine.header.frame_id == 'map_ned' and mine.type == 2  # SPHERE
+    assert mine.header.frame_id == 'map_ned'
+    assert mine.type == 2  # SPHERE
     assert (mine.pose.position.x, mine.pose.position.y) == MINE
     ring = np.array([(p.x, p.y) for p in by_ns['r_avoid'].points])
     np.testing.assert_allclose(np.hypot(*(ring - MINE).T), r_avoid, rtol=1e-12)
@@ -137,14 +138,16 @@ def test_markers_show_mines_circles_estimates_and_path(mission):
     assert any(m.ns == 'estimate_2sigma' and len(m.points) > 10 for m in est.markers)
     (_, sonar), = msgs['/viz/sonar_range']
     circle = sonar.markers[0]
-    assert circle.header.frame_id == 'base_link_frd' and circle.frame_locked
+    assert circle.header.frame_id == 'base_link_frd'
+    assert circle.frame_locked
     np.testing.assert_allclose([math.hypot(p.x, p.y) for p in circle.points],
                                sc.sonar.range_max_m, rtol=1e-12)
     # the generated path: the last Path's poses are reference points, in order of time
     _, path = msgs['/viz/path'][-1]
     refs = np.array([(m.x_m, m.y_m) for _, m in msgs['/auv/guidance/reference']])
     poses = np.array([(p.pose.position.x, p.pose.position.y) for p in path.poses])
-    assert path.header.frame_id == 'map_ned' and len(poses) >= 3
+    assert path.header.frame_id == 'map_ned'
+    assert len(poses) >= 3
     assert np.min(np.hypot(*(poses[:, None, :] - refs[None]).transpose(2, 0, 1)),
                   axis=1).max() == 0.0
     assert math.dist(poses[-1], refs[-1]) < 0.5  # up to the end (0.5 m spacing)
@@ -196,8 +199,8 @@ def test_foxglove_layout_names_only_what_a_mission_bag_has(mission):
     layout = json.loads((REPO / 'docs' / 'foxglove' / 'auv_mission_layout.json').read_text())
     msgs = _messages(result.bag)
     panels = layout['configById']
-    assert any(k.startswith('3D!') for k in panels) and sum(k.startswith('Plot!')
-                                                            for k in panels) >= 4
+    assert any(k.startswith('3D!') for k in panels)
+    assert sum(k.startswith('Plot!') for k in panels) >= 4
     for panel in panels.values():
         for path in panel.get('paths', []):
             topic, _, field = path['value'].partition('.')

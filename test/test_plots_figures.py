@@ -139,7 +139,7 @@ def test_orders_stop_at_the_first_finished_step():
     assert speed.min() > 0.0  # the dropped zero order is not drawn
 
 
-@pytest.mark.parametrize('fmt, magic', [('svg', b'<?xml'), ('pdf', b'%PDF'),
+@pytest.mark.parametrize(('fmt', 'magic'), [('svg', b'<?xml'), ('pdf', b'%PDF'),
                                         ('png', b'\x89PNG')])
 def test_figure_formats(tmp_path, fmt, magic):
     paths = write_figures(avoidance_record(), tmp_path, names=('position',), fmt=fmt)
