@@ -369,3 +369,36 @@ def test_mcap_cut_mid_record_recovers_a_prefix(ros, tmp_path):
         np.testing.assert_array_equal(record.t_s, full.t_s[:record.n_steps])
         np.testing.assert_array_equal(record.rpm, full.rpm[:record.n_steps])
         shutil.rmtree(part)
+
+
+def test_repaired_mcap_is_sorted_by_log_time(tmp_path):
+    """The recorder's log time is the graph clock: messages of different topics come out of
+    stamp order. A killed recorder's MCAP (no summary) is repaired into log-time order, which
+    rosbags' linear scan requires; zstd chunks included."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+
+    from auv_bringup.bag_io import auv_typestore, open_bag
+    store = auv_typestore()
+    writer = Writer(tmp_path / 'bag', version=Writer.VERSION_LATEST,
+                    storage_plugin=StoragePlugin.MCAP)
+    writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    writer.open()
+    conns = [writer.add_connection(f'/t{i}', 'std_msgs/msg/String', typestore=store)
+             for i in range(2)]
+    msg = store.types['std_msgs/msg/String']
+    sent = [(0, 5), (1, 3), (0, 4), (1, 9), (0, 7), (1, 6)]  # (connection, log time)
+    for i, t in sent:
+        writer.write(conns[i], t, store.serialize_cdr(msg(data=f'{i}@{t}'), msg.__msgtype__))
+        if t == 4:
+            writer.storage.close_chunk()  # two chunks, each out of order
+    writer.storage.close_chunk()
+    writer.storage.bio.flush()
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    (cut / 'cut.mcap').write_bytes((tmp_path / 'bag' / 'bag.mcap').read_bytes())  # no summary
+    writer.close()
+    with open_bag(cut) as (reader, note):
+        got = [(c.topic, t, store.deserialize_cdr(d, c.msgtype).data)
+               for c, t, d in reader.messages()]
+    assert note is not None
+    assert got == [(f'/t{i}', t, f'{i}@{t}') for i, t in sorted(sent, key=lambda p: p[1])]

@@ -19,8 +19,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
-import sqlite3
 import tempfile
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
@@ -31,6 +29,7 @@ import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
+from auv_bringup.bag_repair import repair_mcap, repair_sqlite
 from auv_bringup.errors import BagError
 from auv_bringup.record_types import MissionMeta, MissionRecord
 
@@ -55,7 +54,6 @@ TOPIC_TYPES: dict[str, str] = {
 META_KEY = 'auv_bringup.meta'  # metadata.yaml custom_data key (JSON of MissionMeta.to_dict)
 META_FILE = 'auv_meta.json'  # the same JSON, written when the bag is opened (survives a crash)
 WALL_SPAN_KEY = 'auv_bringup.receive_wall_span_s'  # custom_data: first..last receive time [s]
-_MCAP_MAGIC = b'\x89MCAP0\r\n'
 
 
 def auv_msg_dir() -> Path:
@@ -79,37 +77,6 @@ def auv_typestore() -> Any:
         types.update(get_types_from_msg(msg.read_text(), f'auv_msgs/msg/{msg.stem}'))
     store.register(types)
     return store
-
-
-def _repair_mcap(src: Path, dst: Path) -> None:
-    """Copy the complete records of an unfinished MCAP and close it (DataEnd + Footer)."""
-    data = memoryview(src.read_bytes())
-    if bytes(data[:8]) != _MCAP_MAGIC:
-        raise BagError(f'{src}: not an MCAP file (bad magic)')
-    pos = end = 8
-    while pos + 9 <= len(data):
-        op = data[pos]
-        size = int.from_bytes(data[pos + 1:pos + 9], 'little')
-        if not 0x01 <= op <= 0x0E or op == 0x02 or pos + 9 + size > len(data):
-            break  # unknown/footer op or a record cut short: keep what precedes it
-        pos = end = pos + 9 + size
-    with dst.open('wb') as out:
-        out.write(data[:end])
-        out.write(b'\x0f' + (4).to_bytes(8, 'little') + bytes(4))  # DataEnd, crc 0
-        out.write(b'\x02' + (20).to_bytes(8, 'little') + bytes(20) + _MCAP_MAGIC)  # no summary
-
-
-def _repair_sqlite(src: Path, dst: Path) -> None:
-    """Copy an unfinished .db3 (+ its hot journal) and let sqlite roll back what is uncommitted."""
-    shutil.copyfile(src, dst)
-    journal = src.with_name(src.name + '-journal')
-    if journal.exists():
-        shutil.copyfile(journal, dst.with_name(dst.name + '-journal'))
-    try:
-        with sqlite3.connect(dst) as conn:
-            conn.execute('SELECT count(*) FROM messages').fetchone()
-    except sqlite3.DatabaseError as err:
-        raise BagError(f'{src}: unrecoverable sqlite3 bag ({err})') from None
 
 
 def _storage_file(path: Path) -> Path:
@@ -138,7 +105,7 @@ def open_bag(bag_path: str | Path) -> Iterator[tuple[AnyReader, str | None]]:
             try:
                 src = _storage_file(path)
                 target = Path(tmp) / src.name
-                (_repair_mcap if src.suffix == '.mcap' else _repair_sqlite)(src, target)
+                (repair_mcap if src.suffix == '.mcap' else repair_sqlite)(src, target)
                 reader = AnyReader([target])
                 reader.open()
             except Exception as err2:  # noqa: BLE001
