@@ -248,7 +248,7 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
     rec_node, pub_node, executor = ros.node('recorder'), ros.node('publisher'), ros.executor
     meta = {'scenario_name': 'synthetic', 'avoid_range_m': 3.0, 'rudder_limit_rad': 0.4363}
     recorder = Recorder(rec_node, tmp_path / 'bag', storage=storage, meta=meta,
-                        topics=contract_topics(namespace=NS))
+                        topics=contract_topics(namespace=NS), namespace=NS)
     sent = publish_mission(pub_node, executor)
     expected = {TOP[k]: n for k, n in sent.items()}
     spin_until(executor, lambda: recorder.counts == expected)
@@ -259,7 +259,10 @@ def test_in_process_recording_reads_back_exactly(ros, tmp_path, storage):
     assert recorder.hash_mismatches == {}
     with AnyReader([tmp_path / 'bag']) as reader:
         digests = {c.topic: c.digest for c in reader.connections
-                   if c.topic not in VIZ_TOPICS}  # the derived ones: test_bags_viz
+                   if c.topic.removeprefix(NS) not in VIZ_TOPICS}  # derived: test_bags_viz
+        derived = {c.topic for c in reader.connections} - set(digests)
+        # /viz/* under the recorder's namespace, TF global (tf2 expects /tf and /tf_static)
+        assert {'/tf', '/tf_static', f'{NS}/viz/mines', f'{NS}/viz/path'} <= derived
         truth_qos = next(c for c in reader.connections if c.topic == TOP['truth'])
         assert truth_qos.ext.offered_qos_profiles[0].durability.name == 'TRANSIENT_LOCAL'
     assert digests == live  # rosbags' computed RIHS01 equals the live publishers' hash
@@ -368,3 +371,36 @@ def test_mcap_cut_mid_record_recovers_a_prefix(ros, tmp_path):
         np.testing.assert_array_equal(record.t_s, full.t_s[:record.n_steps])
         np.testing.assert_array_equal(record.rpm, full.rpm[:record.n_steps])
         shutil.rmtree(part)
+
+
+def test_repaired_mcap_is_sorted_by_log_time(tmp_path):
+    """The recorder's log time is the graph clock: messages of different topics come out of
+    stamp order. A killed recorder's MCAP (no summary) is repaired into log-time order, which
+    rosbags' linear scan requires; zstd chunks included."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+
+    from auv_bringup.bag_io import auv_typestore, open_bag
+    store = auv_typestore()
+    writer = Writer(tmp_path / 'bag', version=Writer.VERSION_LATEST,
+                    storage_plugin=StoragePlugin.MCAP)
+    writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    writer.open()
+    conns = [writer.add_connection(f'/t{i}', 'std_msgs/msg/String', typestore=store)
+             for i in range(2)]
+    msg = store.types['std_msgs/msg/String']
+    sent = [(0, 5), (1, 3), (0, 4), (1, 9), (0, 7), (1, 6)]  # (connection, log time)
+    for i, t in sent:
+        writer.write(conns[i], t, store.serialize_cdr(msg(data=f'{i}@{t}'), msg.__msgtype__))
+        if t == 4:
+            writer.storage.close_chunk()  # two chunks, each out of order
+    writer.storage.close_chunk()
+    writer.storage.bio.flush()
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    (cut / 'cut.mcap').write_bytes((tmp_path / 'bag' / 'bag.mcap').read_bytes())  # no summary
+    writer.close()
+    with open_bag(cut) as (reader, note):
+        got = [(c.topic, t, store.deserialize_cdr(d, c.msgtype).data)
+               for c, t, d in reader.messages()]
+    assert note is not None
+    assert got == [(f'/t{i}', t, f'{i}@{t}') for i, t in sorted(sent, key=lambda p: p[1])]

@@ -89,7 +89,7 @@ def test_bad_units_and_names_are_rejected(tmp_path):
 def test_analysis_modules_import_no_ros():
     code = ('import sys, auv_bringup.plots, auv_bringup.metrics, auv_bringup.bag_io, '
             'auv_bringup.analyze, auv_bringup.record_types, auv_bringup.bag_viz, '
-            'auv_bringup.bag_clock; '
+            'auv_bringup.bag_clock, auv_bringup.bag_repair; '
             'bad = [m for m in sys.modules if m.startswith(("rclpy", "rosidl", "rmw"))]; '
             'assert not bad, bad')
     env = {**os.environ, 'PYTHONPATH': f'{ROOT / "auv_dynamics"}:{ROOT / "bringup_scripts"}'}
@@ -139,7 +139,7 @@ def test_orders_stop_at_the_first_finished_step():
     assert speed.min() > 0.0  # the dropped zero order is not drawn
 
 
-@pytest.mark.parametrize('fmt, magic', [('svg', b'<?xml'), ('pdf', b'%PDF'),
+@pytest.mark.parametrize(('fmt', 'magic'), [('svg', b'<?xml'), ('pdf', b'%PDF'),
                                         ('png', b'\x89PNG')])
 def test_figure_formats(tmp_path, fmt, magic):
     paths = write_figures(avoidance_record(), tmp_path, names=('position',), fmt=fmt)
