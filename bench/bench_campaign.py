@@ -35,7 +35,7 @@ def subset(c: Campaign, n: int, variants: tuple[str, ...]) -> Campaign:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument('--runs', type=int, default=100, help='runs of the throughput figure')
+    ap.add_argument('--runs', type=int, default=40, help='runs of each throughput figure')
     ap.add_argument('--workers', type=int, default=None, help='default: all cores')
     ap.add_argument('--mission-only', action='store_true',
                     help='only the one-mission figure (make bench runs it with AUV_NO_JIT=1 '
