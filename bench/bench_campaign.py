@@ -17,7 +17,7 @@ from pathlib import Path
 from auv_bringup.campaign import run_campaign
 from auv_bringup.campaign_spec import Campaign, load_campaign
 from auv_bringup.offline import run_offline
-from auv_dynamics.jit import JIT_ENABLED
+from auv_dynamics.jit import JIT_AVAILABLE
 
 ROOT = Path(__file__).resolve().parents[1]
 CAMPAIGN = ROOT / 'campaigns' / 'thesis_montecarlo.yaml'
@@ -42,7 +42,7 @@ def main() -> None:
                          'too, to compare with the interpreted cores under the same load)')
     args = ap.parse_args()
     c = load_campaign(CAMPAIGN)
-    print(f'offline engine (numba kernels {"on" if JIT_ENABLED else "off"}), {os.cpu_count()} '
+    print(f'offline engine (numba kernels {"on" if JIT_AVAILABLE else "off"}), {os.cpu_count()} '
           f'cores; {load()}')
     # One mission: the median of 7 runs of one 150 s case that flies its full duration.
     cases = [k for k in c.cases if k.family == FAMILY and k.variant == 'improved']

@@ -32,7 +32,7 @@ def test_engine_equals_reference(name: str) -> None:
 
 def test_interpreted_path_equals_reference() -> None:
     code = ('import numpy as np, make_offline_reference as m\n'
-            'import auv_dynamics.jit as j; assert not j.JIT_ENABLED\n'
+            'import auv_dynamics.jit as j; assert not j.JIT_AVAILABLE\n'
             'ref = np.load(m.DATA / "offline_reference.npz")\n'
             'cols, _ = m.record("V-5")\n'
             'for c in m.COLUMNS: np.testing.assert_array_equal(cols[c], ref["V-5/" + c])\n')
@@ -40,4 +40,28 @@ def test_interpreted_path_equals_reference() -> None:
            'PYTHONPATH': str(Path(__file__).resolve().parent)}
     res = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
                          timeout=120, check=False)
+    assert res.returncode == 0, res.stderr
+
+
+def test_offline_engine_runs_compiled() -> None:
+    import auv_dynamics.plant as plant_mod
+    from auv_dynamics.jit import JIT_AVAILABLE, jit_active
+    record('III-6')
+    assert JIT_AVAILABLE
+    assert jit_active()
+    assert type(plant_mod.rk4_hold).__name__ == 'CPUDispatcher'  # rebound to the compiled one
+
+
+def test_nodes_do_not_import_numba() -> None:
+    """A plant stepped without enable_jit (as in the nodes) stays plain Python: no numba
+    import at node start-up."""
+    code = ('import sys\n'
+            'from auv_dynamics.params import VehicleParams\n'
+            'from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState\n'
+            'import auv_autopilot.sliding_mode, auv_guidance.path_generator\n'
+            'p = Plant(VehicleParams.from_thesis(), state0=VehicleState(0, 0.6, 0, 0, 0, 0, 0))\n'
+            'p.step(ActuatorCommand(400.0, 0.1, 0.0), 0.1)\n'
+            'assert "numba" not in sys.modules, "numba imported"\n')
+    res = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60, check=False)
     assert res.returncode == 0, res.stderr

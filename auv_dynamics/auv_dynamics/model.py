@@ -25,8 +25,15 @@ from numpy.typing import NDArray
 from auv_dynamics.jit import jit
 from auv_dynamics.params import Current, VehicleParams
 
-__all__ = ['mass_matrix', 'forcing', 'input_matrix', 'jacobian', 'derivatives', 'ScalarModel',
-           'scalar_derivatives']
+__all__ = [
+    'ScalarModel',
+    'derivatives',
+    'forcing',
+    'input_matrix',
+    'jacobian',
+    'mass_matrix',
+    'scalar_derivatives',
+]
 
 Coefficients = tuple[float, float, float, float, float, float, float, float, float, float,
                      float, float, float, float]

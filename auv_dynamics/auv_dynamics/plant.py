@@ -30,15 +30,17 @@ from auv_dynamics.jit import jit
 from auv_dynamics.model import Coefficients, ScalarModel, scalar_derivatives
 from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
 
-__all__ = ['VehicleState', 'ActuatorCommand', 'validate_command', 'Plant']
+__all__ = ['ActuatorCommand', 'Plant', 'VehicleState', 'validate_command']
 
 FloatArray = NDArray[np.float64]
 _TWO_PI = 2.0 * math.pi
 
 
-@jit
 def _wrap(a: float) -> float:
     return (a + math.pi) % _TWO_PI - math.pi
+
+
+_wrap_compiled = jit(_wrap)  # the same function, for rk4_hold
 
 
 @dataclass(frozen=True)
@@ -258,7 +260,7 @@ def rk4_hold(k: Coefficients, u: float, v: float, r: float, psi: float, x: float
         u += h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
         v += h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
         r += h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-        psi = _wrap(psi + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]))
+        psi = _wrap_compiled(psi + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]))
         x += h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
         y += h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5])
         a_rpm, a_b, a_s = e_rpm, e_b, e_s

@@ -18,6 +18,7 @@ import numpy as np
 
 from auv_autopilot.sliding_mode import SlidingModeController, SlidingModeOutput
 from auv_dynamics.frames import heading_through_quaternion
+from auv_dynamics.jit import enable_jit
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_guidance.kinematics import Reference
@@ -130,7 +131,8 @@ def mission_meta(sc: Scenario, wall_time_s: float | None = None) -> MissionMeta:
 
 def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = None
                 ) -> MissionRecord:
-    """Run a scenario without ROS; one row per control step."""
+    """Run a scenario without ROS; one row per control step (compiled kernels enabled)."""
+    enable_jit()
     t0 = time.perf_counter()
     plant, ctrl, guide = build_plant(sc), build_controller(sc), build_guidance(sc)
     sonar, localizer = Sonar(sc.minefield, sc.sonar), MineLocalizer(sc.localization)
