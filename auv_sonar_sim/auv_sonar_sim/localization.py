@@ -85,6 +85,8 @@ class MineEstimate:
 class _TrackFilter:
     def __init__(self, tid: int, z: FloatArray, rz: FloatArray) -> None:
         self.id, self.x, self.p, self.n = tid, z.copy(), rz.copy(), 1
+        self.xy = (float(self.x[0]), float(self.x[1]))  # the gate's view of x
+        self._estimate: MineEstimate | None = None
 
     def update(self, z: FloatArray, rz: FloatArray) -> None:
         gain = self.p @ np.linalg.inv(self.p + rz)
@@ -92,11 +94,15 @@ class _TrackFilter:
         p = (np.eye(2) - gain) @ self.p
         self.p = 0.5 * (p + p.T)
         self.n += 1
+        self.xy = (float(self.x[0]), float(self.x[1]))
+        self._estimate = None
 
     def estimate(self) -> MineEstimate:
-        cov = self.p.copy()
-        cov.setflags(write=False)
-        return MineEstimate(self.id, float(self.x[0]), float(self.x[1]), cov, self.n)
+        if self._estimate is None:  # unchanged since the last call: the same (frozen) value
+            cov = self.p.copy()
+            cov.setflags(write=False)
+            self._estimate = MineEstimate(self.id, self.xy[0], self.xy[1], cov, self.n)
+        return self._estimate
 
 
 class MineLocalizer:
@@ -105,14 +111,17 @@ class MineLocalizer:
     def __init__(self, params: LocalizationParams | None = None) -> None:
         self.params = params if params is not None else LocalizationParams()
         self._tracks: list[_TrackFilter] = []
+        p = self.params
+        self._r_polar = np.diag([p.range_noise_std_m ** 2, p.bearing_noise_std_rad ** 2])
+        self._r_floor = p.position_noise_floor_m ** 2 * np.eye(2)
 
     def _measure(self, d: Detection, x: float, y: float, psi: float
                  ) -> tuple[FloatArray, FloatArray]:
-        p, a, r = self.params, psi + d.bearing_rad, d.range_m
+        a, r = psi + d.bearing_rad, d.range_m
         c, s = math.cos(a), math.sin(a)
         jac = np.array([[c, -r * s], [s, r * c]])
-        rz = jac @ np.diag([p.range_noise_std_m ** 2, p.bearing_noise_std_rad ** 2]) @ jac.T
-        return np.array([x + r * c, y + r * s]), rz + p.position_noise_floor_m ** 2 * np.eye(2)
+        rz = jac @ self._r_polar @ jac.T
+        return np.array([x + r * c, y + r * s]), rz + self._r_floor
 
     def update(self, detections: Sequence[Detection], x_m: float, y_m: float,
                psi_rad: float) -> list[MineEstimate]:
@@ -123,14 +132,15 @@ class MineLocalizer:
                 if math.isfinite(d.range_m) and math.isfinite(d.bearing_rad)]
         p, pairs = self.params, []
         for j, (z, rz) in enumerate(meas):
+            z0, z1 = float(z[0]), float(z[1])
             for i, tr in enumerate(self._tracks):
-                nu = z - tr.x
-                dist = math.hypot(nu[0], nu[1])
+                dist = math.hypot(z0 - tr.xy[0], z1 - tr.xy[1])
                 if dist > p.gate_m:
                     continue
-                if p.gate_mode is GateMode.MAHALANOBIS and \
-                        float(nu @ np.linalg.solve(tr.p + rz, nu)) > p.gate_chi2:
-                    continue
+                if p.gate_mode is GateMode.MAHALANOBIS:
+                    nu = z - tr.x
+                    if float(nu @ np.linalg.solve(tr.p + rz, nu)) > p.gate_chi2:
+                        continue
                 pairs.append((dist, i, j))
         used_t: set[int] = set()
         used_m: set[int] = set()

@@ -103,9 +103,11 @@ class Sonar:
         bb = b[seen] + p.bearing_noise_std_rad * self._rng.standard_normal(n)
         n_fa = int(self._rng.poisson(p.false_alarm_rate_per_scan)) \
             if p.false_alarm_rate_per_scan > 0.0 else 0
-        fr = p.range_max_m * np.sqrt(self._rng.random(n_fa))
-        fb = (self._rng.random(n_fa) - 0.5) * p.fov_rad
-        rr = np.maximum(np.concatenate([rr, fr]), 0.0)
-        bb = _wrap(np.concatenate([bb, fb]))
+        if n_fa:  # (no false alarm draws nothing from the stream)
+            fr = p.range_max_m * np.sqrt(self._rng.random(n_fa))
+            fb = (self._rng.random(n_fa) - 0.5) * p.fov_rad
+            rr, bb = np.concatenate([rr, fr]), np.concatenate([bb, fb])
+        rr = np.maximum(rr, 0.0)
+        bb = _wrap(bb)
         order = np.argsort(bb, kind='stable')
         return [Detection(float(rr[i]), float(bb[i])) for i in order]
