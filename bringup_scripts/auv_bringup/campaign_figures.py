@@ -29,7 +29,8 @@ def _groups(summary: dict[str, Any]) -> tuple[list[str], list[str], dict[tuple[s
 
 def _success(summary: dict[str, Any], path: Path) -> Path:
     variants, families, table = _groups(summary)
-    fig, ax = plt.subplots(figsize=(max(6.0, 1.4 * len(families) * max(1, len(variants))), 4.0))
+    fig, ax = plt.subplots(figsize=(min(14.0, 2.0 + 0.6 * len(families) * max(1, len(variants))),
+                                    4.0))
     width = 0.8 / max(1, len(variants))
     x = np.arange(len(families))
     for i, v in enumerate(variants):
@@ -57,7 +58,7 @@ def _outcomes(summary: dict[str, Any], path: Path) -> Path:
     variants, families, table = _groups(summary)
     keys = [(v, f) for f in families for v in variants if (v, f) in table]
     names = sorted({o for g in table.values() for o in g['outcomes']})
-    fig, ax = plt.subplots(figsize=(max(6.0, 0.7 * len(keys)), 4.0))
+    fig, ax = plt.subplots(figsize=(min(16.0, max(6.0, 0.7 * len(keys))), 4.5))
     bottom = np.zeros(len(keys))
     for o in names:
         frac = np.array([table[k]['outcomes'].get(o, 0) / max(table[k]['n'], 1) for k in keys])
