@@ -17,7 +17,7 @@ from pathlib import Path
 from auv_bringup.campaign import run_campaign
 from auv_bringup.campaign_spec import Campaign, load_campaign
 from auv_bringup.offline import run_offline
-from auv_dynamics.jit import JIT_ENABLED
+from auv_dynamics.jit import JIT_AVAILABLE
 
 ROOT = Path(__file__).resolve().parents[1]
 CAMPAIGN = ROOT / 'campaigns' / 'thesis_montecarlo.yaml'
@@ -35,14 +35,14 @@ def subset(c: Campaign, n: int, variants: tuple[str, ...]) -> Campaign:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument('--runs', type=int, default=100, help='runs of the throughput figure')
+    ap.add_argument('--runs', type=int, default=40, help='runs of each throughput figure')
     ap.add_argument('--workers', type=int, default=None, help='default: all cores')
     ap.add_argument('--mission-only', action='store_true',
                     help='only the one-mission figure (make bench runs it with AUV_NO_JIT=1 '
                          'too, to compare with the interpreted cores under the same load)')
     args = ap.parse_args()
     c = load_campaign(CAMPAIGN)
-    print(f'offline engine (numba kernels {"on" if JIT_ENABLED else "off"}), {os.cpu_count()} '
+    print(f'offline engine (numba kernels {"on" if JIT_AVAILABLE else "off"}), {os.cpu_count()} '
           f'cores; {load()}')
     # One mission: the median of 7 runs of one 150 s case that flies its full duration.
     cases = [k for k in c.cases if k.family == FAMILY and k.variant == 'improved']
