@@ -18,7 +18,7 @@ import pytest
 
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import ns_to_stamp, odometry_from_state, stamp_to_ns
-from auv_guidance.avoidance import AvoidanceParams
+from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams
 from auv_guidance.path_generator_node import PathGeneratorNode, reference_to_msg
@@ -251,3 +251,17 @@ def test_every_core_parameter_is_a_node_parameter(make_harness) -> None:
         + [f'profile.{f.name}' for f in dataclasses.fields(CurvatureProfile)])
     missing = [name for name in core_fields if not h.node.has_parameter(name)]
     assert not missing, missing
+
+
+def test_planned_mode_equals_core_and_publishes_the_route(make_harness) -> None:
+    h = make_harness(**TRACK_PARAMS, **{'avoidance.mode': 'planned'})
+    core = track_core()
+    core = PathGenerator(core.track, dataclasses.replace(core.params, avoidance=dataclasses.replace(
+        core.params.avoidance, mode=AvoidanceMode.PLANNED)), start=core.state)
+    for k in range(12):
+        mines = mines_at(k)
+        out = h.send('estimates', estimates(k, mines), k + 1)
+        assert out == expected_track(core, rows(mines), k * DT_NS), f'step {k} differs'
+    # a route was planned and published as nav_msgs/Path (the node's last published version)
+    assert core.route_version >= 1
+    assert h.node._route_version == core.route_version

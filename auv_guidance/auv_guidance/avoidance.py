@@ -80,6 +80,9 @@ class AvoidanceParams:
             nominal speed allows, slow down to the track's speed_min_m_s; the |dkappa/ds|
             limit per metre then grows as nominal speed / speed (the rudders' rate per second
             is what is limited). Also slow while BLOCKED.
+        plan_hold_circle: PLANNED: first search for a route every node of which has a
+            holding circle (radius plan_loiter_radius_factor / kappa_max, either side) clear
+            of the known mines (somewhere to hold if the route closes), then without.
     """
 
     sensor_range_m: float = ft(50.0)
@@ -95,6 +98,7 @@ class AvoidanceParams:
     plan_retry_s: float = 5.0
     plan_loiter_radius_factor: float = 1.25
     plan_speed_lever: bool = True
+    plan_hold_circle: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.avoid_range_m) and self.avoid_range_m >= 0.0):

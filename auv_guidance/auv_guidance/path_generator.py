@@ -36,10 +36,10 @@ from numpy.typing import ArrayLike, NDArray
 from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.errors import GuidanceError
-from auv_guidance.kinematics import (KinematicsMode, PathState, Reference, advance, reference,
+from auv_guidance.kinematics import (KinematicsMode, PathState, Reference, reference,
                                      with_terms)
 from auv_guidance.planned_step import PlannerCore
-from auv_guidance.planner import FollowLimits, Route
+from auv_guidance.planner import FollowLimits, Route, integrate
 from auv_guidance.steering import (SteeringMode, along_track, signed_cross_track, steering_dkds,
                                    steering_dkds_saturated)
 from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFollower
@@ -160,14 +160,16 @@ class PathGenerator:
         kmax = self.params.kappa_max_per_m
         self._state = replace(start, theta_rad=wrap_angle(start.theta_rad),
                               kappa_per_m=min(max(start.kappa_per_m, -kmax), kmax))
+        self._limits = FollowLimits(
+            k_per_m=self.params.k_per_m, kappa_max_per_m=kmax,
+            dkds_max_per_m2=self.params.dkds_max_per_m2, dt_s=self.params.dt_s,
+            approach_angle_max_rad=self.params.approach_angle_max_rad,
+            kinematics=self.params.kinematics)  # no speed scaling: the thesis' limits
         self._planner: PlannerCore | None = None
         if self.params.avoidance.mode is AvoidanceMode.PLANNED:  # finished means arrived
             track = replace(track, criterion=ReachedCriterion.RADIUS)
-            self._planner = PlannerCore(self.params.avoidance, FollowLimits(
-                k_per_m=self.params.k_per_m, kappa_max_per_m=kmax,
-                dkds_max_per_m2=self.params.dkds_max_per_m2, dt_s=self.params.dt_s,
-                approach_angle_max_rad=self.params.approach_angle_max_rad,
-                kinematics=self.params.kinematics,
+            self._planner = PlannerCore(self.params.avoidance, replace(
+                self._limits,
                 speed_nominal_m_s=track.speed_m_s if self.params.avoidance.plan_speed_lever
                 else 0.0, speed_rate_m_s2=track.speed_rate_max_m_s2),
                 slow_speed_m_s=max(track.speed_min_m_s, 0.1 * track.speed_m_s)
@@ -283,18 +285,13 @@ class PathGenerator:
                                   f'within kappa/dkds limits); holding pose')
             return self._hold(GuidanceMode.ALL_STOP, nearest, self._stop_message)
         dka = avoidance_dkds(ranges[use], bearings[use], av)
-        total = min(max(dkp + dka, -p.dkds_max_per_m2), p.dkds_max_per_m2)
-        kmax, ds = p.kappa_max_per_m, status.speed_m_s * p.dt_s
-        k_next = st.kappa_per_m + total * ds
-        if ds > 0.0 and abs(k_next) > kmax:  # the dk/ds that the kappa clip leaves in effect
-            total = (math.copysign(kmax, k_next) - st.kappa_per_m) / ds
+        # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
+        # shared with the planned mode and its rollouts)
+        total, self._state = integrate(st, dkp + dka, status.speed_m_s, self._limits)
         ref = reference(st, speed_m_s=status.speed_m_s, speed_rate_m_s2=status.speed_rate_m_s2,
                         dkds_per_m2=total, dt_s=p.dt_s, mode=p.kinematics,
                         previous=self._prev_ref)
         ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
-        new = advance(st, speed_m_s=status.speed_m_s, dkds_per_m2=total, dt_s=p.dt_s,
-                      mode=p.kinematics)
-        self._state = replace(new, kappa_per_m=min(max(new.kappa_per_m, -kmax), kmax))
         self._prev_ref = ref
         n_used = int(np.count_nonzero(use))
         mode = GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING

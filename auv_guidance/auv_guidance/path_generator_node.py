@@ -199,7 +199,8 @@ class PathGeneratorNode(Node):
             'plan_retry_s': 'planned: BLOCKED retry period [s]',
             'plan_loiter_radius_factor': 'planned: loiter radius in units of 1/kappa_max',
             'plan_speed_lever': 'planned: slow down where the route is tight (dkappa/ds per '
-                                'metre grows as 1/speed)'}))
+                                'metre grows as 1/speed)',
+            'plan_hold_circle': 'planned: every route node keeps a clear holding circle'}))
         return PathGeneratorParams(dt_s=dt_s, avoidance=avoidance, **_declare_fields(
             self, '', PathGeneratorParams(), {
                 'k_per_m': 'maneuver sharpness k of IV-15 [1/m]',

@@ -109,7 +109,8 @@ class PlannerCore:
             st, mines, goal, radius, avoid_m=self.av.avoid_range_m,
             margins_m=(self.av.plan_margin_m, rm, 0.5 * rm), rollout_margin_m=rm,
             spec=self.spec, speed_m_s=cur, targets_m_s=targets, lim=self.lim,
-            purpose=purpose, bounds=box, escape_slack_m=rm)
+            purpose=purpose, bounds=box, escape_slack_m=rm,
+            hold_radius_m=self.loiter_radius_m if self.av.plan_hold_circle else 0.0)
         self.last_expansions += exp
         self.rejected = None
         if route is not None and route.purpose == 'rejected':

@@ -153,7 +153,8 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
                rollout_margin_m: float, spec: SearchSpec, speed_m_s: float,
                targets_m_s: tuple[float, ...], lim: FollowLimits, purpose: str = 'goal',
                bounds: tuple[float, float, float, float] | None = None,
-               escape_slack_m: float = 0.0) -> tuple[Route | None, float, int, str]:
+               escape_slack_m: float = 0.0, hold_radius_m: float = 0.0
+               ) -> tuple[Route | None, float, int, str]:
     """Search and verify a route to the goal disc (module docstring).
 
     Each route found is rolled out at each target speed in turn (nominal first, then slower:
@@ -170,11 +171,14 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
     c_now = float(min_clearance(np.array([st.x_m, st.y_m]), mines))
     need = avoid_m + rollout_margin_m
     reason = 'no route'
-    for margin in margins_m:
+    tries = [(m, hold_radius_m) for m in margins_m[:1]] if hold_radius_m > 0.0 else []
+    tries += [(m, 0.0) for m in margins_m]  # a route keeping a holding circle first
+    for margin, hold in tries:
         res = search_route(mines, start_xy_m=(st.x_m, st.y_m), start_heading_rad=st.theta_rad,
                            clearance_m=avoid_m + margin, spec=spec, goal_xy_m=goal_xy,
                            goal_radius_m=goal_radius_m, bounds=bounds,
-                           escape_slack_m=escape_slack_m, start_kappa_per_m=st.kappa_per_m)
+                           escape_slack_m=escape_slack_m, start_kappa_per_m=st.kappa_per_m,
+                           hold_radius_m=hold)
         expansions += res.expansions
         if not res.found:
             reason = 'search exhausted' if res.exhausted else 'search budget spent'

@@ -208,8 +208,8 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
                  goal_xy_m: tuple[float, float] | None = None, goal_radius_m: float = 0.0,
                  goal_test: GoalTest | None = None,
                  bounds: tuple[float, float, float, float] | None = None,
-                 escape_slack_m: float = 0.0, start_kappa_per_m: float = 0.0
-                 ) -> SearchResult:
+                 escape_slack_m: float = 0.0, start_kappa_per_m: float = 0.0,
+                 hold_radius_m: float = 0.0) -> SearchResult:
     """Hybrid A* from the start pose to the goal disc (or the first node ``goal_test`` accepts).
 
     Args:
@@ -224,6 +224,10 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         escape_slack_m: a start inside the clearance may dip this far below its own
             clearance on the way out (a pose heading at a mine cannot open the range at once).
         start_kappa_per_m: clothoid mode: the start curvature (snapped to the nearest level).
+        hold_radius_m: > 0: a node is valid only where a holding circle of this radius,
+            tangent to its pose on either side, keeps ``clearance_m`` from every mine (the
+            route never leaves a known-clear way to stop; nodes near the start are exempt
+            while the start itself has none).
     """
     mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
     mines = mines[np.all(np.isfinite(mines), axis=1)]
@@ -248,6 +252,12 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
     x0, y0 = float(start_xy_m[0]), float(start_xy_m[1])
     b0 = round(start_heading_rad / (2.0 * math.pi) * nb) % nb
     c0 = float(min_clearance(np.array([x0, y0]), mines))
+    start_holds = True
+    if hold_radius_m > 0.0 and len(mines):
+        th0 = 2.0 * math.pi * b0 / nb
+        side0 = np.array([math.cos(th0 + 0.5 * math.pi), math.sin(th0 + 0.5 * math.pi)])
+        cc0 = np.array([[x0, y0]]) + np.stack([side0, -side0]) * hold_radius_m
+        start_holds = bool(np.any(min_clearance(cc0, mines) >= clearance_m + hold_radius_m))
     # node: (x, y, bin, curvature level, transition index (-1 start), parent id, clearance)
     nodes: list[tuple[float, float, int, int, int, int, float]] = [(x0, y0, b0, lv0, -1, -1,
                                                                      c0)]
@@ -274,6 +284,17 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             ok = np.all(clr >= clearance_m, axis=1)
         else:  # inside: never below the start's clearance less escape_slack_m
             ok = np.all(clr >= min(c0, clearance_m) - escape_slack_m, axis=1)
+        if hold_radius_m > 0.0 and len(mines) and ok.any():
+            th_end = th_s[b][lv][:, -1]
+            ends = pts[:, -1, :]
+            side = np.stack([np.cos(th_end + 0.5 * math.pi), np.sin(th_end + 0.5 * math.pi)],
+                            axis=-1) * hold_radius_m
+            cc = np.concatenate([ends + side, ends - side])  # (2T, 2)
+            good = min_clearance(cc, mines) >= clearance_m + hold_radius_m
+            hold_ok = good[:len(ends)] | good[len(ends):]
+            if not start_holds:
+                hold_ok |= np.hypot(ends[:, 0] - x0, ends[:, 1] - y0) < 2.0 * hold_radius_m
+            ok &= hold_ok
         if bounds is not None:
             ok &= ((pts[:, -1, 0] >= bounds[0]) & (pts[:, -1, 0] <= bounds[1])
                    & (pts[:, -1, 1] >= bounds[2]) & (pts[:, -1, 1] <= bounds[3]))

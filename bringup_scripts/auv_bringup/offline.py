@@ -48,6 +48,7 @@ class GuidanceStep:
     waypoints_reached: int
     mode: ReferenceMode
     nearest_mine_range_m: float
+    route_xy_m: np.ndarray | None = None  # planned mode: the route, on the steps it changed
 
 
 def build_plant(sc: Scenario) -> Plant:
@@ -77,11 +78,16 @@ def build_guidance(sc: Scenario) -> Callable[[np.ndarray], GuidanceStep]:
         return profile_step
     assert sc.track is not None
     pg = PathGenerator(sc.track, sc.path_params, start=sc.start)
+    version = [0]
 
     def track_step(mines_xy: np.ndarray) -> GuidanceStep:
         out = pg.step(mines_xy)
+        route = None
+        if pg.route_version != version[0] and pg.route is not None:
+            version[0] = pg.route_version
+            route = pg.route.points_xy_m
         return GuidanceStep(out.reference, out.leg_index, out.waypoints_reached,
-                            MODE_CODES[out.mode], out.nearest_mine_range_m)
+                            MODE_CODES[out.mode], out.nearest_mine_range_m, route)
     return track_step
 
 
@@ -143,12 +149,15 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
         'leg_index', 'waypoints_reached', 'mode', 'rpm', 'bow_rudder_rad', 'stern_rudder_rad',
         'sigma', 'command_unsaturated', 'saturated', 'detections_per_step')}
     estimates: list = []  # type: ignore[type-arg]
+    routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per route change
     for k in range(n + 1):  # rows 0..n: the last row is the state at the end, answered
         s = plant.state
         psi = heading_through_quaternion(s.psi_rad)  # what a node reads from odometry
         detections = sonar.scan(s.x_m, s.y_m, psi)
         estimates = localizer.update(detections, s.x_m, s.y_m, psi)
         g = guide(estimates_xy(estimates))
+        if g.route_xy_m is not None:
+            routes.append([k * sc.dt_s, np.round(g.route_xy_m, 3).tolist()])
         x = s.as_array()
         x[3] = psi
         ref = g.reference
@@ -177,4 +186,7 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
     arrays['mine_estimates_xy_m'] = estimates_xy(estimates)
     arrays['mine_estimate_counts'] = np.array([e.detection_count for e in estimates], dtype=int)
     arrays['truth_mines_xy_m'] = sc.minefield.positions_m
-    return MissionRecord.from_arrays(arrays, meta=mission_meta(sc, time.perf_counter() - t0))
+    meta = mission_meta(sc, time.perf_counter() - t0)
+    if routes:
+        meta = dataclasses.replace(meta, extra={**meta.extra, 'planned_routes': routes})
+    return MissionRecord.from_arrays(arrays, meta=meta)

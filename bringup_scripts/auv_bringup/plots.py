@@ -39,6 +39,12 @@ def _scale(units: Units) -> tuple[float, str]:
 
 def _position(ax: Any, r: MissionRecord, k: float, u: str) -> None:
     meta = r.mission_meta
+    routes = meta.extra.get('planned_routes') if meta.extra else None
+    for i, (_, pts) in enumerate(routes or []):  # planned mode: routes, the last one bold
+        p = np.asarray(pts, dtype=float).reshape(-1, 2) * k
+        last = i == len(routes) - 1
+        ax.plot(p[:, 1], p[:, 0], '-', color='tab:orange', lw=1.6 if last else 0.6,
+                alpha=1.0 if last else 0.4, label='planned route' if last else None)
     ax.plot(r.ref_y_m * k, r.ref_x_m * k, 'b--', lw=1.2, label='desired path')
     ax.plot(r.y_m * k, r.x_m * k, 'k-', lw=1.0, label='vehicle')
     if meta.waypoints_xy_m is not None:
