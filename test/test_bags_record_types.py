@@ -41,7 +41,7 @@ def test_optional_fields_get_documented_defaults_and_inputs_are_copied():
     ('t_s', [0.0, 1.0, 1.0, 2.0], 't_s must be strictly increasing'),
     ('y_m', [0.0, 1.0], 'y_m has 2 rows'),
     ('nearest_mine_range_m', [1.0, -1.0, np.inf, 2.0], 'nearest_mine_range_m must be >= 0'),
-    ('mode', [0, 1, 7, 0], 'mode must be in 0..3'),
+    ('mode', [0, 1, 7, 0], 'mode must be in 0..4'),  # 4: BLOCKED (planned mode)
     ('leg_index', [0, 0.5, 1, 1], 'leg_index must hold integers'),
     ('sigma', np.zeros((N, 2)), r'sigma must have shape \(N, 3\)'),
     ('truth_mines_xy_m', [[1.0, np.inf]], 'truth_mines_xy_m must be finite'),
