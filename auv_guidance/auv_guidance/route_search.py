@@ -23,7 +23,7 @@ import heapq
 import itertools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -231,7 +231,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
     """
     mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
     mines = mines[np.all(np.isfinite(mines), axis=1)]
-    off, end_bin, th_s, kap = _primitives(spec)
+    off, end_bin, th_s, kap = _primitives(replace(spec, max_expansions=1))  # cache key
     nb, cell, step = spec.heading_bins, spec.cell_m, spec.step_m
     fr = np.array(spec.curvature_fractions)
     lv0 = int(np.argmin(np.abs(fr * spec.kappa_max_per_m - start_kappa_per_m))) \
