@@ -94,16 +94,14 @@ def test_a_stopped_runner_leaves_no_child_and_a_readable_bag(tmp_path: Path, ros
         assert signal.Signals(signals[0]).name in metrics['end_detail']
 
 
-def test_a_plant_that_cannot_step_ends_the_run_with_an_error(tmp_path: Path) -> None:
-    # u = 1e6 is refused by the scenario validation; here it is forced past it to fail the
-    # plant step itself (every step, even under the safe command).
+def test_a_plant_that_cannot_start_is_refused_naming_the_field(tmp_path: Path) -> None:
+    # u = 1e6 is refused by the scenario validation; forced past it, the plant node's own
+    # parameter range refuses it before any process starts (no run with a frozen vehicle).
     sc = scenario_from_dict(dict(V2, duration_s=10.0))
     sc = dataclasses.replace(sc, initial=dataclasses.replace(sc.initial, u_m_s=1e6))
-    with pytest.raises(MissionError, match='plant step failed'):
+    with pytest.raises(ValueError, match=r'u_m_s must be \[-5, 5\]'):
         run_mission(sc, tmp_path / 'out', figures=False, quiet=True)
-    metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
-    assert metrics['run_status'] == 'cut_short'
-    assert metrics['end_reason'] == 'plant_step_failed'
+    assert not (tmp_path / 'out' / 'bag').exists()
 
 
 def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # type: ignore[no-untyped-def]

@@ -58,6 +58,9 @@ def test_two_namespaced_lockstep_missions_share_a_domain(tmp_path: Path, ros_env
             topics = {c.topic for c in reader.connections}
         assert f'{ns}/clock' in topics
         assert f'{ns}/auv/odometry' in topics
-        assert all(t.startswith(ns + '/') or t == '/diagnostics' for t in topics), topics
+        # /diagnostics, /tf and /tf_static are global by ROS convention (TF frames, not topic
+        # names, tell vehicles apart: see docs/CONTRACT.md)
+        assert all(t.startswith(ns + '/') or t in ('/diagnostics', '/tf', '/tf_static')
+                   for t in topics), ' '.join(sorted(topics))
         for log in (out / 'logs').glob('*.log'):
             assert 'Traceback' not in log.read_text(errors='replace'), log

@@ -26,9 +26,11 @@ class InitialState:
     heading_rad: float = field(default=0.0, metadata=meta(
         'initial heading, clockwise from north', 'rad'))
     u_m_s: float = field(default=0.6096, metadata=meta(
-        'initial surge speed (2 ft/s, Appendix A)', 'm/s'))
-    v_m_s: float = field(default=0.0, metadata=meta('initial sway speed', 'm/s'))
-    r_rad_s: float = field(default=0.0, metadata=meta('initial yaw rate', 'rad/s'))
+        'initial surge speed (2 ft/s, Appendix A)', 'm/s', ge=-5.0, le=5.0))
+    v_m_s: float = field(default=0.0, metadata=meta('initial sway speed', 'm/s', ge=-5.0,
+                                                    le=5.0))
+    r_rad_s: float = field(default=0.0, metadata=meta('initial yaw rate', 'rad/s', ge=-2.0,
+                                                      le=2.0))
 
     def __post_init__(self) -> None:
         validate_fields(self, ParameterError)

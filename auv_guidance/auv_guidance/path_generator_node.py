@@ -159,7 +159,7 @@ class PathGeneratorNode(Node):
         self._note = ''
         self._pub = self.create_publisher(GuidanceReference, self._topics['reference'],
                                           QOS_STREAM)
-        self._route_topic = str(declare(self, 'topic.route', '/auv/guidance/route',
+        self._route_topic = str(declare(self, 'topic.route', 'auv/guidance/route',
                                         'planned route (nav_msgs/Path, map_ned, latched)'))
         self._route_pub = self.create_publisher(Path, self._route_topic, QOS_LATCHED)
         self._route_version = 0

@@ -512,7 +512,10 @@ def _recorder_topics(namespace: str) -> list[str]:
     from auv_bringup.bag_io import DEFAULT_TOPICS, TOPIC_TYPES
     names = [f'{namespace}{DEFAULT_TOPICS[k]}:{TOPIC_TYPES[k]}' for k in DEFAULT_TOPICS
              if k != 'diagnostics']
-    return ['--topics', *names, f"{DEFAULT_TOPICS['diagnostics']}:{TOPIC_TYPES['diagnostics']}"]
+    from auv_bringup.bag_viz import ROUTE_TOPIC
+    names.append(f'{namespace}{ROUTE_TOPIC}:nav_msgs/msg/Path')  # recorded once published
+    return ['--namespace', namespace, '--topics', *names,
+            f"{DEFAULT_TOPICS['diagnostics']}:{TOPIC_TYPES['diagnostics']}"]
 
 
 def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path, *,
