@@ -40,7 +40,7 @@ $(VENV)/.stamp-packages: $(PKG_SOURCES) $(VENV)/.stamp-msgs
 
 demo: setup
 	rm -rf $(DEMO_OUT)
-	$(ROS_ENV) $(VENV)/bin/auv-mission scenarios/V-5_ten_random_mines.yaml --out $(DEMO_OUT)
+	$(ROS_ENV) $(VENV)/bin/auv-mission scenarios/planned_ten_random_mines.yaml --out $(DEMO_OUT)
 
 test: setup
 	$(ROS_ENV) $(PY) -m pytest test -q -p no:cacheprovider
@@ -50,6 +50,8 @@ bench: setup
 	$(ROS_ENV) $(PY) bench/bench_mission.py
 	AUV_NO_JIT=1 $(PY) bench/bench_campaign.py --mission-only
 	$(PY) bench/bench_campaign.py
+	$(ROS_ENV) $(PY) bench/bench_planner.py
+	$(ROS_ENV) $(PY) bench/bench_flood.py
 
 clean:
 	rm -rf out build install log .pytest_cache
