@@ -49,7 +49,7 @@ class YamlLimitError(ValueError):
     """A YAML file is too large, not text, not YAML, or exceeds an alias or nesting limit."""
 
 
-class _BoundedLoader(yaml.SafeLoader):
+class _BoundedLoader(yaml.SafeLoader):  # type: ignore[misc]  # PyYAML has no stubs here
     """SafeLoader counting aliases and depth while composing (see the module docstring)."""
 
     def __init__(self, stream: str) -> None:
@@ -66,7 +66,7 @@ class _BoundedLoader(yaml.SafeLoader):
         try:
             if self._depth > MAX_DEPTH:
                 raise YamlLimitError(f'nested deeper than {MAX_DEPTH} levels')
-            return super().compose_node(parent, index)  # type: ignore[no-any-return]
+            return super().compose_node(parent, index)
         finally:
             self._depth -= 1
 
