@@ -184,7 +184,8 @@ def _wait_line(child: Child, text: str, timeout_s: float,
 
 def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage: str = 'mcap',
                 plant: str = 'sim', figures: bool = True, stall_timeout_s: float = 20.0,
-                quiet: bool = False, namespace: str = '', units: str = 'm') -> MissionResult:
+                quiet: bool = False, namespace: str = '', units: str = 'm',
+                fmt: str = 'png') -> MissionResult:
     """Run ``sc`` through the node graph; see the module docstring.
 
     Raises:
@@ -222,7 +223,7 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
     status = end_status(failure, run.end_reason)
     try:
         result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime,
-                          status=status, namespace=namespace, units=units)
+                          status=status, namespace=namespace, units=units, fmt=fmt)
     except BringupError as err:
         from auv_bringup.metrics import write_metrics
         write_metrics(out_dir / 'metrics.json', status)
@@ -566,7 +567,7 @@ def _dead_report(children: list[Child]) -> str:
 def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
              figures: bool, *, realtime: bool = False,
              status: dict[str, Any] | None = None, namespace: str = '',
-             units: str = 'm') -> MissionResult:
+             units: str = 'm', fmt: str = 'png') -> MissionResult:
     from auv_bringup.bag_io import read_mission
     from auv_bringup.metrics import compute_metrics, write_metrics
     from auv_bringup.offline import mission_rows
@@ -582,7 +583,8 @@ def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
     figs: list[Path] = []
     if figures:
         from auv_bringup.plots import write_figures
-        figs = write_figures(record, out_dir / 'figures', units=units)  # type: ignore[arg-type]
+        figs = write_figures(record, out_dir / 'figures', units=units,  # type: ignore[arg-type]
+                             fmt=fmt)  # type: ignore[arg-type]
     return MissionResult(out_dir, bag, metrics, figs, record.n_steps, 0.0, run_wall_s)
 
 
@@ -605,6 +607,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--no-figures', action='store_true', help='write no figures')
     ap.add_argument('--units', choices=['m', 'ft'], default='m',
                     help='figure length units (default m; ft as in the thesis)')
+    ap.add_argument('--format', choices=['png', 'svg', 'pdf'], default='png',
+                    help='figure file format (default png)')
     ap.add_argument('--namespace', default='', metavar='NS',
                     help='ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in '
                          'the same domain (default: none, topics /auv/...)')
@@ -616,7 +620,7 @@ def main(argv: list[str] | None = None) -> int:
               flush=True)
         res = run_mission(sc, args.out, realtime=args.realtime, storage=args.storage,
                           plant=args.plant, figures=not args.no_figures,
-                          namespace=args.namespace, units=args.units)
+                          namespace=args.namespace, units=args.units, fmt=args.format)
     except BringupError as err:
         print(f'auv-mission: error: {err}', file=sys.stderr)
         return int(getattr(err, 'exit_code', 1))
