@@ -24,6 +24,7 @@ from auv_bringup.overrides import load_scenario_with, parse_set
 
 ROOT = Path(__file__).resolve().parents[1]
 V5 = ROOT / 'scenarios' / 'V-5_ten_random_mines.yaml'
+V2 = ROOT / 'scenarios' / 'V-2_single_mine.yaml'
 TIMING_KEYS = {'wall_time_s', 'real_time_factor'}
 SMALL: dict[str, Any] = {
     'name': 'small', 'base': str(V5), 'set': {'duration_s': 25.0},
@@ -79,6 +80,7 @@ def test_cases_are_resolved_scenarios() -> None:
     (lambda d: d.update(sweep={'dt_s': [-1.0]}), 'dt_s'),
     (lambda d: d.update(success={'units': 'ft'}), 'success'),
     (lambda d: d['success'].update(units='mile'), 'success.units'),
+    (lambda d: (d.pop('families'), d.update(base=str(V2))), 'seeds'),  # nothing to seed
 ])
 def test_bad_campaign_files_name_the_field(edit, field: str) -> None:  # type: ignore[no-untyped-def]
     data = json.loads(json.dumps(SMALL))

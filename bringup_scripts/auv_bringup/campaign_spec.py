@@ -217,7 +217,11 @@ def _keep_clear(d: Mapping[str, Any]) -> list[list[float]]:
 def _with_field(d: dict[str, Any], fam: Family | None, seed: int | None) -> dict[str, Any]:
     if fam is None:
         if seed is not None:
-            set_minefield_seed(d, seed)
+            try:
+                set_minefield_seed(d, seed)
+            except ScenarioError as err:
+                raise CampaignError('seeds: without families, the base scenario needs a '
+                                    'minefield.random_uniform block to seed') from err
         return d
     d['minefield'] = {'units': 'm', 'random_uniform': {
         'n': fam.n, 'x_range': list(fam.x_range_m), 'y_range': list(fam.y_range_m),
