@@ -26,7 +26,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
-__all__ = ['jit', 'enable_jit', 'jit_active', 'JIT_AVAILABLE']
+__all__ = ['JIT_AVAILABLE', 'enable_jit', 'jit', 'jit_active']
 
 F = TypeVar('F', bound=Callable[..., Any])
 
