@@ -70,8 +70,8 @@ class AvoidanceParams:
             (rolled out) must keep avoid_range_m + this from every known mine; it covers the
             vehicle's tracking error. Also the band in which the IMPROVED reflexive term acts
             as the innermost layer (closing mines nearer than avoid_range_m + this).
-        plan_max_expansions: PLANNED: Hybrid A* budget per replan, shared by its tries
-            (deterministic bound); the BLOCKED loiter search has as many again.
+        plan_max_expansions: PLANNED: Hybrid A* budget per replan, in equal shares for its
+            tries (deterministic bound); the BLOCKED loiter search has as many again.
         plan_replan_shift_m: PLANNED: an estimate that moved this far (or a new one) near the
             remaining route triggers a replan.
         plan_retry_s: PLANNED: while BLOCKED, the route to the goal is searched again at this
@@ -94,7 +94,7 @@ class AvoidanceParams:
     closing_only: bool = True
     plan_margin_m: float = ft(3.0)
     plan_rollout_margin_m: float = ft(1.0)
-    plan_max_expansions: int = 6000
+    plan_max_expansions: int = 8000
     plan_replan_shift_m: float = 0.5
     plan_retry_s: float = 5.0
     plan_loiter_radius_factor: float = 1.25

@@ -173,13 +173,11 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
     reason = 'no route'
     tries = [(m, hold_radius_m) for m in margins_m[:1]] if hold_radius_m > 0.0 else []
     tries += [(m, 0.0) for m in margins_m]  # a route keeping a holding circle first
-    for margin, hold in tries:  # one budget of spec.max_expansions for all the tries
-        if expansions >= spec.max_expansions:
-            reason = 'search budget spent'
-            break
+    share = max(1, spec.max_expansions // len(tries))  # one budget, equal shares per try
+    for margin, hold in tries:
         res = search_route(mines, start_xy_m=(st.x_m, st.y_m), start_heading_rad=st.theta_rad,
                            clearance_m=avoid_m + margin,
-                           spec=replace(spec, max_expansions=spec.max_expansions - expansions),
+                           spec=replace(spec, max_expansions=share),
                            goal_xy_m=goal_xy,
                            goal_radius_m=goal_radius_m, bounds=bounds,
                            escape_slack_m=escape_slack_m, start_kappa_per_m=st.kappa_per_m,
