@@ -15,8 +15,8 @@ import numpy as np
 
 from auv_bringup.record_types import FloatArray, MissionRecord, ReferenceMode
 
-__all__ = ['METRIC_KEYS', 'OUTCOMES', 'compute_metrics', 'write_metrics', 'point_polyline_distance',
-           'match_mines']
+__all__ = ['METRIC_KEYS', 'OUTCOMES', 'compute_metrics', 'match_mines',
+           'point_polyline_distance', 'write_metrics']
 
 METRIC_KEYS = (
     'position_error_max_m', 'position_error_rms_m', 'cross_track_error_max_m',
@@ -194,7 +194,8 @@ def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
         'sim_time_s': sim_time,
         'wall_time_s': wall,
         'real_time_factor': sim_time / wall if wall else None,
-        'outcome': _outcome(r, truth, avoid, goal_reached, bool(m['avoid_range_violated_vehicle'])),
+        'outcome': _outcome(r, truth, avoid, goal_reached,
+                            bool(m['avoid_range_violated_vehicle'])),
         'time_to_goal_s': time_to_goal,
         'path_length_ratio': ratio,
     })
