@@ -71,8 +71,8 @@ class AvoidanceParams:
             (rolled out) must keep avoid_range_m + this from every known mine; it covers the
             vehicle's tracking error. Also the band in which the IMPROVED reflexive term acts
             as the innermost layer (closing mines nearer than avoid_range_m + this).
-        plan_max_expansions: PLANNED: Hybrid A* budget per replan, shared by its tries
-            (deterministic bound); the BLOCKED loiter search has as many again.
+        plan_max_expansions: PLANNED: Hybrid A* budget per replan, in equal shares for its
+            tries (deterministic bound); the BLOCKED loiter search has as many again.
         plan_replan_shift_m: PLANNED: an estimate that moved this far (or a new one) near the
             remaining route triggers a replan.
         plan_retry_s: PLANNED: while BLOCKED, the route to the goal is searched again at this
@@ -105,8 +105,8 @@ class AvoidanceParams:
     plan_rollout_margin_m: float = field(default=ft(1.0), metadata=meta(
         'planned: clearance of the rolled-out generator path beyond avoid_range_m', 'm',
         ge=0.0))
-    plan_max_expansions: int = field(default=6000, metadata=meta(
-        'planned: Hybrid A* expansions per search (deterministic bound)', ge=1))
+    plan_max_expansions: int = field(default=8000, metadata=meta(
+        'planned: Hybrid A* expansions per replan (deterministic bound)', ge=1))
     plan_replan_shift_m: float = field(default=0.5, metadata=meta(
         'planned: replan when an estimate near the route moved this far', 'm', gt=0.0))
     plan_retry_s: float = field(default=5.0, metadata=meta(
