@@ -19,18 +19,18 @@ REPO = Path(__file__).resolve().parents[1]
 
 # Paths that runs create, or that live outside the tree: they are named, not shipped.
 OUTPUT_PREFIXES = (
-    'out/', '.venv/', 'OUT/', 'DIR/', 'BAG/', 'build/', 'install/', 'log/',
+    'out/', '.venv/', '../.venv/', 'OUT/', 'DIR/', 'BAG/', 'build/', 'install/', 'log/',
 )
 # Bare file names of outputs (a run's metrics and figures, a bag's metadata) or of user files,
 # which no file of the repository carries.
 OUTPUT_NAMES = frozenset({
     'metrics.json', 'fastdds_profile.xml', 'DEFAULT_FASTRTPS_PROFILES.xml', 'my_minefield.yaml',
     'metadata.yaml', 'auv_meta.json', 'position.png', 'curvature.png', 'sigma.png',
-    'orders.png', 'mine_range.png', 'summary.png',
+    'orders.png', 'mine_range.png', 'summary.png', 'runs.csv', 'runs.jsonl', 'summary.json',
+    'table.txt', 'feasibility.jsonl', 'campaign.yaml', 'CAMPAIGN.yaml',
 })
-# Files that work in progress on other branches creates (issue 10: docs/campaigns.md), named in
-# the README's placeholder sections before they exist. Remove an entry once its file is merged.
-PENDING = frozenset({'docs/campaigns.md'})
+# Files that work in progress on other branches creates, named before they exist (none now).
+PENDING: frozenset[str] = frozenset()
 PATH_SUFFIXES = (
     '.py', '.md', '.yaml', '.yml', '.msg', '.txt', '.toml', '.lock', '.xml', '.json', '.cfg',
     '.ini', '.mcap', '.db3', '.png', '.csv', '.sh',
