@@ -256,8 +256,9 @@ def test_every_core_parameter_is_a_node_parameter(make_harness) -> None:
 def test_planned_mode_equals_core_and_publishes_the_route(make_harness) -> None:
     h = make_harness(**TRACK_PARAMS, **{'avoidance.mode': 'planned'})
     core = track_core()
-    core = PathGenerator(core.track, dataclasses.replace(core.params, avoidance=dataclasses.replace(
-        core.params.avoidance, mode=AvoidanceMode.PLANNED)), start=core.state)
+    planned = dataclasses.replace(core.params.avoidance, mode=AvoidanceMode.PLANNED)
+    core = PathGenerator(core.track, dataclasses.replace(core.params, avoidance=planned),
+                         start=core.state)
     for k in range(12):
         mines = mines_at(k)
         out = h.send('estimates', estimates(k, mines), k + 1)

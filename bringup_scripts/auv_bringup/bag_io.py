@@ -190,7 +190,7 @@ def _join(tables: dict[str, dict[int, tuple[Any, ...]]], join: Join
     both = odom.keys() & ref.keys() & cmd.keys()
     if join == 'stamp' or (join == 'auto' and 2 * len(both) >= len(odom)):
         stamps = np.array(sorted(both), dtype=np.int64)
-        incomplete = len((odom.keys() | ref.keys() | cmd.keys())) - len(stamps)
+        incomplete = len(odom.keys() | ref.keys() | cmd.keys()) - len(stamps)
         pick = {k: [tables[k].get(int(s)) for s in stamps] for k in ('reference', 'command',
                                                                       'status')}
         return stamps, pick, incomplete, 'stamp'
@@ -202,7 +202,7 @@ def _join(tables: dict[str, dict[int, tuple[Any, ...]]], join: Join
         if k != 'status':
             ok &= idx >= 0
         pick[k] = [tables[k][int(keys[i])] if i >= 0 else None for i in idx]
-    pick = {k: [v for v, good in zip(rows, ok) if good] for k, rows in pick.items()}
+    pick = {k: [v for v, good in zip(rows, ok, strict=True) if good] for k, rows in pick.items()}
     return at[ok], pick, int((~ok).sum()), 'latest'
 
 

@@ -8,6 +8,7 @@ process within a deadline, and writes the bag, ``metrics.json`` and the figures 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import signal
@@ -47,7 +48,8 @@ LOCKSTEP_SLACK_NS = 1_000_000_000
 
 EXECUTABLES = {'plant': ('auv_dynamics', 'plant'), 'autopilot': ('auv_autopilot', 'autopilot'),
                'path_generator': ('auv_guidance', 'path_generator'),
-               'sonar': ('auv_sonar_sim', 'sonar'), 'localization': ('auv_sonar_sim', 'localization'),
+               'sonar': ('auv_sonar_sim', 'sonar'),
+               'localization': ('auv_sonar_sim', 'localization'),
                'vehicle_bridge': ('auv_bridge', 'vehicle_bridge')}
 
 #: FastDDS profile of the graph's participants (docs/performance.md): each announces itself every
@@ -104,7 +106,8 @@ def fastdds_profile(env: dict[str, str], directory: Path) -> None:
     """Write :data:`FASTDDS_PROFILE` to ``directory`` and point ``env`` at it, unless the user
     configured FastDDS (a profiles file set or in the working directory) or chose another RMW."""
     if env.get('RMW_IMPLEMENTATION') != 'rmw_fastrtps_cpp' or FASTDDS_PROFILE_ENV in env or \
-            'FASTDDS_DEFAULT_PROFILES_FILE' in env or Path('DEFAULT_FASTRTPS_PROFILES.xml').exists():
+            'FASTDDS_DEFAULT_PROFILES_FILE' in env or \
+            Path('DEFAULT_FASTRTPS_PROFILES.xml').exists():
         return
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / 'fastdds_profile.xml'
@@ -162,10 +165,8 @@ class Graph:
 
 
 def _signal(child: Child, sig: int) -> None:
-    try:
+    with contextlib.suppress(ProcessLookupError):
         os.killpg(child.popen.pid, sig)
-    except ProcessLookupError:
-        pass
 
 
 def _wait_line(child: Child, text: str, timeout_s: float,
@@ -233,8 +234,8 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
         raise failure from err
     result.startup_s = run.startup_s
     if failure is not None:
-        failure.args = (f'{failure}; the bag up to that point is in {bag}, its metrics in '
-                        f'{out_dir / "metrics.json"}',)
+        failure.args = ((f'{failure}; the bag up to that point is in {bag}, its metrics in '
+                         f'{out_dir / "metrics.json"}'),)
         raise failure
     if not quiet:
         print(f'  {result.steps} steps in {run.run_wall_s:.2f} s wall (real-time factor '
@@ -312,7 +313,8 @@ class _Run:
         truth = MineEstimates()
         truth.header.frame_id = FRAME_MAP
         truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
-                       for i, p in zip(self.sc.minefield.ids, self.sc.minefield.positions_m)]
+                       for i, p in zip(self.sc.minefield.ids, self.sc.minefield.positions_m,
+                                       strict=True)]
         self.node.create_publisher(MineEstimates, TOPICS['truth'], QOS_LATCHED).publish(truth)
         meta_json = self.out_dir / 'params' / 'mission_meta.json'
         meta_json.write_text(json.dumps(mission_meta(self.sc).to_dict()))

@@ -22,10 +22,10 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 import numpy as np
 
-from auv_bringup.errors import BringupError  # noqa: E402
-from auv_bringup.metrics import point_polyline_distance  # noqa: E402
-from auv_bringup.record_types import MissionRecord, ReferenceMode  # noqa: E402
-from auv_dynamics.units import M_TO_FT  # noqa: E402
+from auv_bringup.errors import BringupError
+from auv_bringup.metrics import point_polyline_distance
+from auv_bringup.record_types import MissionRecord, ReferenceMode
+from auv_dynamics.units import M_TO_FT
 
 __all__ = ['FIGURES', 'write_figures']
 
