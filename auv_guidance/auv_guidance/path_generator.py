@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from auv_dynamics.units import FT_TO_M, wrap_angle
+from auv_guidance.all_stop import AllStopHold
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import (KinematicsMode, PathState, Reference, reference,
@@ -179,6 +180,8 @@ class PathGenerator:
         self._prev_ref: Reference | None = None
         self._stopped = False
         self._stop_message = ''
+        self._stop_reason = ''
+        self._hold_core: AllStopHold | None = None
         self._steps = 0
         self._best_along = (-1, -math.inf, self._state.t_s)  # leg, progress (m), time (s)
 
@@ -206,6 +209,7 @@ class PathGenerator:
         """Clear a latched ALL_STOP (operator action)."""
         self._stopped = False
         self._stop_message = ''
+        self._hold_core = None
 
     def _stalled(self, leg_index: int, along_m: float, t_s: float) -> bool:
         leg0, best, t0 = self._best_along
@@ -224,6 +228,34 @@ class PathGenerator:
         f = self._follower
         return GuidanceOutput(ref, f.leg_index, f.waypoints_reached, f.finished, mode, nearest,
                               msg)
+
+    def _all_stop(self, mines: FloatArray, ranges: FloatArray, bearings: FloatArray,
+                  prev: FloatArray, nearest: float, reason: str = '') -> GuidanceOutput:
+        """ALL_STOP (latched): hold on a clear loiter circle at steerage way (``all_stop``).
+
+        ``reason``: given on the step that latches."""
+        st = self._state
+        if self._hold_core is None:
+            tr = self.track
+            speed = tr.speed_m_s if self._prev_ref is None else self._prev_ref.speed_m_s
+            self._hold_core = AllStopHold(
+                self.params.avoidance, replace(self._limits,
+                                               speed_rate_m_s2=tr.speed_rate_max_m_s2),
+                slow_speed_m_s=max(tr.speed_min_m_s, 0.1 * tr.speed_m_s), speed_m_s=speed)
+        with np.errstate(invalid='ignore'):
+            closing = ranges < prev
+        known = mines[np.all(np.isfinite(mines), axis=1)]
+        ref, self._state, n_used, note = self._hold_core.step(st, known, ranges, bearings,
+                                                              closing, self._prev_ref)
+        if reason:
+            self._stop_reason = reason
+        if note:
+            self._stop_message = f'{self._stop_reason}; {note}'
+        self._prev_ref = ref
+        f = self._follower
+        return GuidanceOutput(ref, f.leg_index, f.waypoints_reached, f.finished,
+                              GuidanceMode.ALL_STOP, nearest, self._stop_message, 0.0, 0.0,
+                              n_used)
 
     def step(self, mines_xy: ArrayLike | None = None) -> GuidanceOutput:
         """Generate one reference (module docstring).
@@ -252,7 +284,7 @@ class PathGenerator:
             notes.append(f'start inside R_avoid: mine {int(np.argmin(ranges))} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
         if self._stopped:
-            return self._hold(GuidanceMode.ALL_STOP, nearest, self._stop_message)
+            return self._all_stop(mines, ranges, bearings, prev, nearest)
         status = self._follower.update(st.x_m, st.y_m, st.t_s, p.dt_s)
         if status.finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
@@ -261,9 +293,9 @@ class PathGenerator:
         leg = self.track.leg(status.leg_index)
         if self._stalled(status.leg_index, along_track(st.x_m, st.y_m, leg), st.t_s):
             self._stopped = True
-            self._stop_message = (f'ALL_STOP: no progress on leg {status.leg_index} for '
-                                  f'{p.stall_timeout_s:.0f} s (avoidance livelock); holding pose')
-            return self._hold(GuidanceMode.ALL_STOP, nearest, self._stop_message)
+            return self._all_stop(mines, ranges, bearings, prev, nearest, (
+                f'ALL_STOP: no progress on leg {status.leg_index} for '
+                f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
         d = signed_cross_track(st.x_m, st.y_m, leg)
         dtheta = wrap_angle(st.theta_rad - leg.heading_rad)
         if p.steering is SteeringMode.LINEAR:
@@ -280,10 +312,9 @@ class PathGenerator:
         if p.all_stop_range_m > 0.0 and np.any(use & (ranges <= p.all_stop_range_m)):
             i = int(np.argmin(np.where(use, ranges, np.inf)))
             self._stopped = True
-            self._stop_message = (f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= '
-                                  f'all_stop_range {p.all_stop_range_m:.2f} m (unavoidable '
-                                  f'within kappa/dkds limits); holding pose')
-            return self._hold(GuidanceMode.ALL_STOP, nearest, self._stop_message)
+            return self._all_stop(mines, ranges, bearings, prev, nearest, (
+                f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
+                f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
         dka = avoidance_dkds(ranges[use], bearings[use], av)
         # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
         # shared with the planned mode and its rollouts)
