@@ -45,26 +45,41 @@ def test_total_dkds_is_clipped_sum_of_terms() -> None:
 
 
 def test_all_stop_on_unavoidable_mine() -> None:
-    """A mine dead ahead at 4 m (inside R_avoid): ALL_STOP latches, pose held, no NaN."""
+    """A mine dead ahead at 4 m (inside R_avoid): ALL_STOP latches and holds at steerage way.
+
+    No reverse thrust: instead of a zero-speed pose hold (the vehicle would coast on into the
+    mine) the path turns away on the manoeuvre of largest clearance (tightest circle; measured
+    0.51 m at the closest, the curvature needs 3.05 m of travel to reach kappa_max) and then
+    holds on a loiter circle clear of the mine by R_avoid + plan_margin.
+    """
     p = PathGeneratorParams()
+    av = p.avoidance
     gen = PathGenerator(TRACK, p, start=PathState(0.0, 0.0, 0.0))
     mines = np.array([[4.0, 0.0]])
-    outs = [gen.step(mines) for _ in range(100)]
+    n = 1200
+    outs = [gen.step(mines) for _ in range(n)]
     assert 'start inside R_avoid' in outs[0].message
     stops = [i for i, o in enumerate(outs) if o.mode is GuidanceMode.ALL_STOP]
-    assert stops and stops == list(range(stops[0], 100))  # latched
-    held = outs[stops[0]].reference
-    for o in outs[stops[0]:]:
+    assert stops
+    assert stops == list(range(stops[0], n))  # latched
+    k = stops[0]
+    assert outs[k - 1].nearest_mine_range_m > p.all_stop_range_m >= outs[k].nearest_mine_range_m
+    assert 'no clear loiter circle' in outs[k].message  # the best effort first ...
+    assert 'holding on a clear loiter circle' in outs[-1].message  # ... then clear water
+    slow = max(TRACK.speed_min_m_s, 0.1 * U)
+    for o in outs[k:]:
         assert _finite(o)
-        assert 'ALL_STOP' in o.message
-        r = o.reference
-        assert (r.x_m, r.y_m, r.heading_rad) == (held.x_m, held.y_m, held.heading_rad)
-        assert r.speed_m_s == 0.0 and r.heading_rate_rad_s == 0.0 and r.curvature_per_m == 0.0
-    # the path never got closer than all_stop_range minus one step of travel
-    assert min(o.nearest_mine_range_m for o in outs) >= p.all_stop_range_m - U * p.dt_s
-    gen.resume()  # held pose: range not decreasing, so the first step moves on ...
+        assert o.message.startswith('ALL_STOP: mine 0 closing')
+        assert o.reference.speed_m_s >= slow - 1e-12  # steerage way, never a coasting stop
+        assert abs(o.reference.curvature_per_m) <= p.kappa_max_per_m + 1e-12
+    ranges = np.array([o.nearest_mine_range_m for o in outs[k:]])
+    assert ranges.min() >= 0.4  # the tightest turn from straight (measured 0.51 m)
+    first_clear = int(np.argmax(ranges >= av.avoid_range_m + av.plan_margin_m))
+    assert first_clear > 0
+    # held on the clear circle (the path: no tracking error)
+    assert ranges[first_clear:].min() >= av.avoid_range_m + av.plan_margin_m - 0.05
+    gen.resume()  # on the clear circle: resumes tracking, the track leads back to the mine
     assert gen.step(mines).mode is not GuidanceMode.ALL_STOP
-    assert any(gen.step(mines).mode is GuidanceMode.ALL_STOP for _ in range(5))  # ... re-latch
 
 
 def test_start_inside_r_avoid_mine_behind_continues() -> None:

@@ -8,8 +8,8 @@ pose, else a route to where one is clear, turning back), else the manoeuvre of l
 clearance (the tightest circle to either side, or the hold carried on), at the slow speed, with
 the IMPROVED reflexive term as the innermost layer. The hold is planned again when a new or
 moved estimate lies near it, when a route to clear water has ended, and every
-``plan_retry_s`` while it is only a best effort (until a clear circle is found). The mode stays ALL_STOP
-until ``resume()``.
+``plan_retry_s`` while it is only a best effort (until a clear circle is found). The mode stays
+ALL_STOP until ``resume()``.
 """
 from __future__ import annotations
 
@@ -21,8 +21,14 @@ from numpy.typing import NDArray
 from auv_guidance.avoidance import AvoidanceParams, avoidance_dkds
 from auv_guidance.kinematics import PathState, Reference, reference, with_terms
 from auv_guidance.planned_step import PlannerCore
-from auv_guidance.planner import (FollowLimits, approach_speed, integrate, plan_loiter,
-                                  route_dkds, route_done)
+from auv_guidance.planner import (
+    FollowLimits,
+    approach_speed,
+    integrate,
+    plan_loiter,
+    route_dkds,
+    route_done,
+)
 from auv_guidance.route_search import search_box
 
 __all__ = ['AllStopHold']
