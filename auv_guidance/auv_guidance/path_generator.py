@@ -16,12 +16,15 @@ Frame ``map_ned``: x north, y east, heading clockwise from north. Per ``step`` (
 
 Safe behaviour (``GuidanceMode.ALL_STOP``, latched until ``resume()``): a mine used for avoidance
 (within sensor range and closing) is at or inside ``all_stop_range_m`` (default R_avoid / 2) —
-the clipped curvature could not keep it out of R_avoid. The path then holds its pose: the
-reference is the current point and heading with zero speed, rates and curvature, like MOOS-IvP's
-all-stop. A start inside R_avoid is reported in the message and avoided normally (the saturated
-range factor turns away at the full dkappa/ds). After the final waypoint the path holds its pose
-the same way in ``GuidanceMode.FINISHED``. ALL_STOP also latches when the along-track progress
-on a leg stalls for ``stall_timeout_s`` (avoidance livelock around a mine on the track).
+the clipped curvature could not keep it out of R_avoid. The vehicle has no reverse thrust (a
+zero-speed hold would coast on), so the path keeps steerage way and holds in free water on a
+loiter circle clear of every known mine (``all_stop``: the planned mode's loiter machinery, at
+the slow speed; the manoeuvre of largest clearance until such a circle is reached). ALL_STOP
+also latches when the along-track progress on a leg stalls for ``stall_timeout_s`` (avoidance
+livelock around a mine on the track). A start inside R_avoid is reported in the message and
+avoided normally (the saturated range factor turns away at the full dkappa/ds). After the final
+waypoint the path holds its pose (current point and heading, zero speed, rates and curvature) in
+``GuidanceMode.FINISHED``.
 Non-finite mine rows are ignored (reported); the output never holds NaN.
 """
 from __future__ import annotations
