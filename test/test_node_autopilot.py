@@ -161,7 +161,8 @@ def test_lockstep_bad_stamps_are_rejected_unanswered(make_autopilot) -> None:
         c.node._on_reference(reference(stamp))
         c.node._on_odometry(odometry(stamp))
     assert len(c.commands) == n
-    assert rejected_fields(c.diagnostics) == [{'header.stamp'}] * 3
+    # each rejected and counted; one diagnostic per field within diagnostics.throttle_s
+    assert rejected_fields(c.diagnostics) == [{'header.stamp'}] and c.node.rejected_count == 3
     # a gap of up to input.max_future_s is fine
     c.node._on_odometry(odometry(12 * DT_NS))
     c.node._on_reference(reference(12 * DT_NS))
@@ -468,7 +469,8 @@ FUZZ = settings(max_examples=450, deadline=None, derandomize=True, database=None
 
 
 def test_fuzz_lockstep(make_autopilot) -> None:
-    c = make_autopilot()
+    # every rejection published: each diagnostic names its fields
+    c = make_autopilot(**{'diagnostics.throttle_s': 0.0})
     max_future = seconds_to_ns(1.0)  # input.max_future_s default
     answers: list[tuple[int, Odometry, GuidanceReference]] = []
     answer = c.node._answer
@@ -526,7 +528,8 @@ def test_fuzz_lockstep(make_autopilot) -> None:
 
 def test_fuzz_realtime(make_autopilot) -> None:
     hold_s, safe_s = 0.3, 1.0  # defaults; the ages below stay >= 0.1 s away from both
-    c = make_autopilot(lockstep=False)
+    # every rejection published: each diagnostic names its fields
+    c = make_autopilot(lockstep=False, **{'diagnostics.throttle_s': 0.0})
 
     @FUZZ
     @given(odom=odometries(), ref=references(), send_ref=st.sampled_from([True] * 5 + [False]),

@@ -48,7 +48,8 @@ TURN = ActuatorCommand(rpm=300.0, bow_rudder_rad=0.3, stern_rudder_rad=-0.3)
 
 
 def test_plant_realtime_rejects_frames_ranges_and_stamps(make_plant) -> None:  # noqa: F811
-    c = make_plant(lockstep=False, **{'watchdog.safe_rpm': 30.0})
+    # every rejection published (no throttle): each diagnostic names its message's field
+    c = make_plant(lockstep=False, **{'watchdog.safe_rpm': 30.0, 'diagnostics.throttle_s': 0.0})
     safe = ActuatorCommand(30.0, 0.0, 0.0)
 
     def now() -> int:
@@ -96,14 +97,16 @@ def test_plant_burst_of_old_commands_after_an_outage_is_not_applied(make_plant) 
         c.node._on_command(command_msg(TURN, stamps[-1] - k * 10**8 + 10**8))
         c.node._realtime_tick()
     assert all(cmd == safe for _, cmd in c.steps[-8:])  # none of the burst applied
-    assert rejected_fields(c.diagnostics)[-8:] == [{'header.stamp'}] * 8
+    assert c.node.rejected_count == 8  # each counted; diagnostics throttled per field
+    assert rejected_fields(c.diagnostics)[-1:] == [{'header.stamp'}]
     c.node._on_command(command_msg(CRUISE, clock.now().nanoseconds))  # fresh: applied
     c.node._realtime_tick()
     assert c.steps[-1][1] == CRUISE
 
 
 def test_autopilot_never_computes_from_future_stale_or_absurd_odometry(make_autopilot) -> None:  # noqa: F811
-    c = make_autopilot(lockstep=False, **{'stale.safe_after_s': 5.0})
+    c = make_autopilot(lockstep=False, **{'stale.safe_after_s': 5.0,
+                                          'diagnostics.throttle_s': 0.0})  # every rejection
     clock = c.node.get_clock()
     c.node._on_reference(reference(clock.now().nanoseconds, x_m=0.0))
     t = clock.now().nanoseconds
@@ -133,7 +136,7 @@ def test_autopilot_answers_invalid_odometry_at_the_control_rate(make_autopilot) 
         n += 1
     elapsed = time.monotonic() - t0
     assert n > 100
-    assert c.node._rejected == n  # each one rejected and counted
+    assert c.node.rejected_count == n  # each one rejected and counted
     assert 1 <= len(c.commands) <= elapsed / 0.1 + 1
     assert all(as_command(m) == SAFE for m in c.commands)
 

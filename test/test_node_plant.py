@@ -128,7 +128,8 @@ def test_lockstep_command_stamps(make_plant) -> None:
     c.node._on_command(command_msg(CRUISE, 5 * DT_NS))  # ahead of step 1
     c.node._on_command(command_msg(CRUISE, -DT_NS))  # negative
     assert len(c.steps) == 1 and len(c.odometry) == 2
-    assert c.rejected_fields() == [{'header.stamp'}, {'header.stamp'}]
+    # both rejected and counted; the second within diagnostics.throttle_s is not published
+    assert c.rejected_fields() == [{'header.stamp'}] and c.node.rejected_count == 2
     c.node._on_command(command_msg(CRUISE, DT_NS))
     assert len(c.steps) == 2 and stamp_to_ns(c.odometry[-1].header.stamp) == 2 * DT_NS
 
@@ -264,7 +265,9 @@ def check_call(c: Captured, msg: ActuatorCommandMsg, safe: ActuatorCommand) -> N
 
 
 def test_fuzz_commands_lockstep(make_plant) -> None:
-    c = make_plant(**{'lockstep.min_subscribers': 0})
+    # every rejection published: each diagnostic names its fields
+    c = make_plant(**{'lockstep.min_subscribers': 0,
+                      'diagnostics.throttle_s': 0.0})
     c.node._lockstep_tick()
     safe = ActuatorCommand(0.0, 0.0, 0.0)
 
@@ -290,7 +293,9 @@ def test_fuzz_commands_lockstep(make_plant) -> None:
 
 
 def test_fuzz_commands_realtime(make_plant) -> None:
-    c = make_plant(lockstep=False, **{'watchdog.safe_rpm': 10.0})
+    # every rejection published: each diagnostic names its fields
+    c = make_plant(lockstep=False, **{'watchdog.safe_rpm': 10.0,
+                                      'diagnostics.throttle_s': 0.0})
     safe = ActuatorCommand(10.0, 0.0, 0.0)
 
     @FUZZ

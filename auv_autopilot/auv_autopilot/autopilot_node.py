@@ -5,10 +5,10 @@ sliding-mode status and diagnostics.
 
 - lockstep (default): answers step k only from odometry k and reference k (joined by stamp);
   a repeated input stamp re-publishes the cached answer. An invalid input at step k (see
-  :mod:`auv_autopilot.input_checks`) or a law overflow is answered with the safe command
-  (state SAFE) so the loop goes on and the bag shows it. A joined pair stamped negative,
-  before the last step answered, or more than ``input.max_future_s`` after it is rejected and
-  not answered.
+  :func:`auv_dynamics.ros_input.reference_problems`) or a law overflow is answered with the
+  safe command (state SAFE) so the loop goes on and the bag shows it. A joined pair stamped
+  negative, before the last step answered, or more than ``input.max_future_s`` after it is
+  rejected and not answered.
 - real time: answers each odometry with the latest reference. Ages are arrival ages on the
   monotonic clock (stamps are copied, never compared with this computer's clock). A reference
   older than ``stale.hold_after_s`` holds the last command of the law (state HOLD); older
@@ -17,9 +17,10 @@ sliding-mode status and diagnostics.
   stamped with the node clock. Invalid odometry is answered SAFE; an invalid reference is
   rejected and does not refresh the reference age.
 
-The safe output is rudders 0 and ``safe.rpm``. Every rejected input publishes a WARN
-diagnostic whose value ``field`` names the bad fields; every change of state publishes one
-(OK on entering ACTIVE, WARN on entering HOLD or SAFE).
+The safe output is rudders 0 and ``safe.rpm``. Every rejected input goes through
+:meth:`auv_dynamics.ros_input.InputGuard.reject`: a WARN diagnostic whose value ``field``
+names the bad fields, throttled per field (``diagnostics.throttle_s``); every change of state
+publishes one (OK on entering ACTIVE, WARN on entering HOLD or SAFE).
 """
 from __future__ import annotations
 
@@ -28,12 +29,10 @@ import time
 
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from auv_msgs.msg import GuidanceReference, SlidingModeStatus
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
-from auv_autopilot.input_checks import (
-    Problem, odometry_problems, reference_arrays, reference_problems)
 from auv_autopilot.node_params import AutopilotNodeParams
 from auv_autopilot.sliding_mode import SlidingModeController, SlidingModeOutput
 from auv_dynamics.params import VehicleParams
@@ -42,6 +41,8 @@ from auv_dynamics.ros_common import (
     QOS_STREAM, TOPICS, StampCache, declare, declare_dataclass, declare_frames,
     diagnostic, ns_to_stamp, odometry_qos, run_node, seconds_to_ns, stamp_to_ns,
     state_from_odometry)
+from auv_dynamics.ros_input import (InputGuard, Problem, odometry_problems, reference_arrays,
+                                    reference_problems, stamp_normalized_problems)
 
 __all__ = ['AutopilotNode', 'main', 'reference_arrays', 'STATE_NAMES']
 
@@ -49,6 +50,13 @@ STATE_NAMES = {SlidingModeStatus.STATE_ACTIVE: 'ACTIVE', SlidingModeStatus.STATE
                SlidingModeStatus.STATE_SAFE: 'SAFE'}
 _TOPICS = (('odometry', 'in'), ('reference', 'in'), ('command', 'out'), ('status', 'out'),
            ('diagnostics', 'out'))
+
+
+def _odometry_problems(msg: Odometry, frame_map: str) -> list[Problem]:
+    """The odometry problems of the law's input, fields prefixed ``odometry.``: a normalized
+    stamp and every problem of :func:`auv_dynamics.ros_input.odometry_problems`."""
+    return stamp_normalized_problems('odometry', msg) + [
+        (f'odometry.{field}', detail) for field, detail in odometry_problems(msg, frame_map)]
 
 
 class AutopilotNode(Node):
@@ -77,8 +85,10 @@ class AutopilotNode(Node):
         self._cmd_pub = self.create_publisher(ActuatorCommandMsg, topics['command'], QOS_STREAM)
         self._status_pub = self.create_publisher(SlidingModeStatus, topics['status'],
                                                  QOS_STREAM)
-        self._diag_pub = self.create_publisher(DiagnosticArray, topics['diagnostics'],
-                                               QOS_STREAM)
+        self._guard = InputGuard(self, diagnostics_topic=topics['diagnostics'],
+                                 lockstep=self._lockstep, max_future_s=p.input.max_future_s)
+        self._diag_pub = self._guard.diagnostics_publisher
+        self._topics = topics
         self.create_subscription(Odometry, topics['odometry'], self._on_odometry, odom_qos)
         self.create_subscription(GuidanceReference, topics['reference'], self._on_reference,
                                  QOS_STREAM)
@@ -86,7 +96,6 @@ class AutopilotNode(Node):
         self._references: StampCache[GuidanceReference] = StampCache()
         self._answers: StampCache[tuple[ActuatorCommandMsg, SlidingModeStatus]] = StampCache()
         self._last_answered: int | None = None
-        self._rejected = 0
         self._state: int | None = None
         self._last_cmd: ActuatorCommand = self._safe
         self._last_ref: GuidanceReference | None = None
@@ -99,6 +108,11 @@ class AutopilotNode(Node):
         if not self._lockstep:
             self.create_timer(p.stale.check_period_s, self._stale_check)
 
+    @property
+    def rejected_count(self) -> int:
+        """Number of rejected inputs so far."""
+        return self._guard.rejected
+
     # --- inputs ---------------------------------------------------------------------------
     def _on_odometry(self, msg: Odometry) -> None:
         stamp = stamp_to_ns(msg.header.stamp)
@@ -107,9 +121,9 @@ class AutopilotNode(Node):
             self._try_answer(stamp)
             return
         stamp_bad = self._stamp_problems('odometry', stamp, self._odom_ns)
-        problems = stamp_bad + odometry_problems(msg, self._frames.map)
+        problems = stamp_bad + _odometry_problems(msg, self._frames.map)
         if problems:
-            self._reject(problems, 'commanding the safe output')
+            self._guard.reject(self._topics['odometry'], problems, 'commanding the safe output')
             now = time.monotonic()
             if now - self._invalid_safe_wall >= self._check_period_s:  # at the control rate
                 self._invalid_safe_wall = now
@@ -138,7 +152,7 @@ class AutopilotNode(Node):
         problems = self._stamp_problems('reference', stamp, self._ref_ns) \
             + reference_problems(msg, self._frames.map)
         if problems:
-            self._reject(problems, 'reference ignored')
+            self._guard.reject(self._topics['reference'], problems, 'reference ignored')
             return
         self._ref_ns = min(stamp, self.get_clock().now().nanoseconds)
         self._last_ref, self._last_ref_wall = msg, time.monotonic()
@@ -176,7 +190,9 @@ class AutopilotNode(Node):
             why = (f'more than input.max_future_s after the last step answered ({last} ns)'
                    if last is not None else 'more than input.max_future_s after 0 (the start)')
         if why is not None:
-            self._reject([('header.stamp', f'input stamp {stamp} ns is {why}')], 'not answered')
+            self._guard.reject(self._topics['odometry'],
+                               ('header.stamp', f'input stamp {stamp} ns is {why}'),
+                               'not answered')
             return
         self._last_answered = stamp
         self.graph_time_ns = stamp  # diagnostics are stamped on the graph's clock
@@ -188,7 +204,7 @@ class AutopilotNode(Node):
             self._publish(stamp, self._open_loop, None, SlidingModeStatus.STATE_ACTIVE,
                           'open loop')
             return
-        problems = odometry_problems(odom, self._frames.map) \
+        problems = _odometry_problems(odom, self._frames.map) \
             + reference_problems(ref, self._frames.map)
         if not problems:
             try:
@@ -197,7 +213,7 @@ class AutopilotNode(Node):
             except ValueError as err:  # AutopilotInputError: the law overflowed
                 problems = [('sliding_mode', str(err))]
         if problems:
-            self._reject(problems, 'commanding the safe output')
+            self._guard.reject(self._topics['odometry'], problems, 'commanding the safe output')
             self._publish(stamp, self._safe, None, SlidingModeStatus.STATE_SAFE, 'invalid input')
             return
         self._last_cmd = out.command
@@ -242,14 +258,6 @@ class AutopilotNode(Node):
             self._state = state
         self._cmd_pub.publish(msg)
         self._status_pub.publish(status)
-
-    def _reject(self, problems: list[Problem], consequence: str) -> None:
-        self._rejected += 1
-        text = '; '.join(f'{f}: {d}' for f, d in problems) + f'; {consequence}'
-        self.get_logger().warning(f'rejected input: {text}', throttle_duration_sec=1.0)
-        self._diag_pub.publish(diagnostic(
-            self, DiagnosticStatus.WARN, f'autopilot: rejected input: {text}',
-            {'field': ','.join(f for f, _ in problems), 'rejected': self._rejected}))
 
 
 def main(args: list[str] | None = None) -> int:

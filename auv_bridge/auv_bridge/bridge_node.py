@@ -43,30 +43,18 @@ from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.params import ActuatorLimits
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.plant_node_params import LockstepTiming
+from auv_dynamics.ros_input import InputGuard, Problem, actuator_problems, command_problems
 from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass,
                                      declare_frames, ns_to_stamp, odometry_from_state,
                                      quiet_teardown, seconds_to_ns, stamp_to_ns,
                                      unknown_parameters)
 
-__all__ = ['VehicleBridge', 'command_is_valid', 'main']
+__all__ = ['VehicleBridge', 'main']
 
 _OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 #: The bridge checks commands against the limits; the vehicle applies its own actuator lags.
 _LAGS = frozenset({'rudder_time_constant_s', 'rpm_time_constant_s'})
-
-
-def command_is_valid(rpm: float, bow: float, stern: float, *, rpm_max: float,
-                     rudder_limit_rad: float, allow_reverse: bool) -> str:
-    """'' if the command may be sent, else the reason (NaN/inf or out of range)."""
-    if not all(isinstance(v, float) and math.isfinite(v) for v in (rpm, bow, stern)):
-        return f'non-finite command rpm={rpm!r} bow={bow!r} stern={stern!r}'
-    lo = -rpm_max if allow_reverse else 0.0
-    if not lo <= rpm <= rpm_max:
-        return f'rpm {rpm!r} outside [{lo!r}, {rpm_max!r}]'
-    if abs(bow) > rudder_limit_rad or abs(stern) > rudder_limit_rad:
-        return f'rudder bow={bow!r} stern={stern!r} outside +-{rudder_limit_rad!r} rad'
-    return ''
 
 
 class _Latency:
@@ -91,43 +79,53 @@ class VehicleBridge(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('vehicle_bridge', **kwargs)
-        def d(name: str, default: object, text: str) -> Any:
-            return declare(self, name, default, text)
-
-        self.lockstep = bool(d('lockstep', True, 'lockstep (CONTRACT.md) or real time'))
+        self.lockstep = bool(declare(self, 'lockstep', True,
+                                     'lockstep (CONTRACT.md) or real time'))
         # the plant's lockstep.* parameters: same names, defaults and ranges (one schema)
         timing: LockstepTiming = declare_dataclass(self, LockstepTiming, 'lockstep')
         self.start_delay_s = timing.start_delay_s
         self.min_subscribers = timing.min_subscribers
         self.resend_timeout_s = timing.resend_timeout_s
-        topics = {key: str(d(f'topic.{key}', TOPICS[key], f'{key} topic'))
+        topics = {key: str(declare(self, f'topic.{key}', TOPICS[key], f'{key} topic'))
                   for key in ('odometry', 'command', 'clock', 'diagnostics')}
-        key_file = str(d('key_file', '', 'shared key file (mode 0600, >= 16 bytes)'))
-        allow_remote = bool(d('link.allow_non_loopback', False, 'allow non-127/8 endpoints'))
-        bind = parse_endpoint(str(d('link.bind', '127.0.0.1:47002', 'local IPV4:PORT')),
+        key_file = str(declare(self, 'key_file', '',
+                               'shared key file (mode 0600, >= 16 bytes)'))
+        allow_remote = bool(declare(self, 'link.allow_non_loopback', False,
+                                    'allow non-127/8 endpoints'))
+        bind = parse_endpoint(str(declare(self, 'link.bind', '127.0.0.1:47002',
+                                          'local IPV4:PORT')),
                               allow_non_loopback=allow_remote)
-        self.peer = parse_endpoint(str(d('link.peer', '127.0.0.1:47001', 'vehicle IPV4:PORT')),
+        self.peer = parse_endpoint(str(declare(self, 'link.peer', '127.0.0.1:47001',
+                                               'vehicle IPV4:PORT')),
                                    allow_non_loopback=allow_remote)
-        allow_wr = bool(d('link.allow_world_readable_key', False, 'accept an o+r key file'))
-        backstep = int(d('link.max_backstep_ns', 0, 'tolerated stamp step back [ns]'))
-        self.state_timeout_s = float(d('link.state_timeout_s', 1.0, 'vehicle silent -> ERROR'))
-        wd_timeout = float(d('watchdog.timeout_s', 0.5, 'no ROS command -> safe command [s]'))
-        self.period_s = float(d('watchdog.period_s', 0.05, 'watchdog / housekeeping period'))
+        allow_wr = bool(declare(self, 'link.allow_world_readable_key', False,
+                                'accept an o+r key file'))
+        backstep = int(declare(self, 'link.max_backstep_ns', 0,
+                               'tolerated stamp step back [ns]'))
+        self.state_timeout_s = float(declare(self, 'link.state_timeout_s', 1.0,
+                                             'vehicle silent -> ERROR'))
+        wd_timeout = float(declare(self, 'watchdog.timeout_s', 0.5,
+                                   'no ROS command -> safe command [s]'))
+        self.period_s = float(declare(self, 'watchdog.period_s', 0.05,
+                                      'watchdog / housekeeping period'))
         limits: ActuatorLimits = declare_dataclass(self, ActuatorLimits, 'limits', skip=_LAGS)
         self.rpm_max, self.rudder_limit_rad = limits.rpm_max, limits.rudder_limit_rad
-        self.allow_reverse = bool(d('limits.allow_reverse', False, 'allow rpm < 0'))
-        safe_rpm = float(d('watchdog.safe_rpm', 0.0, 'rpm of the safe command'))
-        diag_period_s = float(d('diagnostics.period_s', 1.0, 'diagnostics period [s]'))
-        max_future_s = float(d('input.max_future_s', 1.0, 'real time: drop a command stamped '
-                               'this far ahead of the vehicle time [s]'))
+        self.allow_reverse = bool(declare(self, 'limits.allow_reverse', False, 'allow rpm < 0'))
+        safe_rpm = float(declare(self, 'watchdog.safe_rpm', 0.0, 'rpm of the safe command'))
+        diag_period_s = float(declare(self, 'diagnostics.period_s', 1.0,
+                                      'diagnostics period [s]'))
+        max_future_s = float(declare(self, 'input.max_future_s', 1.0,
+                                     'real time: drop a command stamped this far ahead of the '
+                                     'vehicle time [s]'))
         if not (math.isfinite(max_future_s) and max_future_s > 0.0):
             raise ConfigError(f'input.max_future_s must be finite and > 0, got {max_future_s!r}')
         self.max_future_ns = seconds_to_ns(max_future_s)
         self.max_age_ns = seconds_to_ns(wd_timeout) if math.isfinite(wd_timeout) else 0
         self.frames = declare_frames(self)
-        if command_is_valid(safe_rpm, 0.0, 0.0, rpm_max=self.rpm_max,
-                            rudder_limit_rad=self.rudder_limit_rad,
-                            allow_reverse=self.allow_reverse):
+        self._limits = limits
+        if actuator_problems((safe_rpm, 0.0, 0.0), rpm_max=self.rpm_max,
+                             rudder_limit_rad=self.rudder_limit_rad,
+                             allow_reverse=self.allow_reverse, rel_tol=0.0):
             raise ConfigError(f'watchdog.safe_rpm {safe_rpm!r} is outside the rpm limits')
         if not key_file:
             raise ConfigError('parameter key_file is required (a file, mode 0600)')
@@ -161,6 +159,10 @@ class VehicleBridge(Node):
                            if self.lockstep else None)
         self._pub_diag = self.create_publisher(DiagnosticArray, topics['diagnostics'],
                                                QOS_STREAM)
+        self._guard = InputGuard(self, diagnostics_topic=topics['diagnostics'],
+                                 lockstep=self.lockstep)
+        self._command_topic = topics['command']
+        self._invalid_published_s = -math.inf  # wall time of the last link report on one
         self.create_subscription(ActuatorCommandMsg, topics['command'], self._on_command,
                                  QOS_STREAM)
         self._lock = threading.RLock()  # receive thread vs executor callbacks
@@ -249,11 +251,8 @@ class VehicleBridge(Node):
         self.counters['commands'] += 1
         stamp = stamp_to_ns(msg.header.stamp)
         command = (msg.propeller_rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
-        reason = command_is_valid(*command, rpm_max=self.rpm_max,
-                                  rudder_limit_rad=self.rudder_limit_rad,
-                                  allow_reverse=self.allow_reverse)
-        if not reason and msg.header.frame_id != self.frames.base_link:
-            reason = f"frame_id '{msg.header.frame_id}', expected '{self.frames.base_link}'"
+        problems = command_problems(msg, self._limits, self.frames.base_link,
+                                    allow_reverse=self.allow_reverse, rel_tol=0.0)
         if self.lockstep:
             latest = self._latest
             if latest is None:
@@ -281,13 +280,13 @@ class VehicleBridge(Node):
                     f'{None if self._latest is None else self._latest.t_ns} ns',
                     throttle_duration_sec=2.0)
                 return
-        if reason:
-            self._reject_command(reason)
+        if problems:
+            self._reject_command(problems)
             command = self.safe
         elif not self.lockstep:
             self.watchdog.feed(time.monotonic())
         self._last_cmd_t_ns = stamp
-        self._send(stamp, command, safe=bool(reason))
+        self._send(stamp, command, safe=bool(problems))
         self._latency_tx.add(time.monotonic_ns() - t0)
 
     def _realtime_stamp_problem(self, stamp: int) -> str:
@@ -303,11 +302,17 @@ class VehicleBridge(Node):
             return 'old_commands'
         return ''
 
-    def _reject_command(self, reason: str) -> None:
+    def _reject_command(self, problems: list[Problem]) -> None:
+        """Count and report an invalid command (the shared reject path, throttled per field);
+        the link status reports it at once unless it did within ``diagnostics.throttle_s``,
+        else at its next period."""
         self.counters['invalid_commands'] += 1
-        self._invalid_reason = reason
-        self.get_logger().error(f'invalid command replaced by the safe command: {reason}')
-        self.publish_diagnostics()
+        self._invalid_reason = '; '.join(f'{f}: {d}' for f, d in problems)
+        self._guard.reject(self._command_topic, problems, 'replaced by the safe command')
+        now = time.monotonic()
+        if now - self._invalid_published_s >= self._guard.throttle_s:
+            self._invalid_published_s = now
+            self.publish_diagnostics()
 
     def _on_timer(self) -> None:
         with self._lock:

@@ -31,7 +31,7 @@ import math
 import time
 
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -42,16 +42,13 @@ from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.plant_node_params import PlantNodeParams
 from auv_dynamics.ros_common import (
     QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass, declare_frames, diagnostic,
-    ns_to_stamp,
-    odometry_from_state, run_node, seconds_to_ns, stamp_to_ns)
+    ns_to_stamp, odometry_from_state, run_node, seconds_to_ns, stamp_to_ns)
+from auv_dynamics.ros_input import COMMAND_FIELDS, InputGuard, Problem, command_problems
 
 __all__ = ['PlantNode', 'main', 'COMMAND_FIELDS', 'WATCHDOG_PERIOD_S']
 
-#: ActuatorCommand fields that must be finite (in the order diagnostics name them).
-COMMAND_FIELDS = ('propeller_rpm', 'bow_rudder_rad', 'stern_rudder_rad')
 #: Real time: longest integration tick, hence the watchdog's check period [s].
 WATCHDOG_PERIOD_S = 0.05
-_LIMIT_TOL = 1e-12  # relative slack of the limit checks (a law saturated exactly at the limit)
 
 
 class PlantNode(Node):
@@ -77,12 +74,13 @@ class PlantNode(Node):
         self._odom_pub = self.create_publisher(Odometry, topics['odometry'], QOS_STREAM)
         self._clock_pub = self.create_publisher(Clock, topics['clock'], QOS_CLOCK) \
             if self._lockstep else None
-        self._diag_pub = self.create_publisher(DiagnosticArray, topics['diagnostics'],
-                                               QOS_STREAM)
+        self._guard = InputGuard(self, diagnostics_topic=topics['diagnostics'],
+                                 lockstep=self._lockstep)
+        self._diag_pub = self._guard.diagnostics_publisher
+        self._command_topic = topics['command']
         self.create_subscription(ActuatorCommandMsg, topics['command'], self._on_command,
                                  QOS_STREAM)
         self._step = 0
-        self._rejected = 0
         self._watchdog_trips = 0
         self._finished = False
         self._started = False
@@ -122,52 +120,38 @@ class PlantNode(Node):
         if not self._finished and now - self._last_sent > self._resend_timeout_s:
             self._publish_state()  # the command for this step has not come: re-send
 
-    def _command_problems(self, msg: ActuatorCommandMsg) -> list[tuple[str, str]]:
-        """Frame and range problems of a finite command (empty: it can be integrated)."""
-        out = []
-        if msg.header.frame_id != self._frames.base_link:
-            out.append(('header.frame_id', (f"'{msg.header.frame_id}', expected "
-                                            f"'{self._frames.base_link}'")))
-        rpm_max, rudder = self._limits.rpm_max, self._limits.rudder_limit_rad
-        if not -_LIMIT_TOL * rpm_max <= msg.propeller_rpm <= rpm_max * (1 + _LIMIT_TOL):
-            out.append(('propeller_rpm', f'{msg.propeller_rpm!r} outside [0, {rpm_max!r}]'))
-        out.extend((f, f'{getattr(msg, f)!r} outside +-{rudder!r} rad')
-                   for f in COMMAND_FIELDS[1:] if abs(getattr(msg, f)) > rudder * (1 + _LIMIT_TOL))
-        return out
+    @property
+    def rejected_count(self) -> int:
+        """Number of rejected inputs so far (commands, stamps, failed steps)."""
+        return self._guard.rejected
 
-    def _realtime_stamp_problem(self, stamp: int) -> str | None:
+    def _realtime_stamp_problem(self, stamp: int) -> Problem | None:
         """Why a real-time command stamp is not taken (None: it is)."""
         now = self.get_clock().now().nanoseconds
         if stamp < self._applied_ns:
-            return f'{stamp} ns is older than the last applied command ({self._applied_ns} ns)'
-        if stamp < now - self._timeout_ns:
-            return (f'{stamp} ns is more than watchdog.timeout_s older than the clock '
-                    f'({now} ns)')
-        if stamp > now + self._timeout_ns:
-            return f'{stamp} ns is more than watchdog.timeout_s ahead of the clock ({now} ns)'
-        return None
+            why = f'{stamp} ns is older than the last applied command ({self._applied_ns} ns)'
+        elif stamp < now - self._timeout_ns:
+            why = f'{stamp} ns is more than watchdog.timeout_s older than the clock ({now} ns)'
+        elif stamp > now + self._timeout_ns:
+            why = f'{stamp} ns is more than watchdog.timeout_s ahead of the clock ({now} ns)'
+        else:
+            return None
+        return 'header.stamp', why
 
     def _on_command(self, msg: ActuatorCommandMsg) -> None:
         stamp = stamp_to_ns(msg.header.stamp)
-        bad = [f for f in COMMAND_FIELDS if not math.isfinite(getattr(msg, f))]
-        problems = [] if bad else self._command_problems(msg)
-        if bad:
-            self._reject(','.join(bad), 'not finite ('
-                         + ', '.join(f'{f}={getattr(msg, f)}' for f in bad)
-                         + f') in the command stamped {stamp} ns; using the safe command')
-            cmd = self._safe
-        elif problems:
-            self._reject(','.join(f for f, _ in problems),
-                         '; '.join(f'{f}: {d}' for f, d in problems)
-                         + f' in the command stamped {stamp} ns; using the safe command')
+        problems = command_problems(msg, self._limits, self._frames.base_link)
+        if problems:
+            self._guard.reject(self._command_topic, problems,
+                               f'command stamped {stamp} ns, using the safe command')
             cmd = self._safe
         else:
             cmd = ActuatorCommand(rpm=msg.propeller_rpm, bow_rudder_rad=msg.bow_rudder_rad,
                                   stern_rudder_rad=msg.stern_rudder_rad)
         if not self._lockstep:
-            why = self._realtime_stamp_problem(stamp)
-            if why is not None:
-                self._reject('header.stamp', f'command dropped: {why}')
+            problem = self._realtime_stamp_problem(stamp)
+            if problem is not None:
+                self._guard.reject(self._command_topic, problem, 'command dropped')
                 return
             self._applied_ns = stamp
             self._latest, self._latest_wall = cmd, time.monotonic()
@@ -175,8 +159,9 @@ class PlantNode(Node):
         expected = self._step * self._dt_ns
         if not self._started or self._finished or stamp != expected:
             if stamp > expected or stamp < 0:
-                self._reject('header.stamp', f'command stamp {stamp} ns is '
-                             + ('negative' if stamp < 0 else f'ahead of step {expected} ns'))
+                self._guard.reject(self._command_topic, (
+                    'header.stamp', f'command stamp {stamp} ns is '
+                    + ('negative' if stamp < 0 else f'ahead of step {expected} ns')))
             return  # an answer to an older step (a re-send): already applied
         self._advance(cmd)
         self._step += 1
@@ -214,7 +199,8 @@ class PlantNode(Node):
                 self._plant.step(attempt, self._dt_s if duration_s is None else duration_s)
                 return
             except DynamicsError as err:  # the state is left unchanged by Plant.step
-                self._reject('state', f'plant step under {attempt} failed ({err})')
+                self._guard.reject(self._command_topic,
+                                   ('state', f'plant step under {attempt} failed ({err})'))
         self.get_logger().error('plant step failed under the safe command; state held')
 
     def _publish_state(self) -> None:
@@ -226,14 +212,6 @@ class PlantNode(Node):
             stamp_ns = self.get_clock().now().nanoseconds
         self._odom_pub.publish(odometry_from_state(self._plant.state, stamp_ns, self._frames))
         self._last_sent = time.monotonic()
-
-    def _reject(self, field: str, detail: str) -> None:
-        self._rejected += 1
-        self.get_logger().warning(f'rejected input: {field}: {detail}',
-                                  throttle_duration_sec=1.0)
-        self._diag_pub.publish(diagnostic(self, DiagnosticStatus.WARN,
-                                          f'plant: rejected input: {field}: {detail}',
-                                          {'field': field, 'rejected': self._rejected}))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,32 +1,48 @@
-"""Input checks and rejected-input diagnostics shared by the nodes (ROS glue, not a pure core).
+"""The one input-check idiom of every node (ROS glue, not a pure core).
 
-Every node package depends on auv_dynamics, so the sonar, localization and path generator
-nodes (and the autopilot's odometry check) take their common input handling from here:
-double-array parameters with an empty default, NaN/inf and odometry checks that name the bad
-message field, and :class:`InputGuard` (stamp ordering checks, counted and throttled
-rejected-input warnings, ``diagnostic_msgs/DiagnosticArray`` reports). A problem is a pair
-``(field, what is wrong with it)``; the field is the message field path, e.g.
-``'pose.pose.position.x'``. Odometry pose is in ``map_ned``, twist in ``base_link_frd``.
+Every node package depends on auv_dynamics, so every node (plant, autopilot, sonar,
+localization, path generator) checks its inputs the same way: small pure check functions
+return problems (:func:`odometry_problems`, :func:`command_problems`,
+:func:`reference_problems`, :func:`first_unbounded`, ...), and one reject path,
+:meth:`InputGuard.reject`, counts the rejection, logs a throttled warning and publishes a
+``diagnostic_msgs/DiagnosticArray`` naming the field, throttled per field to one per
+``diagnostics.throttle_s`` (the first rejection of a field is published at once, the later ones
+carry the running counts). A problem is a pair ``(field, what is wrong with it)``; the field is
+the message field path, e.g. ``'pose.pose.position.x'``. Odometry pose is in ``map_ned``,
+twist in ``base_link_frd``.
 """
 from __future__ import annotations
 
 import math
+import time
 from collections import OrderedDict
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
 from functools import reduce
 
+import numpy as np
+from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
+from auv_msgs.msg import GuidanceReference
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterUninitializedException
+from numpy.typing import NDArray
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 
-from auv_dynamics.ros_common import FRAME_MAP, QOS_STREAM, declare, graph_stamp, seconds_to_ns
+from auv_dynamics.params import ActuatorLimits
+from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, declare, graph_stamp,
+                                     seconds_to_ns)
 
 __all__ = ['Problem', 'ODOMETRY_FIELDS', 'ODOMETRY_BOUNDS', 'MAX_CONTACTS', 'MAX_MINES',
-           'MAX_POSITION_M', 'InputGuard', 'declare_float_array', 'declare_input_parameters',
-           'first_nonfinite', 'first_unbounded', 'odometry_problem', 'odometry_problems']
+           'MAX_POSITION_M', 'COMMAND_FIELDS', 'REFERENCE_FIELDS', 'REFERENCE_BOUNDS',
+           'DIAGNOSTICS_THROTTLE_S', 'InputGuard', 'declare_float_array',
+           'declare_input_parameters', 'first_nonfinite', 'first_unbounded', 'odometry_problem',
+           'odometry_problems', 'actuator_problems', 'command_problems', 'reference_problems',
+           'reference_arrays', 'stamp_normalized_problems']
 
 Problem = tuple[str, str]  # (field, what is wrong with it)
 
@@ -48,6 +64,21 @@ ODOMETRY_BOUNDS = {'pose.pose.position.x': MAX_POSITION_M, 'pose.pose.position.y
 MAX_CONTACTS = 256
 #: Cap on the mines of one MineEstimates message.
 MAX_MINES = 4096
+#: Default of ``diagnostics.throttle_s``: per field at most one rejected-input diagnostic per
+#: this wall-clock period [s] (the first rejection of a field is published at once).
+DIAGNOSTICS_THROTTLE_S = 0.5
+#: ActuatorCommand fields that must be finite (in the order diagnostics name them).
+COMMAND_FIELDS = ('propeller_rpm', 'bow_rudder_rad', 'stern_rudder_rad')
+_LIMIT_TOL = 1e-12  # relative slack of the limit checks (a law saturated exactly at the limit)
+#: Yd = [psi, x, y], then its first and second time derivatives (map_ned, SI).
+REFERENCE_FIELDS = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s',
+                    'y_rate_m_s', 'heading_accel_rad_s2', 'x_accel_m_s2', 'y_accel_m_s2')
+#: Magnitude bounds of the reference fields (a finite 1e300 is refused): heading 1e4 rad
+#: (an unwrapped path heading of ~1600 turns), positions 1e6 m, rates 100 rad/s and m/s,
+#: accelerations 1000 rad/s^2 and m/s^2.
+REFERENCE_BOUNDS = dict(zip(REFERENCE_FIELDS, (1e4, MAX_POSITION_M, MAX_POSITION_M, 100.0,
+                                               100.0, 100.0, 1000.0, 1000.0, 1000.0),
+                            strict=True))
 
 
 def declare_float_array(node: Node, name: str, description: str, *,
@@ -130,6 +161,99 @@ def odometry_problem(msg: Odometry, frame_map: str = FRAME_MAP) -> Problem | Non
     return problems[0] if problems else None
 
 
+def stamp_normalized_problems(kind: str, msg: Odometry | GuidanceReference) -> list[Problem]:
+    """``<kind>.header.stamp.nanosec`` unless it is < 1e9 (a normalized stamp)."""
+    if msg.header.stamp.nanosec < 1_000_000_000:
+        return []
+    return [(f'{kind}.header.stamp.nanosec', (f'{msg.header.stamp.nanosec}, '
+             'expected < 1e9 (a normalized builtin_interfaces/Time)'))]
+
+
+def actuator_problems(values: Sequence[float], *, rpm_max: float, rudder_limit_rad: float,
+                      allow_reverse: bool = False, rel_tol: float = _LIMIT_TOL) -> list[Problem]:
+    """Why ``(rpm, bow, stern)`` cannot be applied (empty: it can), fields of
+    :data:`COMMAND_FIELDS`: every NaN/inf value; when all are finite, rpm in [0, rpm_max]
+    ([-rpm_max, rpm_max] with ``allow_reverse``) and each rudder within +-rudder_limit_rad,
+    each bound widened by the relative slack ``rel_tol`` (1e-12: a command saturated at the
+    limit passes)."""
+    bad = [(f, f'not finite ({v})') for f, v in zip(COMMAND_FIELDS, values, strict=True)
+           if not (isinstance(v, float) and math.isfinite(v))]
+    if bad:
+        return bad
+    rpm, *rudders = values
+    lo = -rpm_max if allow_reverse else 0.0
+    out: list[Problem] = []
+    if not (lo - rel_tol * rpm_max <= rpm <= rpm_max * (1 + rel_tol)):
+        low = f'{lo!r}' if allow_reverse else '0'
+        out.append(('propeller_rpm', f'{rpm!r} outside [{low}, {rpm_max!r}]'))
+    out.extend((f, f'{v!r} outside +-{rudder_limit_rad!r} rad')
+               for f, v in zip(COMMAND_FIELDS[1:], rudders, strict=True)
+               if abs(v) > rudder_limit_rad * (1 + rel_tol))
+    return out
+
+
+def command_problems(msg: ActuatorCommandMsg, limits: ActuatorLimits,
+                     frame_base_link: str = FRAME_BODY, *, allow_reverse: bool = False,
+                     rel_tol: float = _LIMIT_TOL) -> list[Problem]:
+    """Why an actuator command message cannot be applied (empty: it can).
+
+    Every NaN/inf field of :data:`COMMAND_FIELDS`; when all are finite, ``header.frame_id``
+    (must be ``frame_base_link``), then the ranges of :func:`actuator_problems`.
+    """
+    values = [getattr(msg, f) for f in COMMAND_FIELDS]
+    out = actuator_problems(values, rpm_max=limits.rpm_max,
+                            rudder_limit_rad=limits.rudder_limit_rad,
+                            allow_reverse=allow_reverse, rel_tol=rel_tol)
+    if out and out[0][1].startswith('not finite'):
+        return out
+    if msg.header.frame_id != frame_base_link:
+        out.insert(0, ('header.frame_id',
+                       f"'{msg.header.frame_id}', expected '{frame_base_link}'"))
+    return out
+
+
+def _value(msg: object, path: str) -> float:
+    return float(reduce(getattr, path.split('.'), msg))
+
+
+def reference_problems(msg: GuidanceReference, frame_map: str = FRAME_MAP) -> list[Problem]:
+    """Why ``msg`` cannot be used as the autopilot's reference (empty: it can).
+
+    The fields are prefixed ``reference.``: a normalized stamp, ``header.frame_id`` the map
+    frame and the nine fields the law reads (:data:`REFERENCE_FIELDS`) finite and within
+    :data:`REFERENCE_BOUNDS`; the other fields (curvature, mode, ...) are informative.
+    """
+    out = stamp_normalized_problems('reference', msg)
+    if msg.header.frame_id != frame_map:
+        out.append(('reference.header.frame_id',
+                    f"'{msg.header.frame_id}', expected '{frame_map}'"))
+    for path in REFERENCE_FIELDS:
+        problem = first_unbounded([(path, _value(msg, path), REFERENCE_BOUNDS[path])])
+        if problem is not None:
+            out.append((f'reference.{problem[0]}', problem[1]))
+    return out
+
+
+def reference_arrays(msg: GuidanceReference
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(Yd, Yd_dot, Yd_ddot) of a reference message; raises ValueError naming a bad field."""
+    bad = [f for f, _ in reference_problems(msg, msg.header.frame_id)]
+    if bad:
+        raise ValueError(f'{", ".join(bad)} not finite')
+    a = np.array([_value(msg, n) for n in REFERENCE_FIELDS])
+    return a[0:3], a[3:6], a[6:9]
+
+
+@dataclass
+class _FieldReport:
+    """Throttle state of the rejected-input diagnostics of one field (set)."""
+
+    count: int = 0
+    last_wall_s: float = -math.inf
+    suppressed: int = 0
+    pending: tuple[str, str] = field(default=('', ''))  # (topic, message) not yet published
+
+
 class InputGuard:
     """Stamp ordering checks and rejected-input reporting of one node.
 
@@ -139,25 +263,58 @@ class InputGuard:
     stamp 0, where every lockstep run starts), the node's clock in real time. In real time a
     processed stamp counts for the stale check as at most the clock at the moment it was
     accepted, so one message stamped ahead (within ``max_future_s``) cannot make the next
-    honest input stale. Every rejection is counted, logged with a throttled warning and
-    published as a ``DiagnosticArray`` with one WARN status named ``'<node>: rejected input'``.
+    honest input stale. (The plant and the autopilot keep their own stamp rules, see their
+    docs, and use only the reject path.)
+
+    Every rejection is counted and logged with a throttled warning (``warn_throttle_s``). It
+    is published as a ``DiagnosticArray`` with one WARN status named
+    ``'<node>: rejected input'``, message ``'<field>: <detail>; ... (rejected input[:
+    consequence])'`` and values ``topic``, ``field`` (comma-separated), ``rejected_count``
+    (the node's total), ``field_count`` (this field set's total) and ``suppressed`` (its
+    rejections not published since its previous diagnostic). Per field set at most one
+    diagnostic per ``diagnostics.throttle_s`` of wall time is published (declared here,
+    default :data:`DIAGNOSTICS_THROTTLE_S`; 0 publishes every rejection): the first rejection
+    of a field at once, a later one when the period has passed, and a steady timer publishes a
+    suppressed one with the counts once the period has passed, so the last diagnostic of a
+    burst carries the total count.
     """
 
     def __init__(self, node: Node, *, diagnostics_topic: str, lockstep: bool,
-                 max_future_s: float, warn_throttle_s: float) -> None:
+                 max_future_s: float = 1.0, warn_throttle_s: float = 1.0) -> None:
         if not (math.isfinite(max_future_s) and max_future_s > 0.0):
             raise ValueError(f'input.max_future_s must be > 0 (s), got {max_future_s}')
         if not (math.isfinite(warn_throttle_s) and warn_throttle_s >= 0.0):
             raise ValueError(f'diagnostics.warn_throttle_s must be >= 0 (s), '
                              f'got {warn_throttle_s}')
+        diag_throttle_s = float(declare(
+            node, 'diagnostics.throttle_s', DIAGNOSTICS_THROTTLE_S,
+            'per field, minimum wall-clock period of rejected-input diagnostics [s] '
+            '(0: one per rejection)'))
+        if not (math.isfinite(diag_throttle_s) and diag_throttle_s >= 0.0):
+            raise ValueError(f'diagnostics.throttle_s must be >= 0 (s), got {diag_throttle_s}')
         self._node = node
         self._pub = node.create_publisher(DiagnosticArray, diagnostics_topic, QOS_STREAM)
         self._lockstep = lockstep
         self._max_future_ns = seconds_to_ns(max_future_s)
         self._throttle_s = warn_throttle_s
+        self._diag_throttle_s = diag_throttle_s
+        self._fields: dict[str, _FieldReport] = {}
         self.rejected = 0
         self.errors = 0
         self._accepted_at: OrderedDict[int, int] = OrderedDict()  # real time: stamp -> clock
+        if diag_throttle_s > 0.0:  # wall time: simulated time may stand still
+            node.create_timer(diag_throttle_s, self._flush,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    @property
+    def throttle_s(self) -> float:
+        """``diagnostics.throttle_s`` [s]."""
+        return self._diag_throttle_s
+
+    @property
+    def diagnostics_publisher(self) -> Publisher:
+        """The publisher of the diagnostics topic (for the node's other statuses)."""
+        return self._pub
 
     def stamp_problem(self, stamp_ns: int, last_ns: int | None) -> Problem | None:
         """Why ``stamp_ns`` cannot be processed after ``last_ns`` (None: nothing yet).
@@ -187,15 +344,45 @@ class InputGuard:
                                            or 0)
         return None
 
-    def reject(self, topic: str, problem: Problem) -> None:
-        """Count, log (throttled) and publish one rejected input message."""
+    def reject(self, topic: str, problems: Problem | Sequence[Problem],
+               consequence: str = '') -> None:
+        """Count, log (throttled) and report (throttled per field) one rejected message.
+
+        ``problems`` is one problem or several of the same message (reported together, their
+        fields comma-separated); ``consequence`` says what the node does instead.
+        """
+        plist = [problems] if isinstance(problems, tuple) else list(problems)
         self.rejected += 1
-        field, detail = problem
-        self._node.get_logger().warning(f'rejected {topic}: {field}: {detail} '
+        fields = ','.join(f for f, _ in plist)
+        text = '; '.join(f'{f}: {d}' for f, d in plist)
+        message = f'{text} (rejected input{": " + consequence if consequence else ""})'
+        self._node.get_logger().warning(f'rejected {topic}: {message} '
                                         f'({self.rejected} rejected so far)',
                                         throttle_duration_sec=self._throttle_s)
-        self.publish(DiagnosticStatus.WARN, 'rejected input', f'{field}: {detail}',
-                     (('topic', topic), ('field', field), ('rejected_count', str(self.rejected))))
+        report = self._fields.setdefault(fields, _FieldReport())
+        report.count += 1
+        now = time.monotonic()
+        if now - report.last_wall_s >= self._diag_throttle_s:
+            self._report(fields, report, topic, message, now)
+        else:
+            report.suppressed += 1
+            report.pending = (topic, message)
+
+    def _report(self, fields: str, report: _FieldReport, topic: str, message: str,
+                now: float) -> None:
+        self.publish(DiagnosticStatus.WARN, 'rejected input', message,
+                     (('topic', topic), ('field', fields),
+                      ('rejected_count', str(self.rejected)),
+                      ('field_count', str(report.count)),
+                      ('suppressed', str(report.suppressed))))
+        report.last_wall_s, report.suppressed = now, 0
+
+    def _flush(self) -> None:
+        """Publish the suppressed rejections of every field whose period has passed."""
+        now = time.monotonic()
+        for fields, report in self._fields.items():
+            if report.suppressed and now - report.last_wall_s >= self._diag_throttle_s:
+                self._report(fields, report, *report.pending, now)
 
     def rejects(self, topic: str, problem: Problem | None) -> bool:
         """:meth:`reject` ``problem`` unless it is None; True when the input was rejected."""
