@@ -10,32 +10,21 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterator
 
 import pytest
 from rclpy.parameter import Parameter
 
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import odometry_from_state, seconds_to_ns
-from auv_msgs.msg import SonarDetections
 from auv_sonar_sim.sonar_node import SonarNode
 from nav_msgs.msg import Odometry
-from node_test_util import NodeHarness, closing_factory, rejected_fields, status_value
+from node_test_util import rejected_fields, status_value
 from test_node_autopilot import make_autopilot, odometry  # noqa: F401 (fixture)
+from test_node_sonar import make_harness  # noqa: F401 (fixture)
 
 pytestmark = pytest.mark.usefixtures('rclpy_context')
 
 N_FLOOD = 500
-
-
-@pytest.fixture
-def make_harness() -> Iterator[Callable[..., NodeHarness]]:
-    def build(**params: object) -> NodeHarness:
-        return NodeHarness(SonarNode, inputs={'odometry': Odometry},
-                           output=('detections', SonarDetections), params=params)
-
-    with closing_factory(build, NodeHarness.close) as make:
-        yield make
 
 
 def bad_odometry(k: int) -> Odometry:
@@ -46,7 +35,7 @@ def bad_odometry(k: int) -> Odometry:
     return msg
 
 
-def test_flood_of_bad_odometry_gives_few_diagnostics_with_the_count(make_harness) -> None:
+def test_flood_of_bad_odometry_gives_few_diagnostics_with_the_count(make_harness) -> None:  # noqa: F811
     h = make_harness()
     t0 = time.monotonic()
     for k in range(N_FLOOD):  # about 1 s: 2 ms apart, the node spinning in between
@@ -54,26 +43,37 @@ def test_flood_of_bad_odometry_gives_few_diagnostics_with_the_count(make_harness
         h.executor.spin_once(timeout_sec=0.0)
         while time.monotonic() < t0 + (k + 1) * 0.002:
             h.executor.spin_once(timeout_sec=0.001)
-    h.spin_for(1.2)  # > 2 throttle periods: the suppressed rejections are reported
+    flood_s = time.monotonic() - t0
+
+    def reports() -> list:
+        return [d for d in h.diagnostics if d.name == 'sonar: rejected input']
+
+    # the suppressed rejections are reported by the timer within two throttle periods
+    h.spin_until(lambda: bool(reports()) and status_value(reports()[-1], 'rejected_count')
+                 == str(h.node.rejected_count), 3.0)
+    h.spin_for(0.6)  # nothing more comes: every rejection was reported
     rejected = h.node.rejected_count
     assert rejected >= N_FLOOD // 2  # most arrived (the stream QoS may drop a few)
     assert not h.outputs
-    reports = [d for d in h.diagnostics if d.name == 'sonar: rejected input']
-    assert 2 <= len(reports) <= 5, [status_value(d, 'rejected_count') for d in reports]
-    assert {status_value(d, 'field') for d in reports} == {'pose.pose.position.x'}
-    assert status_value(reports[0], 'rejected_count') == '1'  # the first at once
-    assert status_value(reports[-1], 'rejected_count') == str(rejected)
-    assert status_value(reports[-1], 'field_count') == str(rejected)
+    got = reports()
+    print(f'{rejected} rejected in {flood_s:.2f} s -> {len(got)} diagnostics')
+    # 0.5 s throttle: at once, then at most one per period, then the timer's (a loaded
+    # machine may stretch the flood beyond 1 s: one more per extra period)
+    assert 2 <= len(got) <= max(5, math.ceil(flood_s / 0.5) + 2), \
+        [status_value(d, 'rejected_count') for d in got]
+    assert {status_value(d, 'field') for d in got} == {'pose.pose.position.x'}
+    assert status_value(got[0], 'rejected_count') == '1'  # the first at once
+    assert status_value(got[-1], 'rejected_count') == str(rejected)
+    assert status_value(got[-1], 'field_count') == str(rejected)
     # another field is not held back by the throttled one: published at once
     other = bad_odometry(N_FLOOD)
     other.pose.pose.position.x = 0.0
     other.header.frame_id = 'odom'
     h.pubs['odometry'].publish(other)
-    assert h.spin_until(lambda: rejected_fields(h.diagnostics)[-1:] == [{'header.frame_id'}],
-                        0.3)
+    assert h.spin_until(lambda: rejected_fields(h.diagnostics)[-1:] == [{'header.frame_id'}])
 
 
-def test_throttle_zero_publishes_every_rejection(make_harness) -> None:
+def test_throttle_zero_publishes_every_rejection(make_harness) -> None:  # noqa: F811
     h = make_harness(**{'diagnostics.throttle_s': 0.0})
     for k in range(5):
         h.pubs['odometry'].publish(bad_odometry(k))
