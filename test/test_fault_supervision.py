@@ -137,7 +137,10 @@ def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # 
 
 def test_a_stalled_graph_is_cut_short_and_says_so(tmp_path: Path) -> None:
     """The plant is frozen (SIGSTOP) mid-run: the runner reports the stall, exit non-zero."""
-    sc = scenario_from_dict(dict(V2, duration_s=300.0))
+    # a far goal: the track cannot finish before the freeze, whatever the machine's speed
+    guidance = dict(V2['guidance'], track=dict(V2['guidance']['track'],
+                                               waypoints=[[-15.24, -15.24], [2000.0, 2000.0]]))
+    sc = scenario_from_dict(dict(V2, duration_s=3000.0, guidance=guidance))
     out = tmp_path / 'out'
     frozen: list[int] = []
 
@@ -163,7 +166,7 @@ def test_a_stalled_graph_is_cut_short_and_says_so(tmp_path: Path) -> None:
     metrics = json.loads((out / 'metrics.json').read_text())
     assert metrics['run_status'] == 'cut_short'
     assert metrics['end_reason'] == 'stalled'
-    assert 0.0 < metrics['sim_time_s'] < 300.0
+    assert 0.0 < metrics['sim_time_s'] < 3000.0
 
 
 def test_a_crash_of_the_runner_stops_every_child(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
