@@ -190,8 +190,12 @@ def test_mine_on_the_start_point_is_an_error_and_just_outside_is_not() -> None:
     data['minefield'] = {'mines': [{'x': start['x_m'] + 0.5, 'y': start['y_m']}]}
     with pytest.raises(ScenarioError, match='from the vehicle start'):
         scenario_from_dict(data)
-    data['minefield'] = {'mines': [{'x': start['x_m'] + 4.0, 'y': start['y_m']}]}
-    assert len(scenario_from_dict(data).minefield) == 1
+    data['minefield'] = {'mines': [{'x': start['x_m'] + 1.35, 'y': start['y_m']}]}
+    assert len(scenario_from_dict(data).minefield) == 1  # inside R_avoid: allowed, reported
+    data['minefield'] = {'random_uniform': {'n': 1, 'x_range': [start['x_m'], start['x_m'] + 0.1],
+                                            'y_range': [start['y_m'], start['y_m'] + 0.1],
+                                            'seed': 0}}
+    assert len(scenario_from_dict(data).minefield) == 1  # a random draw is data, classified
 
 
 _junk = st.one_of(st.binary(max_size=300), st.text(max_size=200).map(str.encode),

@@ -308,19 +308,24 @@ def _check_bounds(sc: Scenario) -> None:
     if sc.track is not None and len(sc.track.waypoints) > MAX_WAYPOINTS:
         raise ScenarioError(f'guidance.track.waypoints: at most {MAX_WAYPOINTS}, got '
                             f'{len(sc.track.waypoints)}')
-    # A mine on the start point: the mission would begin in all-stop range (docs/reliability.md).
-    clear = max(sc.path_params.all_stop_range_m, MINE_ON_START_M)
-    if len(sc.minefield):
-        for what, (x, y) in (('the vehicle start', sc.initial_pose[:2]),
-                             ('guidance.start', (sc.start.x_m, sc.start.y_m))):
-            d = sc.minefield.positions_m - (x, y)
-            dist = (d[:, 0] ** 2 + d[:, 1] ** 2) ** 0.5
-            i = int(dist.argmin())
-            if dist[i] < clear:
-                raise ScenarioError(
-                    f'minefield: mine {sc.minefield.ids[i]} is {dist[i]:.3g} m from {what} '
-                    f'({x:.3f}, {y:.3f}); it must be at least {clear:.3g} m away '
-                    '(guidance.all_stop_range_m, at least 1 m)')
+
+
+def _check_mine_on_start(sc: Scenario) -> None:
+    """A mine placed on the start point (inside the vehicle) is a scenario error
+    (docs/reliability.md). A mine nearer than R_avoid is allowed: the run starts inside
+    R_avoid, leaves by the shortest safe way, and metrics.json reports ``start_inside``."""
+    if not len(sc.minefield):
+        return
+    for what, (x, y) in (('the vehicle start', sc.initial_pose[:2]),
+                         ('guidance.start', (sc.start.x_m, sc.start.y_m))):
+        d = sc.minefield.positions_m - (x, y)
+        dist = (d[:, 0] ** 2 + d[:, 1] ** 2) ** 0.5
+        i = int(dist.argmin())
+        if dist[i] < MINE_ON_START_M:
+            raise ScenarioError(
+                f'minefield: mine {sc.minefield.ids[i]} is {dist[i]:.3g} m from {what} '
+                f'({x:.3f}, {y:.3f}), on the vehicle: it must be at least '
+                f'{MINE_ON_START_M:.3g} m away')
 
 
 #: Least distance of a mine from the start point [m] (about half the AUV II's 2.23 m length).
@@ -331,6 +336,9 @@ def scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
     """Validate a parsed scenario mapping; raises ScenarioError naming the field."""
     sc = _scenario_from_dict(d, source_name=source_name)
     _check_bounds(sc)
+    mf = d.get('minefield') if isinstance(d, dict) else None
+    if not (isinstance(mf, dict) and 'random_uniform' in mf):  # random draws are data
+        _check_mine_on_start(sc)
     return sc
 
 
