@@ -21,6 +21,7 @@ from auv_bringup.errors import BringupError
 from auv_bringup.metrics import compute_metrics, write_metrics
 from auv_bringup.plots import write_figures
 from auv_bringup.record_types import MissionRecord
+from auv_bringup.cli_args import add_figure_arguments
 
 __all__ = ['analyze', 'write_outputs', 'main']
 
@@ -74,10 +75,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument('bag', type=Path, help='bag directory (or its .mcap/.db3 file)')
     ap.add_argument('--out', type=Path, required=True,
                     help='output directory (metrics.json, figures/)')
-    ap.add_argument('--units', choices=('m', 'ft'), default='m',
-                    help='figure length units (default m; ft as in the thesis)')
-    ap.add_argument('--format', choices=('png', 'svg', 'pdf'), default='png',
-                    help='figure file format (default png)')
+    add_figure_arguments(ap)
     ap.add_argument('--no-figures', action='store_true', help='metrics.json only')
     ap.add_argument('--meta-json', type=Path, metavar='FILE',
                     help='JSON overriding the mission meta in the bag (e.g. '

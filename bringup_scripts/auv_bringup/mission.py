@@ -30,6 +30,7 @@ from auv_bringup.graph_params import (
     write_parameter_files,
 )
 from auv_bringup.offline import mission_meta
+from auv_bringup.cli_args import add_figure_arguments
 from auv_bringup.overrides import add_override_arguments, load_scenario_with
 from auv_bringup.scenario import Scenario
 from auv_bringup.supervise import (
@@ -607,10 +608,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--plant', choices=['sim', 'bridge'], default='sim',
                     help='simulated plant node, or vehicle_bridge + the vehicle emulator')
     ap.add_argument('--no-figures', action='store_true', help='write no figures')
-    ap.add_argument('--units', choices=['m', 'ft'], default='m',
-                    help='figure length units (default m; ft as in the thesis)')
-    ap.add_argument('--format', choices=['png', 'svg', 'pdf'], default='png',
-                    help='figure file format (default png)')
+    add_figure_arguments(ap)
     ap.add_argument('--namespace', default='', metavar='NS',
                     help='ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in '
                          'the same domain (default: none, topics /auv/...)')

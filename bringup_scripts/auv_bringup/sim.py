@@ -13,6 +13,7 @@ from pathlib import Path
 
 from auv_bringup.errors import BringupError
 from auv_bringup.offline import run_offline
+from auv_bringup.cli_args import add_figure_arguments
 from auv_bringup.overrides import add_override_arguments, load_scenario_with
 
 __all__ = ['main']
@@ -28,10 +29,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--out', type=Path, required=True,
                     help='output directory (metrics.json, figures/)')
     ap.add_argument('--no-figures', action='store_true', help='metrics.json only')
-    ap.add_argument('--units', choices=['m', 'ft'], default='m',
-                    help='figure length units (default m; ft as in the thesis)')
-    ap.add_argument('--format', choices=['png', 'svg', 'pdf'], default='png',
-                    help='figure file format (default png)')
+    add_figure_arguments(ap)
     add_override_arguments(ap)
     args = ap.parse_args(argv)
     try:
