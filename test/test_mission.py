@@ -66,6 +66,13 @@ def test_graph_mission_in_planned_mode_equals_offline(tmp_path: Path) -> None:
     # the route is not the straight track: the planner steered around detected mines
     assert np.max(np.abs(offline.curvature_per_m)) > 0.01
     assert result.metrics['min_mine_range_vehicle_m'] > sc.path_params.avoidance.avoid_range_m
+    # the routes published on /auv/guidance/route are the offline record's (figures draw them)
+    g_routes = graph.mission_meta.extra['planned_routes']
+    o_routes = offline.mission_meta.extra['planned_routes']
+    assert len(g_routes) == len(o_routes) >= 1
+    for (tg, pg), (to, po) in zip(g_routes, o_routes, strict=True):
+        assert abs(tg - to) < 1e-9
+        np.testing.assert_allclose(pg, po, atol=1e-3)  # the offline record rounds to 1 mm
 
 
 def _start_cli(scenario: Path, out: Path, env: dict[str, str]) -> subprocess.Popen[str]:

@@ -30,6 +30,7 @@ import yaml
 from rosbags.highlevel import AnyReader
 
 from auv_bringup.bag_repair import repair_mcap, repair_sqlite
+from auv_bringup.bag_viz import ROUTE_TOPIC
 from auv_bringup.errors import BagError
 from auv_bringup.record_types import MissionMeta, MissionRecord
 
@@ -268,9 +269,16 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
     invalid = dict.fromkeys(('odometry', 'reference', 'command'), 0)
     last_raw: dict[str, tuple[bytes, str]] = {}
     sensor_range: float | None = None
+    route_topic = ns + ROUTE_TOPIC
+    routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per route change
     with open_bag(bag_path) as (reader, note):
-        conns = [c for c in reader.connections if c.topic in by_topic]
+        conns = [c for c in reader.connections if c.topic in by_topic or c.topic == route_topic]
         for conn, t_log, raw in reader.messages(connections=conns):
+            if conn.topic == route_topic:  # as the offline record keeps them (figures)
+                path = reader.deserialize(raw, conn.msgtype)
+                routes.append([_ns(path.header.stamp) * 1e-9,
+                               [[p.pose.position.x, p.pose.position.y] for p in path.poses]])
+                continue
             key = by_topic[conn.topic]
             if key in ('estimates', 'truth'):
                 last_raw[key] = (raw, conn.msgtype)
@@ -331,7 +339,7 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
     merged.update(overrides)
     merged['extra'] = {**extra, 'incomplete_steps': incomplete, 'repaired': note,
                        'invalid_rows': sum(invalid.values()), 'invalid_by_topic': invalid,
-                       'join': used}
+                       'join': used, **({'planned_routes': routes} if routes else {})}
     if merged.get('sensor_range_m') is None:
         merged['sensor_range_m'] = sensor_range
     if merged.get('wall_time_s') is None:
