@@ -118,6 +118,13 @@ def test_campaign_outputs_and_runs_equal_auv_sim(tmp_path: Path) -> None:
     assert g['n'] == 2
     assert sum(g['outcomes'].values()) == 2
     assert 0.0 <= g['success_ci95'][0] <= g['success_ci95'][1] <= 1.0
+    mine = [r for r in rows if r['variant'] == 'improved' and r['family'] == 'f10']
+    feasible = [r for r in mine if r['feasibility'] == 'feasible']
+    assert g['feasible'] == len(feasible)
+    assert g['feasible_successes'] == sum(r['success'] == 'True' for r in feasible)
+    clear = [r for r in mine if r['outcome'] != 'start_inside']
+    assert g['clear_start'] == len(clear)
+    assert g['clear_start_violations'] == sum(r['outcome'] == 'violation' for r in clear)
     assert 'improved' in summary['table']
     assert (out / 'summary.json').exists()
     for f in ('success_rate', 'outcomes', 'closest_approach', 'failed_fields'):

@@ -43,6 +43,8 @@ def _group(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     ranges = np.array([r['metrics'].get('min_mine_range_vehicle_m') for r in rows
                        if r['metrics'].get('min_mine_range_vehicle_m') is not None], dtype=float)
     failed = [r for r in rows if not r['success']]
+    feasible = [r for r in rows if r['feasibility'] == 'feasible']
+    clear = [r for r in rows if r['outcome'] != 'start_inside']
     return {
         'n': n, 'successes': k, 'success_rate': k / n if n else None,
         'success_ci95': [lo, hi],
@@ -50,6 +52,10 @@ def _group(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         'feasibility': dict(sorted(Counter(r['feasibility'] for r in rows).items())),
         'failures_no_route': sum(1 for r in failed if r['failure_cause'] == 'no_route'),
         'failures_method': sum(1 for r in failed if r['failure_cause'] == 'method'),
+        # issue 9's two criteria: success on the feasible fields, R_avoid kept on a clear start
+        'feasible': len(feasible), 'feasible_successes': sum(1 for r in feasible if r['success']),
+        'clear_start': len(clear),
+        'clear_start_violations': sum(1 for r in clear if r['outcome'] == 'violation'),
         'closest_vehicle_approach_m': {f'p{round(q * 100):02d}': float(np.quantile(ranges, q))
                                        for q in QUANTILES} if ranges.size else None,
     }
@@ -77,17 +83,20 @@ def format_table(summary: dict[str, Any]) -> str:
     outcomes = sorted({o for g in groups for o in g['outcomes']})
     head = (f"{'variant':<12} {'family':<18} {'n':>5} {'success':>8} {'95% CI':>14} " +
             ' '.join(f'{o[:13]:>13}' for o in outcomes) +
-            f" {'no_route':>9} {'method':>7} {'p05 m':>6} {'p50 m':>6} {'p95 m':>6}")
+            f" {'no_route':>9} {'method':>7} {'ok/feas':>9} {'viol/clear':>10}"
+            f" {'p05 m':>6} {'p50 m':>6} {'p95 m':>6}")
     lines = [head, '-' * len(head)]
     for g in groups:
         rate = '-' if g['success_rate'] is None else f"{100 * g['success_rate']:.1f}%"
         lo, hi = g['success_ci95']
         q = g['closest_vehicle_approach_m'] or {}
+        ok = f"{g['feasible_successes']}/{g['feasible']}"
+        viol = f"{g['clear_start_violations']}/{g['clear_start']}"
         lines.append(
             f"{g['variant']:<12} {g['family']:<18} {g['n']:>5} {rate:>8} "
             f"{f'{100 * lo:.1f}-{100 * hi:.1f}%':>14} " +
             ' '.join(f"{g['outcomes'].get(o, 0):>13}" for o in outcomes) +
-            f" {g['failures_no_route']:>9} {g['failures_method']:>7} " +
+            f" {g['failures_no_route']:>9} {g['failures_method']:>7} {ok:>9} {viol:>10} " +
             ' '.join(f'{q[k]:6.2f}' if k in q else f"{'-':>6}" for k in ('p05', 'p50', 'p95')))
     return '\n'.join(lines)
 
