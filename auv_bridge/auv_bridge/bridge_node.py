@@ -45,7 +45,7 @@ from auv_dynamics.plant import VehicleState
 from auv_dynamics.plant_node_params import LockstepTiming
 from auv_dynamics.ros_input import InputGuard, Problem, actuator_problems, command_problems
 from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass,
-                                     declare_frames, ns_to_stamp, odometry_from_state,
+                                     declare_frames, graph_stamp, ns_to_stamp, odometry_from_state,
                                      quiet_teardown, seconds_to_ns, stamp_to_ns,
                                      unknown_parameters)
 
@@ -210,6 +210,8 @@ class VehicleBridge(Node):
         else:
             self._prev_t_ns = None if self._latest is None else self._latest.t_ns
         self._latest = msg
+        if self.lockstep:  # the step's time: diagnostics share the clock of the odometry
+            self.graph_time_ns = msg.t_ns
         state = VehicleState(t_s=msg.t_ns * 1e-9, u_m_s=msg.u_m_s, v_m_s=msg.v_m_s,
                              r_rad_s=msg.r_rad_s, psi_rad=msg.psi_rad, x_m=msg.x_m, y_m=msg.y_m)
         self._latest_odom = odometry_from_state(state, msg.t_ns, self.frames)
@@ -383,7 +385,7 @@ class VehicleBridge(Node):
                                   hardware_id=f'{self.peer[0]}:{self.peer[1]}')
         status.values = [KeyValue(key=k, value=str(v)) for k, v in self.stats().items()]
         array = DiagnosticArray(status=[status])
-        array.header.stamp = self.get_clock().now().to_msg()
+        array.header.stamp = graph_stamp(self)
         self._pub_diag.publish(array)
 
     def destroy_node(self) -> None:
