@@ -98,6 +98,16 @@ def test_flooded_link_flies_the_same_mission_and_counts_the_flood(tmp_path: Path
     assert int(bridge['rx_wrong_source']) > 0, bridge
     assert int(bridge['link_foreign']) + int(bridge['link_foreign_kernel_drops']) > 1000
     assert int(bridge['rx_missing']) == 0
+    # the bridge's link diagnostics are stamped on the graph's (simulated) clock
+    with AnyReader([result.bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == '/diagnostics']
+        link = [(t, reader.deserialize(raw, c.msgtype)) for c, t, raw
+                in reader.messages(connections=conns)]
+    link = [(t, m) for t, m in link if m.status[0].name == 'vehicle_bridge: link']
+    assert link
+    for t, m in link:
+        stamp = m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+        assert 0 <= stamp <= round(sc.duration_s * 1e9) and t == stamp
     assert int(bridge['link_peer_kernel_drops']) == 0
     assert int(bridge['link_foreign_sources']) >= SOURCES
 
