@@ -220,7 +220,7 @@ def test_checker_catches_made_up_references(tmp_path: Path) -> None:
         'auv-sim scenarios/none.yaml --out out/x\n'
         '```\n'
         '[web](https://example.org/x.md)\n'
-        'plain prose: STYLE.md, docs/gone.md and the thesis AVOID2.M; docs/other.md exists.\n'
+        'plain prose: GUIDE.md, docs/gone.md and the thesis AVOID2.M; docs/other.md exists.\n'
     )
     problems = check_document(doc, tmp_path)
     found = {(p.line, p.ref) for p in problems}
@@ -232,7 +232,7 @@ def test_checker_catches_made_up_references(tmp_path: Path) -> None:
         (6, 'ghost.py'),
         (8, 'pkg/scripts/gone'),
         (9, 'scenarios/none.yaml'),
-        (13, 'STYLE.md'),
+        (13, 'GUIDE.md'),
         (13, 'docs/gone.md'),
     }, problems
 

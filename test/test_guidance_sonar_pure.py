@@ -1,4 +1,4 @@
-"""The guidance and sonar cores import no ROS (pure cores, STYLE.md)."""
+"""The guidance and sonar cores import no ROS (pure cores: numpy and the standard library only)."""
 from __future__ import annotations
 
 import os

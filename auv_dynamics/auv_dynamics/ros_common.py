@@ -334,7 +334,7 @@ def make_executor(context: rclpy.context.Context | None = None) -> Executor:
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
-    """``main()`` of every node: init, build, spin, destroy, shut down (STYLE.md skeleton).
+    """``main()`` of every node: init, build, spin, destroy, shut down (the Jazzy skeleton).
 
     Returns 0 after a shutdown (Ctrl-C, SIGTERM via rclpy's handler, the context shut down)
     and 2 when the node cannot be built from its parameters or was given a parameter it does
