@@ -18,17 +18,10 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_guidance.avoidance import AvoidanceParams, avoidance_dkds
-from auv_guidance.kinematics import PathState, Reference, reference, with_terms
+from auv_guidance.avoidance import AvoidanceParams
+from auv_guidance.kinematics import PathState, Reference
 from auv_guidance.planned_step import PlannerCore
-from auv_guidance.planner import (
-    FollowLimits,
-    approach_speed,
-    integrate,
-    plan_loiter,
-    route_dkds,
-    route_done,
-)
+from auv_guidance.planner import FollowLimits, approach_speed, plan_loiter, route_done
 from auv_guidance.route_search import search_box
 
 __all__ = ['AllStopHold']
@@ -54,7 +47,7 @@ class AllStopHold:
                                spec=core.spec,
                                bounds=search_box(known, np.array([[st.x_m, st.y_m]]), pad))
         if route is None:  # nothing clear: the least bad (PlannerCore's own choice)
-            route, _ = core._best_effort(st, known)
+            route, _ = core.best_effort(st, known)
             msg = ('no clear loiter circle: holding on the manoeuvre of largest clearance '
                    f'({route.rollout_clearance_m:.2f} m, {route.purpose})')
         elif route.cyclic:
@@ -62,7 +55,7 @@ class AllStopHold:
             msg = 'holding on a clear loiter circle'
         else:
             msg = 'moving to clear water to hold on a clear loiter circle (turning back)'
-        core._set_route(route)
+        core.set_route(route)
         return msg
 
     def step(self, st: PathState, known: FloatArray, ranges: FloatArray, bearings: FloatArray,
@@ -74,21 +67,14 @@ class AllStopHold:
         av = core.av
         unclear = core.route is not None and \
             core.route.rollout_clearance_m < av.avoid_range_m + av.plan_margin_m
-        if core.route is None or core._changed_near_route(known, st) or \
+        if core.route is None or core.changed_near_route(known, st) or \
                 (unclear and st.t_s >= core.retry_t):  # best effort: look again for clear water
             core.retry_t = st.t_s + av.plan_retry_s
             note = self.plan(st, known)
         assert core.route is not None
         if route_done(st, core.route, core.seg):  # in clear water (or a best effort ended):
             note = self.plan(st, known)  # the loiter side that is clear, judged from here
-        dkp, core.seg = route_dkds(st, core.route, core.seg, core.lim)
-        band = core.av.avoid_range_m + core.av.plan_rollout_margin_m
-        use = (ranges < band) & closing
-        dka = avoidance_dkds(ranges[use], bearings[use], core.reflex)
         speed, rate = approach_speed(float(core.speed or 0.0), core.slow_speed_m_s, core.lim)
         core.speed = speed
-        total, new = integrate(st, dkp + dka, speed, core.lim)
-        ref = reference(st, speed_m_s=speed, speed_rate_m_s2=rate, dkds_per_m2=total,
-                        dt_s=core.lim.dt_s, mode=core.lim.kinematics, previous=previous)
-        ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
-        return ref, new, int(np.count_nonzero(use)), note
+        ref, new, n_reflexive = core.follow(st, ranges, bearings, closing, speed, rate, previous)
+        return ref, new, n_reflexive, note

@@ -78,7 +78,7 @@ class PlannerCore:
         """Radius of the holding circle."""
         return self.av.plan_loiter_radius_factor / self.lim.kappa_max_per_m
 
-    def _changed_near_route(self, known: FloatArray, st: PathState) -> bool:
+    def changed_near_route(self, known: FloatArray, st: PathState) -> bool:
         old = self.plan_mines
         n_old = min(len(old), len(known))
         moved = np.zeros(len(known), dtype=bool)
@@ -145,7 +145,7 @@ class PlannerCore:
         self.plan_mines = known.copy()
         if route is not None:
             was = self.blocked
-            self._set_route(route)
+            self.set_route(route)
             self.blocked = False
             self.blocked_msg = ''
             return '; '.join(m for m in (note, 'route found, BLOCKED cleared' if was
@@ -164,7 +164,7 @@ class PlannerCore:
                                       known, np.array([[st.x_m, st.y_m]]), pad))
         self.last_expansions += exp
         if loiter is None:  # nothing clear: the least bad, re-judged at every retry
-            loiter, keep = self._best_effort(st, known)
+            loiter, keep = self.best_effort(st, known)
             msg += ('; no clear loiter circle found: taking the manoeuvre of largest clearance '
                     f'({loiter.rollout_clearance_m:.2f} m, {loiter.purpose})')
             if keep:  # carrying on: same route and segment, its clearance re-judged
@@ -176,11 +176,11 @@ class PlannerCore:
             msg += '; loitering on a clear circle'
         else:
             msg += '; moving to clear water to loiter (turning back)'
-        self._set_route(loiter)
+        self.set_route(loiter)
         self.blocked_msg = msg
         return msg
 
-    def _best_effort(self, st: PathState, known: FloatArray) -> tuple[Route, bool]:
+    def best_effort(self, st: PathState, known: FloatArray) -> tuple[Route, bool]:
         """Of the rejected goal route, the tightest circles to either side and the current
         route carried on, the one whose rollout keeps the largest clearance (nothing keeps
         R_avoid + margin); True when it is the current route."""
@@ -200,7 +200,7 @@ class PlannerCore:
         c, _, best = max(cands, key=lambda t: (t[0], -t[1]))
         return replace(best, rollout_clearance_m=c), best is self.route
 
-    def _set_route(self, route: Route) -> None:
+    def set_route(self, route: Route) -> None:
         self.route = route
         self.seg = 0
         self.route_version += 1
@@ -216,17 +216,17 @@ class PlannerCore:
         """
         notes: list[str] = []
         need = self.route is None or leg_index != self._target_leg
-        changed = need or self._changed_near_route(known, st)
+        changed = need or self.changed_near_route(known, st)
         need = need or changed
         if self.route is not None and route_done(st, self.route, self.seg):
             if self.route.purpose == 'to_loiter':
                 side = 1.0 if self.route.curvatures_per_m[-1] >= 0.0 else -1.0
-                self._set_route(loiter_route(st, side, self.loiter_radius_m))
+                self.set_route(loiter_route(st, side, self.loiter_radius_m))
             elif self.route.purpose == 'safe_point' and not self.blocked:
                 self.blocked = True
                 self.blocked_msg = ('BLOCKED: goal inside R_avoid of a known mine; holding at '
                                     'the closest safe point')
-                self._set_route(loiter_route(st, 1.0, self.loiter_radius_m))
+                self.set_route(loiter_route(st, 1.0, self.loiter_radius_m))
                 notes.append(self.blocked_msg)
                 self.retry_t = st.t_s + self.av.plan_retry_s
             elif self.route.purpose == 'goal':
@@ -250,20 +250,28 @@ class PlannerCore:
             notes.append(self._replan(st, known, goal, goal_radius_m, speed, changed=changed))
         else:
             self.last_expansions = 0
-        assert self.route is not None
-        dkp, self.seg = route_dkds(st, self.route, self.seg, self.lim)
-        band = self.av.avoid_range_m + self.av.plan_rollout_margin_m
-        use = (ranges < band) & closing
-        dka = avoidance_dkds(ranges[use], bearings[use], self.reflex)
         if self.speed is None:
             self.speed = speed
         else:
             target = min(speed, self.slow_speed_m_s) if self.slow else speed
             self.speed, speed_rate = approach_speed(self.speed, target, self.lim)
-        speed = self.speed
+        ref, new, n_reflexive = self.follow(st, ranges, bearings, closing, self.speed,
+                                            speed_rate, previous)
+        return PlannedStep(ref, new, self.blocked, n_reflexive, '; '.join(n for n in notes if n))
+
+    def follow(self, st: PathState, ranges: FloatArray, bearings: FloatArray,
+               closing: NDArray[np.bool_], speed: float, speed_rate: float,
+               previous: Reference | None) -> tuple[Reference, PathState, int]:
+        """Follow the current route one step at ``speed``: the steering law along it, the
+        IMPROVED reflexive term for closing mines inside R_avoid + ``plan_rollout_margin_m``,
+        the generator's clips and advance. Returns (reference, next state, reflexive mines)."""
+        assert self.route is not None
+        dkp, self.seg = route_dkds(st, self.route, self.seg, self.lim)
+        band = self.av.avoid_range_m + self.av.plan_rollout_margin_m
+        use = (ranges < band) & closing
+        dka = avoidance_dkds(ranges[use], bearings[use], self.reflex)
         total, new = integrate(st, dkp + dka, speed, self.lim)
         ref = reference(st, speed_m_s=speed, speed_rate_m_s2=speed_rate, dkds_per_m2=total,
                         dt_s=self.lim.dt_s, mode=self.lim.kinematics, previous=previous)
         ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
-        return PlannedStep(ref, new, self.blocked, int(np.count_nonzero(use)),
-                           '; '.join(n for n in notes if n))
+        return ref, new, int(np.count_nonzero(use))
