@@ -278,7 +278,7 @@ class PathGeneratorNode(Node):
         route = self._gen.route
         msg = Path()
         msg.header.stamp = ns_to_stamp(stamp)
-        msg.header.frame_id = FRAME_MAP
+        msg.header.frame_id = self._frames.map
         if route is not None:
             pts = route.points_xy_m
             heads = np.arctan2(np.diff(pts[:, 1]), np.diff(pts[:, 0]))
