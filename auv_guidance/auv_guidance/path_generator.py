@@ -189,7 +189,7 @@ class PathGenerator:
                 self._limits,
                 speed_nominal_m_s=track.speed_m_s if self.params.avoidance.plan_speed_lever
                 else 0.0, speed_rate_m_s2=track.speed_rate_max_m_s2),
-                slow_speed_m_s=max(track.speed_min_m_s, 0.1 * track.speed_m_s)
+                slow_speed_m_s=track.slow_speed_m_s
                 if self.params.avoidance.plan_speed_lever else track.speed_m_s)
         self._follower = TrackFollower(track, start_speed_m_s=start_speed_m_s)
         self._prev_ranges: FloatArray = np.zeros(0)
@@ -257,7 +257,7 @@ class PathGenerator:
             self._hold_core = AllStopHold(
                 self.params.avoidance, replace(self._limits,
                                                speed_rate_m_s2=tr.speed_rate_max_m_s2),
-                slow_speed_m_s=max(tr.speed_min_m_s, 0.1 * tr.speed_m_s), speed_m_s=speed)
+                slow_speed_m_s=tr.slow_speed_m_s, speed_m_s=speed)
         with np.errstate(invalid='ignore'):
             closing = ranges < prev
         known = mines[np.all(np.isfinite(mines), axis=1)]

@@ -69,7 +69,6 @@ class PlannerCore:
         self.retry_t = -math.inf
         self.plan_mines = np.zeros((0, 2))
         self.replans = 0
-        self.expansions_total = 0
         self.last_expansions = 0
         self._target_leg = -1
 
@@ -215,9 +214,8 @@ class PlannerCore:
         of the generator's mine array (non-finite rows have infinite range).
         """
         notes: list[str] = []
-        need = self.route is None or leg_index != self._target_leg
-        changed = need or self.changed_near_route(known, st)
-        need = need or changed
+        need = changed = (self.route is None or leg_index != self._target_leg
+                          or self.changed_near_route(known, st))
         if self.route is not None and route_done(st, self.route, self.seg):
             if self.route.purpose == 'to_loiter':
                 side = 1.0 if self.route.curvatures_per_m[-1] >= 0.0 else -1.0

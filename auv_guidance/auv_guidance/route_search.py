@@ -124,7 +124,6 @@ class SearchResult:
         expansions: nodes expanded.
         points_xy_m: (K, 2) dense route polyline (start, every sample of every primitive).
         curvatures_per_m: (K - 1,) curvature of the arc each polyline segment belongs to.
-        headings_rad: (K,) heading at each polyline point.
     """
 
     found: bool
@@ -132,7 +131,6 @@ class SearchResult:
     expansions: int
     points_xy_m: FloatArray
     curvatures_per_m: FloatArray
-    headings_rad: FloatArray
 
 
 _Prims = tuple[list[list[FloatArray]], list[list[NDArray[np.int64]]],
@@ -321,7 +319,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             heapq.heappush(heap, (g + h(nx, ny), new_id))
     if goal_node < 0:
         empty = np.zeros((0, 2))
-        return SearchResult(False, not heap, expansions, empty, np.zeros(0), np.zeros(0))
+        return SearchResult(False, not heap, expansions, empty, np.zeros(0))
     chain = []
     n = goal_node
     while n >= 0:
@@ -329,7 +327,6 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         n = nodes[n][5]
     chain.reverse()
     pts_out = [(x0, y0)]
-    heads = [2.0 * math.pi * b0 / nb]
     kaps: list[float] = []
     for a, bnode in itertools.pairwise(chain):
         xa, ya, ba, la, _, _, _ = nodes[a]
@@ -337,7 +334,5 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         for si in range(spec.samples):
             o = off[ba][la][tb, si]
             pts_out.append((xa + float(o[0]), ya + float(o[1])))
-            heads.append(float(th_s[ba][la][tb, si]))
             kaps.append(float(kap[ba][la][tb, si]))
-    return SearchResult(True, False, expansions, np.array(pts_out), np.array(kaps),
-                        np.array(heads))
+    return SearchResult(True, False, expansions, np.array(pts_out), np.array(kaps))

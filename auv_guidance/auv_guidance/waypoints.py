@@ -99,6 +99,12 @@ class Track:
                                 f'got {self.speed_rate_max_m_s2}')
 
     @property
+    def slow_speed_m_s(self) -> float:
+        """Path speed where a planned route is tight and of a hold (planned mode, ALL_STOP):
+        the scheduled minimum, at least a tenth of the nominal speed."""
+        return max(self.speed_min_m_s, 0.1 * self.speed_m_s)
+
+    @property
     def n_legs(self) -> int:
         """Number of legs (waypoints - 1)."""
         return len(self.waypoints) - 1
