@@ -17,6 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from auv_bringup.errors import ScenarioError
+from auv_bringup.overrides import load_scenario_with
 from auv_bringup.scenario import MAX_STEPS, MAX_WAYPOINTS, load_scenario, scenario_from_dict
 from auv_dynamics.safe_yaml import (
     MAX_ALIASES,
@@ -45,6 +46,7 @@ def _write(tmp_path: Path, text: str | bytes, name: str = 'f.yaml') -> Path:
 
 
 @pytest.mark.parametrize(('loader', 'error'), [(load_scenario, ScenarioError),
+                                          (load_scenario_with, ScenarioError),  # the CLIs'
                                           (load_minefield, MinefieldError)])
 @pytest.mark.parametrize(('content', 'match'), [
     (BOMB, 'aliases expand'),

@@ -15,7 +15,7 @@ from typing import Any
 import yaml
 
 from auv_bringup.errors import ScenarioError
-from auv_bringup.scenario import Scenario, scenario_from_dict
+from auv_bringup.scenario import Scenario, read_yaml_mapping, scenario_from_dict
 
 __all__ = [
     'add_override_arguments',
@@ -92,21 +92,6 @@ def set_minefield_seed(d: dict[str, Any], seed: int) -> None:
     if not isinstance(inner, dict) or not isinstance(inner.get('random_uniform'), dict):
         raise ScenarioError('--seed: the scenario has no minefield.random_uniform to seed')
     inner['random_uniform']['seed'] = seed
-
-
-def read_yaml_mapping(path: str | Path, kind: str = 'scenario',
-                      error: type[ScenarioError] = ScenarioError) -> dict[str, Any]:
-    """The parsed (not yet validated) mapping of a YAML file; ``error`` names the file."""
-    p = Path(path)
-    try:
-        data = yaml.safe_load(p.read_text())
-    except OSError as err:
-        raise error(f'{kind} file {p}: {err.strerror}') from err
-    except yaml.YAMLError as err:
-        raise error(f'{kind} file {p}: not valid YAML ({err})') from err
-    if not isinstance(data, dict):
-        raise error(f'{kind} file {p}: must be a mapping, got {type(data).__name__}')
-    return data
 
 
 def read_scenario_dict(path: str | Path) -> dict[str, Any]:

@@ -31,8 +31,8 @@ from auv_sonar_sim.sonar import SonarParams
 
 from auv_bringup.errors import ScenarioError
 
-__all__ = ['Scenario', 'GuidanceKind', 'load_scenario', 'scenario_from_dict', 'MAX_STEPS',
-           'MAX_SUBSTEPS', 'MAX_WAYPOINTS', 'RANGES']
+__all__ = ['Scenario', 'GuidanceKind', 'load_scenario', 'read_yaml_mapping', 'scenario_from_dict',
+           'MAX_STEPS', 'MAX_SUBSTEPS', 'MAX_WAYPOINTS', 'RANGES']
 
 #: Bounds on the work a scenario may ask for (docs/reliability.md, "File limits").
 MAX_STEPS = 100_000          # duration_s / dt_s (10 000 s at 10 Hz)
@@ -392,13 +392,22 @@ def _scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
         goal_radius_m=num['goal_radius_m'], source=dict(d))
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario YAML file."""
+def read_yaml_mapping(path: str | Path, kind: str = 'scenario',
+                      error: type[ScenarioError] = ScenarioError) -> dict[str, Any]:
+    """The parsed (not yet validated) mapping of a YAML file, read within the file limits of
+    ``auv_dynamics.safe_yaml`` (docs/reliability.md); ``error`` names the file."""
     p = Path(path)
     try:
         data = read_yaml_file(p)
     except OSError as err:
-        raise ScenarioError(f'scenario file {p}: {err.strerror or err}') from err
+        raise error(f'{kind} file {p}: {err.strerror or err}') from err
     except YamlLimitError as err:
-        raise ScenarioError(f'scenario file {p}: {err}') from err
-    return scenario_from_dict(data, source_name=p.stem)
+        raise error(f'{kind} file {p}: {err}') from err
+    if not isinstance(data, dict):
+        raise error(f'{kind} file {p}: must be a mapping, got {type(data).__name__}')
+    return data
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file (within the file limits)."""
+    return scenario_from_dict(read_yaml_mapping(path), source_name=Path(path).stem)
