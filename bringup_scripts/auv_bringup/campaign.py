@@ -29,20 +29,9 @@ from auv_bringup.campaign_report import write_outputs
 from auv_bringup.campaign_spec import Campaign, Case, case_id, load_campaign
 from auv_bringup.errors import BringupError
 
-__all__ = ['classify', 'main', 'run_campaign']
+__all__ = ['main', 'run_campaign']
 
 RUNS, FEAS = 'runs.jsonl', 'feasibility.jsonl'
-
-
-def classify(metrics: dict[str, Any], success: bool) -> str:
-    """Outcome class: the metrics' ``outcome`` when present, else from the metrics."""
-    if metrics.get('outcome'):
-        return str(metrics['outcome'])
-    if success:
-        return 'success'
-    if metrics.get('avoid_range_violated_vehicle'):
-        return 'violation'
-    return 'goal_missed'
 
 
 def read_jsonl(path: Path) -> list[dict[str, Any]]:
@@ -96,10 +85,6 @@ class _Progress:
             print(file=sys.stderr)
 
 
-def _field_key(inputs: dict[str, Any]) -> str:
-    return case_id(inputs)
-
-
 def run_campaign(campaign: Campaign, out: Path, *, workers: int | None = None,
                  scheduler: str | None = None, resume: bool = False, figures: bool = True,
                  feasibility: bool = True, limit: int | None = None,
@@ -128,7 +113,7 @@ def run_campaign(campaign: Campaign, out: Path, *, workers: int | None = None,
     for c in campaign.cases:
         if feasibility and c.scenario.get('guidance', {}).get('mode', 'track') == 'track':
             inp = feasibility_inputs(c.build(), campaign.success.goal_radius_m)
-            key = _field_key(inp)
+            key = case_id(inp)
             fields[c.id] = key
             field_inputs.setdefault(key, inp)
     for c in campaign.cases:  # the replay files (written once)
@@ -186,7 +171,7 @@ def _row(campaign: Campaign, case: Case, result: dict[str, Any]) -> dict[str, An
     success = campaign.success.judge(metrics)
     return {'case_id': case.id, 'variant': case.variant, 'family': case.family,
             'seed': case.seed, 'overrides': dict(case.overrides), 'metrics': metrics,
-            'outcome': classify(metrics, success), 'success': success,
+            'outcome': str(metrics['outcome']), 'success': success,
             'run_wall_s': result['run_wall_s'], 'track_xy_m': result['track_xy_m'],
             'mines_xy_m': result['mines_xy_m'], 'goal_xy_m': result.get('goal_xy_m')}
 

@@ -93,12 +93,16 @@ def write_minefield(sc: Scenario, path: Path) -> Path:
     return path
 
 
-def write_parameter_files(params: dict[str, dict[str, Any]], directory: Path) -> dict[str, Path]:
-    """One ``<node>.yaml`` in ``ros__parameters`` form per node; returns the paths."""
+def write_parameter_files(params: dict[str, dict[str, Any]], directory: Path, *,
+                          namespace: str = '') -> dict[str, Path]:
+    """One ``<node>.yaml`` in ``ros__parameters`` form per node; returns the paths. Under a
+    ``namespace`` each file is keyed by the node's full name (``/auv2/plant``): a plain node
+    name matches only the node in the root namespace."""
     directory.mkdir(parents=True, exist_ok=True)
     paths = {}
     for node, values in params.items():
         path = directory / f'{node}.yaml'
-        path.write_text(yaml.safe_dump({node: {'ros__parameters': values}}, sort_keys=True))
+        key = f'{namespace}/{node}' if namespace else node
+        path.write_text(yaml.safe_dump({key: {'ros__parameters': values}}, sort_keys=True))
         paths[node] = path
     return paths

@@ -272,9 +272,7 @@ class _Run:
         self.n_subs = len(ODOMETRY_SUBSCRIBERS) + 2 + \
             (self.params['path_generator']['step_on'] == 'odometry')
         self.params['plant']['lockstep.min_subscribers'] = self.n_subs
-        self.files = write_parameter_files(self.params, out_dir / 'params')
-        if namespace:
-            _namespace_parameter_files(self.files, namespace)
+        self.files = write_parameter_files(self.params, out_dir / 'params', namespace=namespace)
         self.graph = Graph(out_dir, env)
         # Always a context of its own: the default one may be in use by the caller, or shut down
         # by an earlier run (rclpy cannot init it twice).
@@ -303,7 +301,6 @@ class _Run:
         self.command_ns = -1  # latest command stamp seen
         self.first_stamp: int | None = None  # real time: the first odometry stamp
         self.end_reason = ''  # END_REASONS
-        self.ignored_stamps = 0  # odometry / command / reference stamps the runner refused
         self.plant_failure = ''
 
     def start(self, bag: Path, storage: str, plant: str) -> None:
@@ -376,7 +373,6 @@ class _Run:
         def on_odometry(msg: Odometry) -> None:
             stamp = stamp_to_ns(msg.header.stamp)
             if not self._plausible(stamp, max(self.command_ns, 0) + dt_ns):
-                self.ignored_stamps += 1
                 return
             if self.first_wall is None:
                 self.first_wall = time.monotonic()
@@ -390,15 +386,11 @@ class _Run:
             if msg.mode == GuidanceReference.MODE_FINISHED and self.finished_ns is None:
                 if self._plausible(stamp, self.stamp):
                     self.finished_ns = stamp
-                else:
-                    self.ignored_stamps += 1
 
         def on_command(msg: ActuatorCommand) -> None:
             stamp = stamp_to_ns(msg.header.stamp)
             if self._plausible(stamp, self.stamp):
                 self.command_ns = max(self.command_ns, stamp)
-            else:
-                self.ignored_stamps += 1
 
         def on_diagnostics(msg: DiagnosticArray) -> None:
             for st in msg.status:  # the plant could not integrate, even the safe command
@@ -499,27 +491,16 @@ def _namespace_args(namespace: str) -> list[str]:
     return ['-r', f'__ns:={namespace}', '-r', f'/clock:={namespace}/clock']
 
 
-def _namespace_parameter_files(files: dict[str, Path], namespace: str) -> None:
-    """Key each parameter file by the node's full name (``/auv2/plant``): a plain node name
-    matches only the node in the root namespace."""
-    import yaml
-    for path in files.values():
-        data = yaml.safe_load(path.read_text())
-        path.write_text(yaml.safe_dump({f'{namespace}/{node}': body
-                                        for node, body in data.items()}, sort_keys=True))
-
-
 def _recorder_topics(namespace: str) -> list[str]:
     """auv-record arguments: the contract topics under ``namespace``, /diagnostics global."""
     if not namespace:
         return []
     from auv_bringup.bag_io import DEFAULT_TOPICS, TOPIC_TYPES
-    names = [f'{namespace}{DEFAULT_TOPICS[k]}:{TOPIC_TYPES[k]}' for k in DEFAULT_TOPICS
-             if k != 'diagnostics']
-    from auv_bringup.bag_viz import ROUTE_TOPIC
-    names.append(f'{namespace}{ROUTE_TOPIC}:nav_msgs/msg/Path')  # recorded once published
-    return ['--namespace', namespace, '--topics', *names,
-            f"{DEFAULT_TOPICS['diagnostics']}:{TOPIC_TYPES['diagnostics']}"]
+    from auv_bringup.record import contract_topics
+    topics = contract_topics(namespace=namespace)
+    del topics[namespace + DEFAULT_TOPICS['diagnostics']]
+    topics[DEFAULT_TOPICS['diagnostics']] = TOPIC_TYPES['diagnostics']
+    return ['--namespace', namespace, '--topics', *(f'{t}:{ty}' for t, ty in topics.items())]
 
 
 def _start_bridge(graph: Graph, sc: Scenario, plant_params: dict[str, Any], out_dir: Path, *,
