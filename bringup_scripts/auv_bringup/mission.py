@@ -383,9 +383,9 @@ class _Run:
 
         def on_reference(msg: GuidanceReference) -> None:
             stamp = stamp_to_ns(msg.header.stamp)
-            if msg.mode == GuidanceReference.MODE_FINISHED and self.finished_ns is None:
-                if self._plausible(stamp, self.stamp):
-                    self.finished_ns = stamp
+            if msg.mode == GuidanceReference.MODE_FINISHED and self.finished_ns is None and \
+                    self._plausible(stamp, self.stamp):
+                self.finished_ns = stamp
 
         def on_command(msg: ActuatorCommand) -> None:
             stamp = stamp_to_ns(msg.header.stamp)
