@@ -157,10 +157,9 @@ class VehicleBridge(Node):
         self._pub_odom = self.create_publisher(Odometry, topics['odometry'], QOS_STREAM)
         self._pub_clock = (self.create_publisher(Clock, topics['clock'], QOS_CLOCK)
                            if self.lockstep else None)
-        self._pub_diag = self.create_publisher(DiagnosticArray, topics['diagnostics'],
-                                               QOS_STREAM)
         self._guard = InputGuard(self, diagnostics_topic=topics['diagnostics'],
                                  lockstep=self.lockstep)
+        self._pub_diag = self._guard.diagnostics_publisher  # one publisher on the topic
         self._command_topic = topics['command']
         self._invalid_published_s = -math.inf  # wall time of the last link report on one
         self.create_subscription(ActuatorCommandMsg, topics['command'], self._on_command,
@@ -253,8 +252,6 @@ class VehicleBridge(Node):
         self.counters['commands'] += 1
         stamp = stamp_to_ns(msg.header.stamp)
         command = (msg.propeller_rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
-        problems = command_problems(msg, self._limits, self.frames.base_link,
-                                    allow_reverse=self.allow_reverse, rel_tol=0.0)
         if self.lockstep:
             latest = self._latest
             if latest is None:
@@ -282,6 +279,8 @@ class VehicleBridge(Node):
                     f'{None if self._latest is None else self._latest.t_ns} ns',
                     throttle_duration_sec=2.0)
                 return
+        problems = command_problems(msg, self._limits, self.frames.base_link,
+                                    allow_reverse=self.allow_reverse, rel_tol=0.0)
         if problems:
             self._reject_command(problems)
             command = self.safe
