@@ -15,6 +15,13 @@ keeps at least R_avoid from every mine? Checks, in order (docs/planner.md):
    found -> ``feasible`` with the route as a certificate (arcs with |kappa| <= kappa_max,
    sampled); open set exhausted -> ``infeasible`` ('search exhausted at resolution ...'): NOT a
    proof, a finer resolution might find a route; budget spent -> ``undetermined`` ('budget').
+
+With ``dkds_max_per_m2`` the question is the stricter one of a *flyable* path (issue 9's
+"a route the vehicle can fly"): |kappa| <= kappa_max **and** |dkappa/ds| <= dkds_max from the
+start's curvature. Step 4 then searches clothoid primitives (``SearchSpec.clothoid``) whose
+curvature ramps between the levels {-1, -1/2, 0, 1/2, 1} kappa_max at most at dkds_max
+(``flyable_spec``: the heading resolution is chosen so that half a level per primitive is
+within the limit), so a route found is a certificate that respects both limits.
 """
 from __future__ import annotations
 
@@ -26,10 +33,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import PathState
-from auv_guidance.route_search import (SearchResult, SearchSpec, min_clearance, search_box,
-                                       search_route)
+from auv_guidance.route_search import (SearchResult, SearchSpec, clothoid_resolution,
+                                       min_clearance, search_box, search_route)
 
-__all__ = ['FeasibilityResult', 'check_feasibility']
+__all__ = ['FeasibilityResult', 'check_feasibility', 'flyable_spec']
 
 FloatArray = NDArray[np.float64]
 
@@ -92,17 +99,29 @@ def _point_connected(mines: FloatArray, start: FloatArray, goal: FloatArray, rad
         seen = g2
 
 
+def flyable_spec(kappa_max_per_m: float, dkds_max_per_m2: float, max_expansions: int
+                 ) -> SearchSpec:
+    """Clothoid lattice whose ramps keep |dkappa/ds| <= dkds_max (module docstring)."""
+    bins, turn = clothoid_resolution(kappa_max_per_m, dkds_max_per_m2)
+    return SearchSpec(kappa_max_per_m=kappa_max_per_m, heading_bins=bins, turn_bins=turn,
+                      clothoid=True, curvature_fractions=(-1.0, -0.5, 0.0, 0.5, 1.0),
+                      cell_m=0.5, max_expansions=max_expansions, switch_cost=0.0,
+                      turn_cost=0.0, heuristic_weight=1.5)
+
+
 def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: ArrayLike,
                       goal_radius_m: float, avoid_range_m: float, kappa_max_per_m: float,
-                      max_expansions: int = 200_000) -> FeasibilityResult:
+                      max_expansions: int = 200_000, dkds_max_per_m2: float | None = None
+                      ) -> FeasibilityResult:
     """Feasibility of the crossing with full knowledge of the field (module docstring).
 
     Args:
         mines_xy_m: (N, 2) true mine positions, ``map_ned``.
-        start: start pose (x, y, heading; curvature is not constrained by the check).
+        start: start pose (x, y, heading; its curvature is the clothoid search's start).
         goal_xy_m: goal centre (2,); goal_radius_m: goal disc radius (> 0).
         avoid_range_m: R_avoid; kappa_max_per_m: curvature limit (> 0).
         max_expansions: Hybrid A* budget.
+        dkds_max_per_m2: None: |kappa| only; else also |dkappa/ds| <= this (flyable).
     """
     mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
     goal = np.asarray(goal_xy_m, dtype=np.float64).reshape(2)
@@ -110,6 +129,10 @@ def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: Arr
     if not (np.all(np.isfinite(mines)) and np.all(np.isfinite(goal))
             and all(math.isfinite(v) for v in vals)):
         raise GuidanceError('check_feasibility: mines, start, goal and limits must be finite')
+    if dkds_max_per_m2 is not None and not (math.isfinite(dkds_max_per_m2)
+                                            and dkds_max_per_m2 > 0.0):
+        raise GuidanceError(f'check_feasibility: dkds_max_per_m2 must be > 0 (1/m^2), got '
+                            f'{dkds_max_per_m2}')
     if not (goal_radius_m > 0.0 and avoid_range_m >= 0.0 and kappa_max_per_m > 0.0):
         raise GuidanceError('check_feasibility: goal_radius_m > 0, avoid_range_m >= 0, '
                             'kappa_max_per_m > 0 required')
@@ -120,7 +143,8 @@ def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: Arr
         return FeasibilityResult('infeasible', 'goal disc covered', None, 0)
     spec = SearchSpec(kappa_max_per_m=kappa_max_per_m, cell_m=0.5,
                       max_expansions=max_expansions, switch_cost=0.0, turn_cost=0.0,
-                      heuristic_weight=1.5)
+                      heuristic_weight=1.5) if dkds_max_per_m2 is None else \
+        flyable_spec(kappa_max_per_m, dkds_max_per_m2, max_expansions)
     pad = avoid_range_m + 4.0 / kappa_max_per_m
     box = search_box(mines, np.vstack([st, goal]), pad)
 
@@ -130,7 +154,8 @@ def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: Arr
                             clearance_m=avoid_range_m + 1e-6,
                             spec=replace(spec, max_expansions=budget),
                             goal_xy_m=(float(goal[0]), float(goal[1])),
-                            goal_radius_m=goal_radius_m, bounds=box)
+                            goal_radius_m=goal_radius_m, bounds=box,
+                            start_kappa_per_m=start.kappa_per_m)
     res = run(min(max_expansions, 3000))  # most feasible fields: found quickly
     if not res.found:
         if len(mines) and not _point_connected(mines, st, goal, goal_radius_m, avoid_range_m,
@@ -143,6 +168,7 @@ def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: Arr
         return FeasibilityResult('feasible', 'path found', res.points_xy_m, res.expansions)
     if res.exhausted:
         return FeasibilityResult('infeasible', f'search exhausted at resolution cell '
-                                 f'{spec.cell_m} m, {spec.heading_bins} headings, arcs '
+                                 f'{spec.cell_m} m, {spec.heading_bins} headings, '
+                                 f'{"clothoids" if spec.clothoid else "arcs"} '
                                  f'{spec.step_m:.2f} m', None, res.expansions)
     return FeasibilityResult('undetermined', 'budget', None, res.expansions)

@@ -18,6 +18,7 @@ Never a latched coasting stop: ALL_STOP and the stall timer are not used in this
 """
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, replace
 
@@ -30,9 +31,12 @@ from auv_guidance.planner import (FollowLimits, Route, approach_speed, closest_s
                                   integrate,
                                   loiter_route, plan_loiter, plan_route, rollout, route_dkds,
                                   route_done)
-from auv_guidance.route_search import SearchSpec, min_clearance, search_box
+from auv_guidance.route_search import SearchSpec, clothoid_resolution, min_clearance, search_box
 
 __all__ = ['PlannedStep', 'PlannerCore']
+
+JUDGE_S = 1.0         # a best-effort hold is judged again this often (s)
+BEST_EFFORT_S = 40.0  # rollout horizon of the best-effort candidates (s)
 
 FloatArray = NDArray[np.float64]
 
@@ -58,7 +62,9 @@ class PlannerCore:
         self.speed: float | None = None
         self.rejected: Route | None = None
         self.reflex = replace(av, mode=AvoidanceMode.IMPROVED)
+        bins, turn = clothoid_resolution(lim.kappa_max_per_m, lim.dkds_max_per_m2)
         self.spec = SearchSpec(kappa_max_per_m=lim.kappa_max_per_m, clothoid=True,
+                               heading_bins=bins, turn_bins=turn,
                                curvature_fractions=(-1.0, -0.5, 0.0, 0.5, 1.0),
                                max_expansions=av.plan_max_expansions)
         self.route: Route | None = None
@@ -71,6 +77,7 @@ class PlannerCore:
         self.replans = 0
         self.last_expansions = 0
         self._target_leg = -1
+        self.judge_t = -math.inf
 
     @property
     def loiter_radius_m(self) -> float:
@@ -157,45 +164,57 @@ class PlannerCore:
             return self.blocked_msg
         self.blocked = True
         self.slow = True
+        self.blocked_msg = msg + '; ' + self.hold(st, known)
+        return self.blocked_msg
+
+    def hold(self, st: PathState, known: FloatArray) -> str:
+        """Take the clearest hold from ``st``: a clear loiter circle, else a route to where
+        one is clear (turning back), else the manoeuvre of largest clearance (re-judged every
+        ``JUDGE_S`` while it is the best there is). Returns what it is."""
+        av = self.av
+        clear = av.avoid_range_m + av.plan_margin_m
         pad = av.avoid_range_m + 4.0 / self.lim.kappa_max_per_m
         loiter, exp = plan_loiter(st, known, clear_m=clear, radius_m=self.loiter_radius_m,
                                   spec=self.spec, bounds=search_box(
                                       known, np.array([[st.x_m, st.y_m]]), pad))
         self.last_expansions += exp
-        if loiter is None:  # nothing clear: the least bad, re-judged at every retry
+        self.judge_t = st.t_s + JUDGE_S
+        if loiter is None:  # nothing clear: the least bad
             loiter, keep = self.best_effort(st, known)
-            msg += ('; no clear loiter circle found: taking the manoeuvre of largest clearance '
-                    f'({loiter.rollout_clearance_m:.2f} m, {loiter.purpose})')
+            msg = ('no clear loiter circle found: taking the manoeuvre of largest clearance '
+                   f'({loiter.rollout_clearance_m:.2f} m, {loiter.purpose})')
             if keep:  # carrying on: same route and segment, its clearance re-judged
                 self.route = loiter
-                self.blocked_msg = msg
                 return msg
         elif loiter.cyclic:
             loiter = replace(loiter, rollout_clearance_m=clear)
-            msg += '; loitering on a clear circle'
+            msg = 'loitering on a clear circle'
         else:
-            msg += '; moving to clear water to loiter (turning back)'
+            msg = 'moving to clear water to loiter (turning back)'
         self.set_route(loiter)
-        self.blocked_msg = msg
         return msg
 
     def best_effort(self, st: PathState, known: FloatArray) -> tuple[Route, bool]:
-        """Of the rejected goal route, the tightest circles to either side and the current
-        route carried on, the one whose rollout keeps the largest clearance (nothing keeps
-        R_avoid + margin); True when it is the current route."""
+        """Of the rejected goal route, the current route carried on and the tightest circles
+        to either side entered at once or after 2, 4, 6 or 8 m straight, the one whose
+        rollout (``BEST_EFFORT_S``) keeps the largest clearance (nothing keeps R_avoid +
+        margin); True when it is the current route."""
         cur = self.lim.speed_nominal_m_s if self.speed is None else self.speed
+        steps = round(BEST_EFFORT_S / self.lim.dt_s)
 
         def clr(r: Route, seg: int = 0) -> float:
-            path = rollout(st, r, cur, self.slow_speed_m_s, self.lim, 400, seg)
+            path = rollout(st, r, cur, self.slow_speed_m_s, self.lim, steps, seg)
             return float(np.min(min_clearance(path, known))) if len(known) else math.inf
         cands: list[tuple[float, int, Route]] = []
-        if self.rejected is not None:
-            cands.append((clr(self.rejected), 1, replace(self.rejected, purpose='goal')))
-        for i, side in enumerate((1.0, -1.0)):
-            r = loiter_route(st, side, 1.0 / self.lim.kappa_max_per_m)
-            cands.append((clr(r), 2 + i, r))
         if self.route is not None:
             cands.append((clr(self.route, self.seg), 0, self.route))
+        if self.rejected is not None:
+            cands.append((clr(self.rejected), 1, replace(self.rejected, purpose='goal')))
+        radius = 1.0 / self.lim.kappa_max_per_m
+        for i, (ahead, side) in enumerate(itertools.product((0.0, 2.0, 4.0, 6.0, 8.0),
+                                                            (1.0, -1.0))):
+            r = loiter_route(st, side, radius, ahead_m=ahead)
+            cands.append((clr(r), 2 + i, r))
         c, _, best = max(cands, key=lambda t: (t[0], -t[1]))
         return replace(best, rollout_clearance_m=c), best is self.route
 
@@ -217,20 +236,32 @@ class PlannerCore:
         need = changed = (self.route is None or leg_index != self._target_leg
                           or self.changed_near_route(known, st))
         if self.route is not None and route_done(st, self.route, self.seg):
-            if self.route.purpose == 'to_loiter':
-                side = 1.0 if self.route.curvatures_per_m[-1] >= 0.0 else -1.0
-                self.set_route(loiter_route(st, side, self.loiter_radius_m))
+            if self.route.purpose in ('to_loiter', 'loiter_ahead'):
+                k_end = float(self.route.curvatures_per_m[-1])
+                side = 1.0 if k_end >= 0.0 else -1.0
+                radius = self.loiter_radius_m if self.route.purpose == 'to_loiter' else \
+                    1.0 / abs(k_end)
+                self.set_route(replace(loiter_route(st, side, radius),
+                                       rollout_clearance_m=self.route.rollout_clearance_m))
             elif self.route.purpose == 'safe_point' and not self.blocked:
                 self.blocked = True
-                self.blocked_msg = ('BLOCKED: goal inside R_avoid of a known mine; holding at '
-                                    'the closest safe point')
-                self.set_route(loiter_route(st, 1.0, self.loiter_radius_m))
+                self.blocked_msg = ('BLOCKED: goal inside R_avoid of a known mine; at the '
+                                    'closest safe point, ' + self.hold(st, known))
                 notes.append(self.blocked_msg)
                 self.retry_t = st.t_s + self.av.plan_retry_s
             elif self.route.purpose == 'goal':
                 need = changed = True
         if self.blocked and st.t_s >= self.retry_t:
             need = True
+        elif self.blocked and st.t_s >= self.judge_t and self.route is not None and \
+                self.route.rollout_clearance_m < self.av.avoid_range_m + self.av.plan_margin_m:
+            self.judge_t = st.t_s + JUDGE_S  # a best effort: the least bad, judged again
+            best, keep = self.best_effort(st, known)
+            if not keep and best.rollout_clearance_m > self.route.rollout_clearance_m:
+                self.set_route(best)
+            else:
+                self.route = replace(self.route,
+                                     rollout_clearance_m=best.rollout_clearance_m)
         elif not need and st.t_s >= self.retry_t and self.route is not None and \
                 self.slow_speed_m_s < speed:  # speed lever: slow only where the route is tight
             self.retry_t = st.t_s + self.av.plan_retry_s

@@ -70,7 +70,8 @@ class Route:
 
     ``purpose``: 'goal' (ends in the goal disc), 'safe_point' (ends at the closest safe point
     to a goal covered by a mine), 'to_loiter' (ends where a clear loiter circle starts),
-    'loiter' (a closed circle).
+    'loiter' (a closed circle), 'loiter_ahead' (a best-effort hold: a straight lead-in and
+    once round a circle, then that circle).
     """
 
     points_xy_m: FloatArray
@@ -78,6 +79,7 @@ class Route:
     purpose: str
     cyclic: bool = False
     rollout_clearance_m: float = math.inf
+    dkds_per_m2: FloatArray | None = None  # per segment: the clothoid ramp (None: arcs)
 
     @property
     def n_segments(self) -> int:
@@ -91,11 +93,17 @@ class Route:
 
 
 def route_dkds(st: PathState, route: Route, seg: int, lim: FollowLimits) -> tuple[float, int]:
-    """Path-keeping dkappa/ds along the route and the (advanced) segment index."""
+    """Path-keeping dkappa/ds along the route and the (advanced) segment index.
+
+    At the path point's projection on the segment the route's tangent heading and curvature
+    are those of its arc (the chord's heading turned by kappa (a - L/2), the curvature moved by
+    the ramp); the steering law closes the errors to them and the ramp is fed forward, so a
+    path started on the route follows its clothoids without the law's lag."""
     n = route.n_segments
     while True:
         leg = route.leg(seg)
-        if along_track(st.x_m, st.y_m, leg) < leg.length_m:
+        a = along_track(st.x_m, st.y_m, leg)
+        if a < leg.length_m:
             break
         if seg + 1 < n:
             seg += 1
@@ -103,12 +111,14 @@ def route_dkds(st: PathState, route: Route, seg: int, lim: FollowLimits) -> tupl
             seg = 0
         else:
             break
-    dkp = steering_dkds_saturated(kappa=st.kappa_per_m,
-                                  kappa_track=float(route.curvatures_per_m[seg]),
-                                  dtheta=wrap_angle(st.theta_rad - leg.heading_rad),
-                                  cross_track=signed_cross_track(st.x_m, st.y_m, leg),
-                                  k=lim.k_per_m, kappa_max=lim.kappa_max_per_m,
-                                  approach_angle_max_rad=lim.approach_angle_max_rad)
+    off = min(max(a, 0.0), leg.length_m) - 0.5 * leg.length_m
+    kap = float(route.curvatures_per_m[seg])
+    ramp = 0.0 if route.dkds_per_m2 is None else float(route.dkds_per_m2[seg])
+    dkp = ramp + steering_dkds_saturated(
+        kappa=st.kappa_per_m, kappa_track=kap + ramp * off,
+        dtheta=wrap_angle(st.theta_rad - leg.heading_rad - kap * off),
+        cross_track=signed_cross_track(st.x_m, st.y_m, leg), k=lim.k_per_m,
+        kappa_max=lim.kappa_max_per_m, approach_angle_max_rad=lim.approach_angle_max_rad)
     return dkp, seg
 
 
@@ -186,17 +196,18 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
         if not res.found:
             reason = 'search exhausted' if res.exhausted else 'search budget spent'
             continue
-        pts, kaps = res.points_xy_m, res.curvatures_per_m
+        pts, kaps, ramps = res.points_xy_m, res.curvatures_per_m, res.dkds_per_m2
         if len(pts) < 2:  # already in the goal disc: a short straight stub
             pts = np.array([[st.x_m, st.y_m], [st.x_m + math.cos(st.theta_rad),
                                                 st.y_m + math.sin(st.theta_rad)]])
-            kaps = np.zeros(1)
+            kaps = ramps = np.zeros(1)
         length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
         for v in targets_m_s:
             steps = int(length / max(min(v, speed_m_s) * lim.dt_s, 1e-6)) + 200
-            path = rollout(st, Route(pts, kaps, purpose), speed_m_s, v, lim, steps)
+            route = Route(pts, kaps, purpose, dkds_per_m2=ramps)
+            path = rollout(st, route, speed_m_s, v, lim, steps)
             clr = float(np.min(min_clearance(path, mines))) if len(mines) else math.inf
-            route = Route(pts, kaps, purpose, rollout_clearance_m=clr)
+            route = replace(route, rollout_clearance_m=clr)
             if clr >= need:
                 return route, v, expansions, ''
             if best is None or clr > best.rollout_clearance_m:
@@ -209,15 +220,24 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
         reason
 
 
-def loiter_route(st: PathState, side: float, radius_m: float, n: int = 36) -> Route:
-    """Closed circle tangent to the pose, to starboard (side +1) or port (-1)."""
-    cx = st.x_m + radius_m * math.cos(st.theta_rad + side * 0.5 * math.pi)
-    cy = st.y_m + radius_m * math.sin(st.theta_rad + side * 0.5 * math.pi)
-    a0 = math.atan2(st.y_m - cy, st.x_m - cx)
+def loiter_route(st: PathState, side: float, radius_m: float, n: int = 36,
+                 ahead_m: float = 0.0) -> Route:
+    """Closed circle tangent to the pose, to starboard (side +1) or port (-1); with
+    ``ahead_m`` > 0 tangent to the heading that far ahead, reached by a straight lead-in."""
+    c, s = math.cos(st.theta_rad), math.sin(st.theta_rad)
+    x0, y0 = st.x_m + ahead_m * c, st.y_m + ahead_m * s
+    cx = x0 + radius_m * math.cos(st.theta_rad + side * 0.5 * math.pi)
+    cy = y0 + radius_m * math.sin(st.theta_rad + side * 0.5 * math.pi)
+    a0 = math.atan2(y0 - cy, x0 - cx)
     t = a0 + side * 2.0 * math.pi * np.arange(n + 1) / n
     pts = np.column_stack([cx + radius_m * np.cos(t), cy + radius_m * np.sin(t)])
     pts[-1] = pts[0]
-    return Route(pts, np.full(n, side / radius_m), 'loiter', cyclic=True)
+    kaps = np.full(n, side / radius_m)
+    if ahead_m <= 0.0:
+        return Route(pts, kaps, 'loiter', cyclic=True)
+    # lead-in: straight to the circle, then once round it (a leg sequence, not cyclic)
+    return Route(np.vstack([[[st.x_m, st.y_m]], pts]), np.concatenate([[0.0], kaps]),
+                 'loiter_ahead')
 
 
 def plan_loiter(st: PathState, mines: FloatArray, *, clear_m: float, radius_m: float,
@@ -243,7 +263,8 @@ def plan_loiter(st: PathState, mines: FloatArray, *, clear_m: float, radius_m: f
                        start_kappa_per_m=st.kappa_per_m)
     if not res.found or len(res.points_xy_m) < 2:
         return None, res.expansions
-    return Route(res.points_xy_m, res.curvatures_per_m, 'to_loiter'), res.expansions
+    return Route(res.points_xy_m, res.curvatures_per_m, 'to_loiter',
+                 dkds_per_m2=res.dkds_per_m2), res.expansions
 
 
 def closest_safe_point(goal_xy: tuple[float, float], mines: FloatArray, clear_m: float,

@@ -31,7 +31,8 @@ from numpy.typing import NDArray
 
 from auv_guidance.errors import GuidanceError
 
-__all__ = ['SearchResult', 'SearchSpec', 'min_clearance', 'search_box', 'search_route']
+__all__ = ['SearchResult', 'SearchSpec', 'clothoid_resolution', 'min_clearance', 'search_box',
+           'search_route']
 
 FloatArray = NDArray[np.float64]
 GoalTest = Callable[[float, float, int], bool]
@@ -114,6 +115,25 @@ class SearchSpec:
         return self.turn_bins * 2.0 * math.pi / self.heading_bins / self.kappa_max_per_m
 
 
+def clothoid_resolution(kappa_max_per_m: float, dkds_max_per_m2: float) -> tuple[int, int]:
+    """(heading_bins, turn_bins) of a clothoid lattice over the levels {-1, -1/2, 0, 1/2, 1}
+    kappa_max whose ramps are as steep as ``dkds_max`` allows, no steeper.
+
+    Half a level per primitive of length ``turn 2 pi / (bins kappa_max)`` is
+    ``bins kappa_max^2 / (4 pi turn)``: the most bins within the limit (at most 144, at
+    least 8, with more turn bins when the limit is that low)."""
+    turn = 4
+    while True:
+        bins = math.floor(4.0 * math.pi * turn * dkds_max_per_m2 / kappa_max_per_m ** 2)
+        if bins >= 8 or turn >= 64:
+            break
+        turn *= 2
+    if bins < 8:
+        raise GuidanceError(f'dkds_max_per_m2 {dkds_max_per_m2} too small for kappa_max_per_m '
+                            f'{kappa_max_per_m}: no clothoid lattice')
+    return min(bins, 144), turn
+
+
 @dataclass(frozen=True)
 class SearchResult:
     """Outcome of ``search_route``.
@@ -123,7 +143,9 @@ class SearchResult:
         exhausted: the open set emptied (no route at this resolution); False on budget.
         expansions: nodes expanded.
         points_xy_m: (K, 2) dense route polyline (start, every sample of every primitive).
-        curvatures_per_m: (K - 1,) curvature of the arc each polyline segment belongs to.
+        curvatures_per_m: (K - 1,) curvature at the middle of each polyline segment.
+        dkds_per_m2: (K - 1,) dkappa/ds of the primitive each segment belongs to (clothoid
+            ramps; 0 on arcs).
     """
 
     found: bool
@@ -131,6 +153,7 @@ class SearchResult:
     expansions: int
     points_xy_m: FloatArray
     curvatures_per_m: FloatArray
+    dkds_per_m2: FloatArray
 
 
 _Prims = tuple[list[list[FloatArray]], list[list[NDArray[np.int64]]],
@@ -319,7 +342,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             heapq.heappush(heap, (g + h(nx, ny), new_id))
     if goal_node < 0:
         empty = np.zeros((0, 2))
-        return SearchResult(False, not heap, expansions, empty, np.zeros(0))
+        return SearchResult(False, not heap, expansions, empty, np.zeros(0), np.zeros(0))
     chain = []
     n = goal_node
     while n >= 0:
@@ -328,11 +351,16 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
     chain.reverse()
     pts_out = [(x0, y0)]
     kaps: list[float] = []
+    ramps: list[float] = []
     for a, bnode in itertools.pairwise(chain):
         xa, ya, ba, la, _, _, _ = nodes[a]
         tb = nodes[bnode][4]
+        ramp = (fr[nodes[bnode][3]] - fr[la]) * spec.kappa_max_per_m / step \
+            if spec.clothoid else 0.0
         for si in range(spec.samples):
             o = off[ba][la][tb, si]
             pts_out.append((xa + float(o[0]), ya + float(o[1])))
             kaps.append(float(kap[ba][la][tb, si]))
-    return SearchResult(True, False, expansions, np.array(pts_out), np.array(kaps))
+            ramps.append(float(ramp))
+    return SearchResult(True, False, expansions, np.array(pts_out), np.array(kaps),
+                        np.array(ramps))
