@@ -100,7 +100,7 @@ class AvoidanceParams:
         'range factor held at its value at Rh_avoid + margin', 'm', gt=0.0))
     closing_only: bool = field(default=True, metadata=meta(
         'avoid only mines whose range decreases (SENSOR_M.M)'))
-    plan_margin_m: float = field(default=ft(3.0), metadata=meta(
+    plan_margin_m: float = field(default=ft(2.0), metadata=meta(
         'planned: route search clearance beyond avoid_range_m (first try)', 'm', ge=0.0))
     plan_rollout_margin_m: float = field(default=ft(1.0), metadata=meta(
         'planned: clearance of the rolled-out generator path beyond avoid_range_m', 'm',
@@ -113,7 +113,7 @@ class AvoidanceParams:
         'planned: while BLOCKED, search the route to the goal again this often', 's', gt=0.0))
     plan_loiter_radius_factor: float = field(default=1.25, metadata=meta(
         'planned: loiter circle radius in units of 1/kappa_max', ge=1.0))
-    plan_speed_lever: bool = field(default=True, metadata=meta(
+    plan_speed_lever: bool = field(default=False, metadata=meta(
         'planned: slow down where a route needs tighter curvature transitions'))
     plan_hold_circle: bool = field(default=True, metadata=meta(
         'planned: every route node keeps a clear holding circle'))
