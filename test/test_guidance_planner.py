@@ -245,3 +245,31 @@ def test_planned_params_validated() -> None:
         AvoidanceParams(plan_margin_m=0.1, plan_rollout_margin_m=0.2)
     with pytest.raises(Exception, match='plan_loiter_radius_factor'):
         replace(AvoidanceParams(), plan_loiter_radius_factor=0.5)
+
+
+def test_speed_lever_clears_a_mine_the_nominal_speed_cannot() -> None:
+    # a mine 12 m dead ahead of the start: at 2 ft/s the curvature ramp (3.05 m to full turn)
+    # takes the path 6 cm into R_avoid; slowed to 1 ft/s the per-metre ramp limit doubles
+    h = np.array([math.cos(START.theta_rad), math.sin(START.theta_rad)])
+    mines = np.array([np.array([START.x_m, START.y_m]) + 12.0 * h])
+    runs = {}
+    for lever in (False, True):
+        pg = _generator()
+        pg = PathGenerator(pg.track, replace(pg.params, avoidance=replace(
+            pg.params.avoidance, plan_speed_lever=lever)), start=START)
+        xy, speed, kap, dkds = [], [], [], []
+        for _ in range(1500):
+            out = pg.step(mines)
+            if out.finished:
+                break
+            xy.append((out.reference.x_m, out.reference.y_m))
+            speed.append(out.reference.speed_m_s)
+            kap.append(out.reference.curvature_per_m)
+            dkds.append(out.reference.dkds_per_m2)
+        runs[lever] = {'range': np.hypot(*(np.array(xy) - mines[0]).T), 'kappa': np.array(kap),
+                       'speed': np.array(speed), 'dkds': np.array(dkds)}
+    assert float(np.min(runs[False]['range'])) < R_AVOID  # measured 6.033 m < 6.096 m
+    assert float(np.min(runs[True]['range'])) >= R_AVOID + 0.1  # measured 6.236 m
+    assert float(np.min(runs[True]['speed'])) < ft(2.0) - 0.1  # it slowed down
+    assert float(np.min(runs[False]['speed'])) >= ft(2.0) - TOL
+    _assert_flyable(runs[True])  # dkappa/ds within the limit scaled by 2 ft/s / speed

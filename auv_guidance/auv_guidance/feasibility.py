@@ -22,6 +22,13 @@ start's curvature. Step 4 then searches clothoid primitives (``SearchSpec.clotho
 curvature ramps between the levels {-1, -1/2, 0, 1/2, 1} kappa_max at most at dkds_max
 (``flyable_spec``: the heading resolution is chosen so that half a level per primitive is
 within the limit), so a route found is a certificate that respects both limits.
+
+``check_safe_hold`` asks whether staying out of R_avoid was possible at all: can the vehicle,
+knowing the field, fly (|kappa|, |dkappa/ds|) from the start to a pose whose tangent circle of
+radius 1 / kappa_max keeps R_avoid from every mine (a hold it can keep for ever)? The same
+clothoid search, its goal test a clear circle entered at the dkappa/ds limit; 'feasible' with
+the route as a certificate, 'infeasible' when the search is exhausted at its resolution (a
+violation was then unavoidable, at this resolution), 'undetermined' on the budget.
 """
 from __future__ import annotations
 
@@ -36,7 +43,7 @@ from auv_guidance.kinematics import PathState
 from auv_guidance.route_search import (SearchResult, SearchSpec, clothoid_resolution,
                                        min_clearance, search_box, search_route)
 
-__all__ = ['FeasibilityResult', 'check_feasibility', 'flyable_spec']
+__all__ = ['FeasibilityResult', 'check_feasibility', 'check_safe_hold', 'flyable_spec']
 
 FloatArray = NDArray[np.float64]
 
@@ -171,4 +178,45 @@ def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: Arr
                                  f'{spec.cell_m} m, {spec.heading_bins} headings, '
                                  f'{"clothoids" if spec.clothoid else "arcs"} '
                                  f'{spec.step_m:.2f} m', None, res.expansions)
+    return FeasibilityResult('undetermined', 'budget', None, res.expansions)
+
+
+def check_safe_hold(mines_xy_m: ArrayLike, *, start: PathState, avoid_range_m: float,
+                    kappa_max_per_m: float, dkds_max_per_m2: float,
+                    max_expansions: int = 100_000) -> FeasibilityResult:
+    """Whether a flyable path to a hold clear of R_avoid exists (module docstring).
+
+    A pose of the clothoid search holds when the circle of radius 1 / kappa_max that a path
+    turning at the dkappa/ds limit from it would fly (centre one ramp length kappa_max /
+    dkds_max / 2 ahead of the tangent circle's, to either side) keeps R_avoid from every mine.
+    """
+    mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
+    if not (np.all(np.isfinite(mines)) and math.isfinite(start.x_m)
+            and math.isfinite(start.y_m) and math.isfinite(start.theta_rad)):
+        raise GuidanceError('check_safe_hold: mines and start must be finite')
+    st = np.array([start.x_m, start.y_m])
+    if len(mines) and float(min_clearance(st, mines)) < avoid_range_m:
+        return FeasibilityResult('infeasible', 'start inside R_avoid', None, 0)
+    spec = flyable_spec(kappa_max_per_m, dkds_max_per_m2, max_expansions)
+    radius, lead = 1.0 / kappa_max_per_m, 0.5 * kappa_max_per_m / dkds_max_per_m2
+    nb = spec.heading_bins
+
+    def holds(x: float, y: float, b: int) -> bool:
+        th = 2.0 * math.pi * b / nb
+        for side in (1.0, -1.0):
+            c = np.array([x + lead * math.cos(th) + radius * math.cos(th + side * 0.5 * math.pi),
+                          y + lead * math.sin(th) + radius * math.sin(th + side * 0.5 * math.pi)])
+            if float(min_clearance(c, mines)) >= avoid_range_m + radius:
+                return True
+        return False
+    pad = avoid_range_m + 4.0 / kappa_max_per_m
+    res = search_route(mines, start_xy_m=(start.x_m, start.y_m),
+                       start_heading_rad=start.theta_rad, clearance_m=avoid_range_m + 1e-6,
+                       spec=spec, goal_test=holds, bounds=search_box(mines, st.reshape(1, 2), pad),
+                       start_kappa_per_m=start.kappa_per_m)
+    if res.found:
+        return FeasibilityResult('feasible', 'hold reachable', res.points_xy_m, res.expansions)
+    if res.exhausted:
+        return FeasibilityResult('infeasible', 'no clear hold reachable at resolution', None,
+                                 res.expansions)
     return FeasibilityResult('undetermined', 'budget', None, res.expansions)

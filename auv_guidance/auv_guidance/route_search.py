@@ -62,6 +62,10 @@ class SearchSpec:
             fraction (prefers smooth routes that a dkappa/ds-limited path can follow).
         turn_cost: extra cost per metre per unit |curvature fraction| (prefers straight).
         max_expansions: search budget (deterministic bound).
+        soft_clearance_m: > 0: a primitive whose samples come closer than this to a mine
+            costs ``clearance_cost`` per metre per unit of the mean shortfall (as a fraction
+            of it): prefers routes with room to turn (wide gaps), 0: off.
+        clearance_cost: weight of that cost.
     """
 
     kappa_max_per_m: float
@@ -75,6 +79,8 @@ class SearchSpec:
     switch_cost: float = 0.3
     turn_cost: float = 0.05
     max_expansions: int = 20_000
+    soft_clearance_m: float = 0.0
+    clearance_cost: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.kappa_max_per_m) and self.kappa_max_per_m > 0.0):
@@ -320,6 +326,9 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             ok &= ((pts[:, -1, 0] >= bounds[0]) & (pts[:, -1, 0] <= bounds[1])
                    & (pts[:, -1, 1] >= bounds[2]) & (pts[:, -1, 1] <= bounds[3]))
         f_prev = fr[lv]
+        soft = spec.soft_clearance_m
+        short = spec.clearance_cost * np.mean(np.clip(1.0 - clr / soft, 0.0, None), axis=1) \
+            if soft > 0.0 and len(mines) else np.zeros(len(tr))
         for tt in np.flatnonzero(ok):
             t = int(tt)
             j = tr[t]
@@ -329,7 +338,8 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             if k2 in closed:
                 continue
             g = g_cost[nid] + step * (1.0 + spec.turn_cost * abs(fr[j])
-                                      + spec.switch_cost * abs(fr[j] - f_prev))
+                                      + spec.switch_cost * abs(fr[j] - f_prev)
+                                      + float(short[t]))
             if g >= best.get(k2, math.inf):
                 continue
             best[k2] = g

@@ -158,6 +158,8 @@ def run_campaign(campaign: Campaign, out: Path, *, workers: int | None = None,
         key = fields.get(r['case_id'])
         r['field'] = key
         r['feasibility'] = feas[key]['verdict'] if key in feas else 'not_computed'
+        r['flyable'] = feas.get(key, {}).get('flyable', 'not_computed')
+        r['hold'] = feas.get(key, {}).get('hold', 'not_computed')
         r['failure_cause'] = '' if r['success'] else \
             {'infeasible': 'no_route', 'feasible': 'method'}.get(r['feasibility'], 'unknown')
     summary = write_outputs(rows, campaign, out, figures=figures)

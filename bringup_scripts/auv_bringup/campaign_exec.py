@@ -32,7 +32,7 @@ __all__ = [
 TRACK_DECIMATION = 10   # every 10th step (1 s) of the vehicle track is kept for the maps
 
 try:  # p9-planner's search (full knowledge of the field); absent: verdict 'not_computed'
-    from auv_guidance.feasibility import check_feasibility
+    from auv_guidance.feasibility import check_feasibility, check_safe_hold
     FEASIBILITY_AVAILABLE = True
 except ImportError:  # pragma: no cover - depends on the merged branches
     FEASIBILITY_AVAILABLE = False
@@ -60,25 +60,36 @@ def feasibility_inputs(sc: Scenario, goal_radius_m: float) -> dict[str, Any]:
             'start': [sc.start.x_m, sc.start.y_m, sc.start.theta_rad, sc.start.kappa_per_m],
             'goal_xy_m': [goal.x_m, goal.y_m], 'goal_radius_m': goal_radius_m,
             'avoid_range_m': sc.path_params.avoidance.avoid_range_m,
-            'kappa_max_per_m': sc.path_params.kappa_max_per_m}
+            'kappa_max_per_m': sc.path_params.kappa_max_per_m,
+            'dkds_max_per_m2': sc.path_params.dkds_max_per_m2}
 
 
 def check_field(inputs: dict[str, Any]) -> dict[str, Any]:
-    """The feasibility verdict of one field (p9-planner's ``check_feasibility``)."""
+    """The verdicts of one field (docs/campaigns.md): ``verdict``, a path with |kappa| <=
+    kappa_max (issue 10's question); ``flyable``, with |dkappa/ds| <= its limit too;
+    ``hold``, a flyable way to a hold clear of R_avoid (staying out was possible)."""
     if not FEASIBILITY_AVAILABLE:
         return {'verdict': 'not_computed', 'reason': 'auv_guidance.feasibility not installed',
                 'expansions': 0, 'wall_s': 0.0}
     from auv_guidance.kinematics import PathState
     t0 = time.perf_counter()
     x, y, theta, kappa = inputs['start']
-    res = check_feasibility(np.array(inputs['mines_xy_m'], dtype=float).reshape(-1, 2),
-                            start=PathState(x_m=x, y_m=y, theta_rad=theta, kappa_per_m=kappa),
-                            goal_xy_m=np.array(inputs['goal_xy_m'], dtype=float),
-                            goal_radius_m=inputs['goal_radius_m'],
-                            avoid_range_m=inputs['avoid_range_m'],
-                            kappa_max_per_m=inputs['kappa_max_per_m'])
-    return {'verdict': res.verdict, 'reason': res.reason, 'expansions': int(res.expansions),
-            'wall_s': time.perf_counter() - t0}
+    start = PathState(x_m=x, y_m=y, theta_rad=theta, kappa_per_m=kappa)
+    mines = np.array(inputs['mines_xy_m'], dtype=float).reshape(-1, 2)
+    common = {'start': start, 'goal_xy_m': np.array(inputs['goal_xy_m'], dtype=float),
+              'goal_radius_m': inputs['goal_radius_m'], 'avoid_range_m': inputs['avoid_range_m'],
+              'kappa_max_per_m': inputs['kappa_max_per_m']}
+    res = check_feasibility(mines, **common)
+    out = {'verdict': res.verdict, 'reason': res.reason, 'expansions': int(res.expansions)}
+    dkds = inputs.get('dkds_max_per_m2')
+    if dkds is not None:
+        fly = res if res.verdict == 'infeasible' and res.expansions == 0 else \
+            check_feasibility(mines, **common, dkds_max_per_m2=dkds)  # a proof holds for both
+        hold = check_safe_hold(mines, start=start, avoid_range_m=inputs['avoid_range_m'],
+                               kappa_max_per_m=inputs['kappa_max_per_m'], dkds_max_per_m2=dkds)
+        out.update(flyable=fly.verdict, flyable_reason=fly.reason, hold=hold.verdict,
+                   hold_reason=hold.reason)
+    return {**out, 'wall_s': time.perf_counter() - t0}
 
 
 def _worker_init() -> None:

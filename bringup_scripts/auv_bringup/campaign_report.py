@@ -44,7 +44,9 @@ def _group(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
                        if r['metrics'].get('min_mine_range_vehicle_m') is not None], dtype=float)
     failed = [r for r in rows if not r['success']]
     feasible = [r for r in rows if r['feasibility'] == 'feasible']
+    flyable = [r for r in rows if r.get('flyable') == 'feasible']
     clear = [r for r in rows if r['outcome'] != 'start_inside']
+    holdable = [r for r in clear if r.get('hold') == 'feasible']
     return {
         'n': n, 'successes': k, 'success_rate': k / n if n else None,
         'success_ci95': [lo, hi],
@@ -54,8 +56,12 @@ def _group(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         'failures_method': sum(1 for r in failed if r['failure_cause'] == 'method'),
         # issue 9's two criteria: success on the feasible fields, R_avoid kept on a clear start
         'feasible': len(feasible), 'feasible_successes': sum(1 for r in feasible if r['success']),
+        'flyable': len(flyable), 'flyable_successes': sum(1 for r in flyable if r['success']),
         'clear_start': len(clear),
         'clear_start_violations': sum(1 for r in clear if r['outcome'] == 'violation'),
+        # staying out was possible (a flyable way to a clear hold existed)
+        'hold_possible': len(holdable),
+        'hold_possible_violations': sum(1 for r in holdable if r['outcome'] == 'violation'),
         'closest_vehicle_approach_m': {f'p{round(q * 100):02d}': float(np.quantile(ranges, q))
                                        for q in QUANTILES} if ranges.size else None,
     }
@@ -83,7 +89,8 @@ def format_table(summary: dict[str, Any]) -> str:
     outcomes = sorted({o for g in groups for o in g['outcomes']})
     head = (f"{'variant':<12} {'family':<18} {'n':>5} {'success':>8} {'95% CI':>14} " +
             ' '.join(f'{o[:13]:>13}' for o in outcomes) +
-            f" {'no_route':>9} {'method':>7} {'ok/feas':>9} {'viol/clear':>10}"
+            f" {'no_route':>9} {'method':>7} {'ok/feas':>9} {'ok/fly':>9} {'viol/clear':>10}"
+            f" {'viol/hold':>10}"
             f" {'p05 m':>6} {'p50 m':>6} {'p95 m':>6}")
     lines = [head, '-' * len(head)]
     for g in groups:
@@ -92,11 +99,14 @@ def format_table(summary: dict[str, Any]) -> str:
         q = g['closest_vehicle_approach_m'] or {}
         ok = f"{g['feasible_successes']}/{g['feasible']}"
         viol = f"{g['clear_start_violations']}/{g['clear_start']}"
+        fly = f"{g['flyable_successes']}/{g['flyable']}"
+        vhold = f"{g['hold_possible_violations']}/{g['hold_possible']}"
         lines.append(
             f"{g['variant']:<12} {g['family']:<18} {g['n']:>5} {rate:>8} "
             f"{f'{100 * lo:.1f}-{100 * hi:.1f}%':>14} " +
             ' '.join(f"{g['outcomes'].get(o, 0):>13}" for o in outcomes) +
-            f" {g['failures_no_route']:>9} {g['failures_method']:>7} {ok:>9} {viol:>10} " +
+            f" {g['failures_no_route']:>9} {g['failures_method']:>7} {ok:>9} {fly:>9} {viol:>10}"
+            f" {vhold:>10} " +
             ' '.join(f'{q[k]:6.2f}' if k in q else f"{'-':>6}" for k in ('p05', 'p50', 'p95')))
     return '\n'.join(lines)
 
@@ -109,15 +119,16 @@ def write_csv(rows: Sequence[dict[str, Any]], path: Path) -> None:
         mkeys += [k for k in r['metrics'] if k not in mkeys]
         okeys += [k for k in r['overrides'] if k not in okeys]
     cols = ['case_id', 'variant', 'family', 'seed', 'overrides', *[f'set:{k}' for k in okeys],
-            *mkeys, 'outcome', 'success', 'feasibility', 'failure_cause', 'field', 'run_wall_s']
+            *mkeys, 'outcome', 'success', 'feasibility', 'flyable', 'hold', 'failure_cause',
+            'field', 'run_wall_s']
     with path.open('w', newline='') as f:
         w = csv.writer(f)
         w.writerow(cols)
         for r in rows:
             cells = {**r['metrics'], **{f'set:{k}': v for k, v in r['overrides'].items()},
                      **{k: r.get(k) for k in ('case_id', 'variant', 'family', 'seed', 'outcome',
-                                              'success', 'feasibility', 'failure_cause',
-                                              'field', 'run_wall_s')},
+                                              'success', 'feasibility', 'flyable', 'hold',
+                                              'failure_cause', 'field', 'run_wall_s')},
                      'overrides': json.dumps(r['overrides'], sort_keys=True)}
             w.writerow(['' if cells.get(c) is None else cells[c] for c in cols])
 
