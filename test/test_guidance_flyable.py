@@ -113,3 +113,21 @@ def test_safe_hold_in_open_water_and_inside_r_avoid() -> None:
     inside = check_safe_hold(np.array([[1.0, 0.0]]), start=ORIGIN, avoid_range_m=R_AVOID,
                              kappa_max_per_m=KMAX, dkds_max_per_m2=DKDS)
     assert (inside.verdict, inside.reason) == ('infeasible', 'start inside R_avoid')
+
+
+def test_clearance_cost_prefers_room_to_turn() -> None:
+    # a gap 1 m wider than 2 R_avoid on the straight line, open water round the pair
+    mines = np.array([[20.0, R_AVOID + 0.5], [20.0, -R_AVOID - 0.5]])
+
+    def closest(cost: float) -> float:
+        spec = replace(_spec(*clothoid_resolution(KMAX, DKDS)), max_expansions=20_000,
+                       soft_clearance_m=R_AVOID + 1.0 / KMAX, clearance_cost=cost)
+        r = search_route(mines, start_xy_m=(0.0, 0.0), start_heading_rad=0.0,
+                         clearance_m=R_AVOID + 0.3, spec=spec, goal_xy_m=(45.0, 0.0),
+                         goal_radius_m=1.0)
+        assert r.found
+        d = np.hypot(r.points_xy_m[:, None, 0] - mines[None, :, 0],
+                     r.points_xy_m[:, None, 1] - mines[None, :, 1])
+        return float(np.min(d))
+    assert closest(0.0) < R_AVOID + 0.6   # through the gap (measured 6.60 m)
+    assert closest(5.0) > R_AVOID + 4.0   # round the pair (measured 11.12 m)

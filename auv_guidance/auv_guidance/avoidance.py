@@ -82,6 +82,9 @@ class AvoidanceParams:
             nominal speed allows, slow down to the track's speed_min_m_s; the |dkappa/ds|
             limit per metre then grows as nominal speed / speed (the rudders' rate per second
             is what is limited). Also slow while BLOCKED.
+        plan_clearance_cost: PLANNED: search cost per metre of primitive per unit of its mean
+            clearance shortfall below R_avoid + 1/kappa_max (as a fraction of that): prefers
+            wide gaps, where there is room to turn, over narrow ones of the same length.
         plan_hold_circle: PLANNED: first search for a route every node of which has a
             holding circle (radius plan_loiter_radius_factor / kappa_max, either side) clear
             of the known mines (somewhere to hold if the route closes), then without.
@@ -117,6 +120,9 @@ class AvoidanceParams:
         'planned: slow down where a route needs tighter curvature transitions'))
     plan_hold_circle: bool = field(default=True, metadata=meta(
         'planned: every route node keeps a clear holding circle'))
+    plan_clearance_cost: float = field(default=0.0, metadata=meta(
+        'planned: cost per metre of route closer than R_avoid + 1/kappa_max to a mine '
+        '(per unit of the shortfall fraction; 0: off)', ge=0.0))
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.avoid_range_m) and self.avoid_range_m >= 0.0):
@@ -140,6 +146,9 @@ class AvoidanceParams:
         if not (isinstance(self.plan_max_expansions, int) and self.plan_max_expansions >= 1):
             raise GuidanceError('AvoidanceParams.plan_max_expansions must be an integer >= 1, '
                                 f'got {self.plan_max_expansions}')
+        if not (math.isfinite(self.plan_clearance_cost) and self.plan_clearance_cost >= 0.0):
+            raise GuidanceError('AvoidanceParams.plan_clearance_cost must be finite and >= 0, '
+                                f'got {self.plan_clearance_cost}')
         for name in ('plan_replan_shift_m', 'plan_retry_s'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):

@@ -65,6 +65,8 @@ class PlannerCore:
         bins, turn = clothoid_resolution(lim.kappa_max_per_m, lim.dkds_max_per_m2)
         self.spec = SearchSpec(kappa_max_per_m=lim.kappa_max_per_m, clothoid=True,
                                heading_bins=bins, turn_bins=turn,
+                               soft_clearance_m=av.avoid_range_m + 1.0 / lim.kappa_max_per_m,
+                               clearance_cost=av.plan_clearance_cost,
                                curvature_fractions=(-1.0, -0.5, 0.0, 0.5, 1.0),
                                max_expansions=av.plan_max_expansions)
         self.route: Route | None = None
