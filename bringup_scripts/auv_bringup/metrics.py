@@ -42,25 +42,80 @@ _CHUNK = 1 << 18  # point-segment pairs per block (a few MB of temporaries)
 
 
 def point_polyline_distance(points: FloatArray, polyline: FloatArray) -> FloatArray:
-    """Distance of each point (P, 2) to the polyline (V >= 1, 2), segments included."""
+    """Distance of each point (P, 2) to the polyline (V >= 1, 2), segments included.
+
+    The same floats as the distance to every segment (``_segment_d2``), computed only for the
+    segments of blocks that can hold the nearest one: a block whose bounding box is farther
+    than the best distance found in the nearest block is skipped (it cannot hold a smaller
+    value; a margin covers rounding), and the minimum of the rest is that of all segments.
+    """
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     poly = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
     if len(poly) == 1:
         return np.hypot(*(pts - poly[0]).T)
+    seg = _segments(poly)
+    n_seg = len(poly) - 1
+    if n_seg < 4 * _BLOCK or not (np.isfinite(pts).all() and np.isfinite(poly).all()):
+        out = np.empty(len(pts))
+        step = max(1, _CHUNK // n_seg)
+        for i in range(0, len(pts), step):
+            out[i:i + step] = np.sqrt(_segment_d2(pts[i:i + step], *seg).min(axis=1))
+        return out
+    return _pruned_distance(pts, poly, seg)
+
+
+_BLOCK = 32  # segments per block of the pruned search
+
+
+def _segments(poly: FloatArray) -> tuple[FloatArray, ...]:
+    """Segment starts, directions and inverse squared lengths (0 for a point) of a polyline."""
     ax, ay = poly[:-1, 0], poly[:-1, 1]
     dx, dy = np.diff(poly[:, 0]), np.diff(poly[:, 1])
     len2 = dx * dx + dy * dy
     inv = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0.0)  # 0: a point
-    out = np.empty(len(pts))
-    step = max(1, _CHUNK // len(ax))
-    for i in range(0, len(pts), step):
-        px = pts[i:i + step, 0:1] - ax  # (p, s)
-        py = pts[i:i + step, 1:2] - ay
-        t = np.clip((px * dx + py * dy) * inv, 0.0, 1.0)
-        px -= t * dx
-        py -= t * dy
-        out[i:i + step] = np.sqrt((px * px + py * py).min(axis=1))
-    return out
+    return ax, ay, dx, dy, inv
+
+
+def _segment_d2(pts: FloatArray, ax: FloatArray, ay: FloatArray, dx: FloatArray,
+                dy: FloatArray, inv: FloatArray) -> FloatArray:
+    """Squared distances (p, s) of points (p, 2) to segments (broadcast on the last axis)."""
+    px = pts[:, 0:1] - ax
+    py = pts[:, 1:2] - ay
+    t = np.clip((px * dx + py * dy) * inv, 0.0, 1.0)
+    px -= t * dx
+    py -= t * dy
+    return np.asarray(px * px + py * py)
+
+
+def _pruned_distance(pts: FloatArray, poly: FloatArray, seg: tuple[FloatArray, ...]
+                     ) -> FloatArray:
+    """``point_polyline_distance`` of finite inputs, searching only the blocks that can hold
+    the nearest segment."""
+    n_seg = len(poly) - 1
+    n_blk = -(-n_seg // _BLOCK)
+    pad = np.minimum(np.arange(n_blk * _BLOCK), n_seg - 1)  # the last segment repeated
+    blk = [a[pad].reshape(n_blk, _BLOCK) for a in seg]
+    x0, x1 = poly[:-1, 0][pad].reshape(n_blk, _BLOCK), poly[1:, 0][pad].reshape(n_blk, _BLOCK)
+    y0, y1 = poly[:-1, 1][pad].reshape(n_blk, _BLOCK), poly[1:, 1][pad].reshape(n_blk, _BLOCK)
+    lo_x, hi_x = np.minimum(x0, x1).min(axis=1), np.maximum(x0, x1).max(axis=1)
+    lo_y, hi_y = np.minimum(y0, y1).min(axis=1), np.maximum(y0, y1).max(axis=1)
+    gx = np.maximum(np.maximum(lo_x - pts[:, 0:1], pts[:, 0:1] - hi_x), 0.0)  # (p, blocks)
+    gy = np.maximum(np.maximum(lo_y - pts[:, 1:2], pts[:, 1:2] - hi_y), 0.0)
+    box2 = gx * gx + gy * gy  # squared distance to each block's box, <= to its segments
+    rows = np.arange(len(pts))
+    best = np.argmin(box2, axis=1)
+    upper = _segment_d2(pts, *[a[best] for a in blk]).min(axis=1)
+    tol = 1e-9 * (1.0 + float(np.abs(pts).max()) + float(np.abs(poly).max()))
+    keep = box2 <= (np.sqrt(upper) + tol)[:, None] ** 2
+    keep[rows, best] = True
+    p_idx, b_idx = np.nonzero(keep)  # row-major: grouped by point
+    d2 = np.empty(len(p_idx))
+    step = max(1, _CHUNK // _BLOCK)
+    for i in range(0, len(p_idx), step):
+        b = b_idx[i:i + step]
+        d2[i:i + step] = _segment_d2(pts[p_idx[i:i + step]], *[a[b] for a in blk]).min(axis=1)
+    starts = np.flatnonzero(np.r_[True, p_idx[1:] != p_idx[:-1]])
+    return np.asarray(np.sqrt(np.minimum.reduceat(d2, starts)))
 
 
 def match_mines(truth_xy_m: FloatArray, estimates_xy_m: FloatArray, *,
