@@ -159,17 +159,43 @@ class AvoidanceParams:
             self.saturation_margin_m
 
 
-def _range_factor(r: FloatArray, p: AvoidanceParams) -> FloatArray:
+def _range_factor(r: float, p: AvoidanceParams) -> float:
     """IMPROVED range factor: (R_s - R)/(R - R_a), clipped to [0, range_factor_max]."""
     r_sat = p.avoid_range_m + p.saturation_margin_m
-    rr = np.maximum(r, r_sat)
+    rr = r if r > r_sat else r_sat
     out = (p.sensor_range_m - rr) / (rr - p.avoid_range_m)
-    return np.clip(out, 0.0, p.range_factor_max)
+    lo = out if out > 0.0 else 0.0
+    hi = p.range_factor_max
+    return lo if lo < hi else hi
 
 
 def _sign(b: FloatArray) -> FloatArray:
     """Per-mine sign of the bearing with sign(0) = +1 (starboard, turn to port)."""
     return np.where(b >= 0.0, 1.0, -1.0)
+
+
+def _pairwise_sum(a: list[float], lo: int, n: int) -> float:
+    """numpy's pairwise summation of ``a[lo:lo + n]`` (its ``np.sum`` of a float64 array is
+    ``0.0 +`` this), so that scalar code sums in numpy's order and gives its floats."""
+    if n < 8:
+        res = 0.0
+        for k in range(lo, lo + n):
+            res += a[k]
+        return res
+    if n <= 128:
+        r = a[lo:lo + 8]
+        i = 8
+        while i < n - n % 8:
+            for j in range(8):
+                r[j] += a[lo + i + j]
+            i += 8
+        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+        for k in range(lo + i, lo + n):
+            res += a[k]
+        return res
+    half = n // 2
+    half -= half % 8
+    return _pairwise_sum(a, lo, half) + _pairwise_sum(a, lo + half, n - half)
 
 
 def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
@@ -191,13 +217,20 @@ def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
     if r.shape != b.shape:
         raise GuidanceError(f'avoidance_dkds: ranges_m {r.shape} and bearings_rad {b.shape} '
                             'must have the same length')
+    if params.mode is not AvoidanceMode.COTTLE1993:  # IMPROVED (PLANNED's inner layer)
+        # per mine in float math (a handful of mines: cheaper than small arrays), summed in
+        # numpy's order
+        terms = [_range_factor(ri, params) * max(1.0 - abs(bi) / (0.5 * math.pi), 0.0)
+                 * (1.0 if bi >= 0.0 else -1.0)
+                 for ri, bi in zip(r.tolist(), b.tolist(), strict=True)
+                 if math.isfinite(ri) and math.isfinite(bi)]
+        if not terms:
+            return 0.0
+        return float(-params.k_scale_per_m2 * (0.0 + _pairwise_sum(terms, 0, len(terms))))
     keep = np.isfinite(r) & np.isfinite(b)
     r, b = r[keep], b[keep]
     if r.size == 0:
         return 0.0
-    if params.mode is not AvoidanceMode.COTTLE1993:  # IMPROVED (PLANNED's inner layer)
-        bf = np.maximum(1.0 - np.abs(b) / (0.5 * math.pi), 0.0)
-        return float(-params.k_scale_per_m2 * np.sum(_range_factor(r, params) * bf * _sign(b)))
     # COTTLE1993: delKr = abs((Rs - R)./(R - Ra)); delKb = 1 - abs(BRG)*2/pi;
     # delKa = -sum(delKr.*delKb.*abs(BRG)/BRG)*Kscale  (MATLAB: (a*b')/(b*b'), a scalar)
     den = r - params.avoid_range_m

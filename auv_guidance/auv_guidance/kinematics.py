@@ -110,11 +110,13 @@ def advance(state: PathState, *, speed_m_s: float, dkds_per_m2: float, dt_s: flo
 def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
               dkds_per_m2: float, dt_s: float,
               mode: KinematicsMode = KinematicsMode.EXACT,
-              previous: Reference | None = None) -> Reference:
+              previous: Reference | None = None, dkds_path_per_m2: float = 0.0,
+              dkds_avoid_per_m2: float = 0.0) -> Reference:
     """Reference at the current path state (IV-20, IV-21).
 
     ``previous`` is the reference of the step before; only COTTLE1993 uses it (backward
-    differences), and its first step has zero x/y acceleration.
+    differences), and its first step has zero x/y acceleration. ``dkds_path_per_m2`` and
+    ``dkds_avoid_per_m2`` are carried as they are (the parts of dk/ds, as ``with_terms``).
     """
     u, k, th = speed_m_s, state.kappa_per_m, state.theta_rad
     heading_rate = u * k
@@ -137,6 +139,7 @@ def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
         heading_rate_rad_s=heading_rate, x_rate_m_s=x_rate, y_rate_m_s=y_rate,
         heading_accel_rad_s2=heading_accel, x_accel_m_s2=x_accel, y_accel_m_s2=y_accel,
         speed_m_s=u, curvature_per_m=k, dkds_per_m2=dkds_per_m2, arc_length_m=state.s_m,
+        dkds_path_per_m2=dkds_path_per_m2, dkds_avoid_per_m2=dkds_avoid_per_m2,
     )
 
 

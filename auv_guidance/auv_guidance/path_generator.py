@@ -41,8 +41,7 @@ from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.errors import GuidanceError
-from auv_guidance.kinematics import (KinematicsMode, PathState, Reference, reference,
-                                     with_terms)
+from auv_guidance.kinematics import KinematicsMode, PathState, Reference, reference
 from auv_guidance.planned_step import PlannerCore
 from auv_guidance.planner import FollowLimits, Route, integrate
 from auv_guidance.steering import (SteeringMode, along_track, signed_cross_track, steering_dkds,
@@ -159,6 +158,8 @@ def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
         return np.zeros((0, 2)), 0
     if m.ndim != 2 or m.shape[1] != 2:
         raise GuidanceError(f'PathGenerator.step: mines_xy must have shape (N, 2), got {m.shape}')
+    if np.isfinite(m).all():
+        return m, 0
     bad = ~np.all(np.isfinite(m), axis=1)
     m[bad] = np.inf
     return m, int(np.count_nonzero(bad))
@@ -235,11 +236,12 @@ class PathGenerator:
         return self.params.stall_timeout_s > 0.0 and t_s - t0 > self.params.stall_timeout_s
 
     def _hold(self, mode: GuidanceMode, nearest: float, msg: str) -> GuidanceOutput:
-        st = replace(self._state, kappa_per_m=0.0)
-        ref = with_terms(reference(st, speed_m_s=0.0, speed_rate_m_s2=0.0, dkds_per_m2=0.0,
-                                   dt_s=self.params.dt_s),
-                         dkds_path_per_m2=0.0, dkds_avoid_per_m2=0.0)
-        self._state = replace(st, t_s=st.t_s + self.params.dt_s)
+        s0 = self._state
+        st = PathState(s0.x_m, s0.y_m, s0.theta_rad, 0.0, s0.s_m, s0.t_s)
+        ref = reference(st, speed_m_s=0.0, speed_rate_m_s2=0.0, dkds_per_m2=0.0,
+                        dt_s=self.params.dt_s)
+        self._state = PathState(st.x_m, st.y_m, st.theta_rad, 0.0, st.s_m,
+                                st.t_s + self.params.dt_s)
         self._prev_ref = ref
         f = self._follower
         return GuidanceOutput(ref, f.leg_index, f.waypoints_reached, f.finished, mode, nearest,
@@ -284,13 +286,17 @@ class PathGenerator:
         first = self._steps == 0
         self._steps += 1
         mines, n_bad = _mines_array(mines_xy)
-        dx, dy = mines[:, 0] - st.x_m, mines[:, 1] - st.y_m
-        with np.errstate(invalid='ignore'):
-            ranges = np.where(np.isfinite(dx), np.hypot(dx, dy), np.inf)
-            bearings = np.where(np.isfinite(ranges),
-                                np.mod(np.arctan2(dy, dx) - st.theta_rad + math.pi,
-                                       2.0 * math.pi) - math.pi, 0.0)
-        nearest = float(np.min(ranges)) if ranges.size else math.inf
+        n_mines = len(mines)
+        if n_mines:
+            dx, dy = mines[:, 0] - st.x_m, mines[:, 1] - st.y_m
+            with np.errstate(invalid='ignore'):
+                ranges = np.where(np.isfinite(dx), np.hypot(dx, dy), np.inf)
+                bearings = np.where(np.isfinite(ranges),
+                                    np.mod(np.arctan2(dy, dx) - st.theta_rad + math.pi,
+                                           2.0 * math.pi) - math.pi, 0.0)
+            nearest = float(ranges.min())
+        else:
+            ranges, bearings, nearest = np.zeros(0), np.zeros(0), math.inf
         prev = np.full(ranges.shape, np.nan)  # no memory: not closing (SENSOR_M.M i > 1)
         n_prev = min(prev.size, self._prev_ranges.size)
         prev[:n_prev] = self._prev_ranges[:n_prev]
@@ -321,26 +327,28 @@ class PathGenerator:
             dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
                                           cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
                                           approach_angle_max_rad=p.approach_angle_max_rad)
-        use = ranges <= av.sensor_range_m
-        if av.closing_only:
-            with np.errstate(invalid='ignore'):
-                use &= ranges < prev
-        if p.all_stop_range_m > 0.0 and np.any(use & (ranges <= p.all_stop_range_m)):
-            i = int(np.argmin(np.where(use, ranges, np.inf)))
-            self._stopped = True
-            return self._all_stop(mines, ranges, bearings, prev, nearest, (
-                f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
-                f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
-        dka = avoidance_dkds(ranges[use], bearings[use], av)
+        dka, n_used = 0.0, 0
+        if n_mines:
+            use = ranges <= av.sensor_range_m
+            if av.closing_only:
+                with np.errstate(invalid='ignore'):
+                    use &= ranges < prev
+            if p.all_stop_range_m > 0.0 and (use & (ranges <= p.all_stop_range_m)).any():
+                i = int(np.argmin(np.where(use, ranges, np.inf)))
+                self._stopped = True
+                return self._all_stop(mines, ranges, bearings, prev, nearest, (
+                    f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
+                    f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
+            n_used = int(np.count_nonzero(use))
+            if n_used:
+                dka = avoidance_dkds(ranges[use], bearings[use], av)
         # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
         # shared with the planned mode and its rollouts)
         total, self._state = integrate(st, dkp + dka, status.speed_m_s, self._limits)
         ref = reference(st, speed_m_s=status.speed_m_s, speed_rate_m_s2=status.speed_rate_m_s2,
                         dkds_per_m2=total, dt_s=p.dt_s, mode=p.kinematics,
-                        previous=self._prev_ref)
-        ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
+                        previous=self._prev_ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
         self._prev_ref = ref
-        n_used = int(np.count_nonzero(use))
         mode = GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING
         if status.switched:
             notes.append(f'waypoint {status.waypoints_reached} reached, leg {status.leg_index}')

@@ -45,13 +45,23 @@ class Leg:
         values = (self.x0_m, self.y0_m, self.x1_m, self.y1_m)
         if not all(math.isfinite(v) for v in values):
             raise GuidanceError(f'Leg: coordinates must be finite, got {values}')
-        if self.length_m <= 0.0:
+        length = math.hypot(self.x1_m - self.x0_m, self.y1_m - self.y0_m)
+        if length <= 0.0:
             raise GuidanceError('Leg: start and end must differ (length_m > 0)')
+        # derived once (not fields): the length and the unit direction
+        object.__setattr__(self, '_length_m', length)
+        object.__setattr__(self, '_unit', ((self.x1_m - self.x0_m) / length,
+                                           (self.y1_m - self.y0_m) / length))
 
     @property
     def length_m(self) -> float:
         """Leg length."""
-        return math.hypot(self.x1_m - self.x0_m, self.y1_m - self.y0_m)
+        return self._length_m  # type: ignore[attr-defined, no-any-return]
+
+    @property
+    def unit(self) -> tuple[float, float]:
+        """Unit direction (x, y) of the leg."""
+        return self._unit  # type: ignore[attr-defined, no-any-return]
 
     @property
     def heading_rad(self) -> float:
@@ -65,15 +75,13 @@ def signed_cross_track(x_m: float, y_m: float, leg: Leg) -> float:
     ``D = u x r`` (z of the cross product) with u the unit leg direction and r the vector from
     the leg start to the point; positive to starboard of the leg (see module docstring).
     """
-    ux = (leg.x1_m - leg.x0_m) / leg.length_m
-    uy = (leg.y1_m - leg.y0_m) / leg.length_m
+    ux, uy = leg.unit
     return ux * (y_m - leg.y0_m) - uy * (x_m - leg.x0_m)
 
 
 def along_track(x_m: float, y_m: float, leg: Leg) -> float:
     """Along-track progress of the point's projection from the leg start (m, ``map_ned``)."""
-    ux = (leg.x1_m - leg.x0_m) / leg.length_m
-    uy = (leg.y1_m - leg.y0_m) / leg.length_m
+    ux, uy = leg.unit
     return ux * (x_m - leg.x0_m) + uy * (y_m - leg.y0_m)
 
 

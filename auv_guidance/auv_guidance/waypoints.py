@@ -97,6 +97,8 @@ class Track:
         if not (math.isfinite(self.speed_rate_max_m_s2) and self.speed_rate_max_m_s2 > 0.0):
             raise GuidanceError(f'Track.speed_rate_max_m_s2 must be > 0 (m/s^2), '
                                 f'got {self.speed_rate_max_m_s2}')
+        object.__setattr__(self, '_legs', tuple(  # built once (not a field)
+            Leg(a.x_m, a.y_m, b.x_m, b.y_m) for a, b in itertools.pairwise(wps)))
 
     @property
     def slow_speed_m_s(self) -> float:
@@ -114,8 +116,7 @@ class Track:
         if not 0 <= index < self.n_legs:
             raise GuidanceError(f'Track.leg: index must be in [0, {self.n_legs - 1}], '
                                 f'got {index}')
-        a, b = self.waypoints[index], self.waypoints[index + 1]
-        return Leg(a.x_m, a.y_m, b.x_m, b.y_m)
+        return self._legs[index]  # type: ignore[attr-defined, no-any-return]
 
     def is_reached(self, index: int, x_m: float, y_m: float) -> bool:
         """Whether the end waypoint of leg ``index`` is reached from (x, y) (module doc)."""
