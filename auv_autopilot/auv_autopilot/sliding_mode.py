@@ -71,7 +71,10 @@ def transformation_matrix(x: FloatArray, p: VehicleParams,
     return s
 
 
-def _vector(name: str, value: FloatArray, n: int) -> list[float]:
+def _vector(name: str, value: FloatArray | tuple[float, ...], n: int) -> list[float]:
+    if type(value) is tuple and len(value) == n and \
+            all(type(e) is float and math.isfinite(e) for e in value):
+        return list(value)  # floats as they are (the offline engine)
     a = np.asarray(value, dtype=np.float64)
     if a.shape != (n,):
         raise AutopilotInputError(f'SlidingModeController.compute: {name} must have shape '
@@ -110,10 +113,11 @@ class SlidingModeController:
         self._ys, self._yb = m.ydrs * iz / dr, m.ydrb * iz / dr
         self._ns, self._nb = m.ndrs * my / dr, m.ndrb * my / dr
 
-    def compute(self, x: FloatArray, yd: FloatArray, yd_dot: FloatArray,
-                yd_ddot: FloatArray) -> SlidingModeOutput:
+    def compute(self, x: FloatArray | tuple[float, ...], yd: FloatArray | tuple[float, ...],
+                yd_dot: FloatArray | tuple[float, ...],
+                yd_ddot: FloatArray | tuple[float, ...]) -> SlidingModeOutput:
         """Control for state ``x`` = [U, V, R, psi, x, y] and the reference Yd = [psi, x, y]
-        with its first and second time derivatives (map_ned, SI).
+        with its first and second time derivatives (map_ned, SI): arrays, or tuples of floats.
 
         Raises:
             AutopilotInputError: an input is not finite or has the wrong shape, or the law

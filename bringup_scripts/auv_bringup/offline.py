@@ -144,12 +144,13 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
     sonar, localizer = Sonar(sc.minefield, sc.sonar), MineLocalizer(sc.localization)
     open_loop = None if sc.open_loop is None else _open_loop_output(sc)
     n = sc.steps
-    cols: dict[str, list[object]] = {k: [] for k in (
-        't_s', 'x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s', 'ref_heading_rad',
-        'ref_x_m', 'ref_y_m', 'ref_speed_m_s', 'curvature_per_m', 'dkds_per_m2',
-        'dkds_path_per_m2', 'dkds_avoid_per_m2', 'arc_length_m', 'nearest_mine_range_m',
-        'leg_index', 'waypoints_reached', 'mode', 'rpm', 'bow_rudder_rad', 'stern_rudder_rad',
-        'sigma', 'command_unsaturated', 'saturated', 'detections_per_step')}
+    keys = ('t_s', 'x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s', 'ref_heading_rad',
+            'ref_x_m', 'ref_y_m', 'ref_speed_m_s', 'curvature_per_m', 'dkds_per_m2',
+            'dkds_path_per_m2', 'dkds_avoid_per_m2', 'arc_length_m', 'nearest_mine_range_m',
+            'leg_index', 'waypoints_reached', 'mode', 'rpm', 'bow_rudder_rad',
+            'stern_rudder_rad', 'sigma', 'command_unsaturated', 'saturated',
+            'detections_per_step')
+    rows: list[tuple[object, ...]] = []  # one per step, in the order of ``keys``
     estimates: list = []  # type: ignore[type-arg]
     routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per route change
     for k in range(n + 1):  # rows 0..n: the last row is the state at the end, answered
@@ -160,31 +161,28 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
         g = guide(estimates_xy(estimates))
         if g.route_xy_m is not None:
             routes.append([k * sc.dt_s, np.round(g.route_xy_m, 3).tolist()])
-        x = s.as_array()
-        x[3] = psi
         ref = g.reference
-        out = ctrl.compute(x, ref.yd(), ref.yd_dot(), ref.yd_ddot()) if open_loop is None \
-            else open_loop
-        row = {'t_s': k * sc.dt_s, 'x_m': s.x_m, 'y_m': s.y_m, 'psi_rad': psi, 'u_m_s': s.u_m_s,
-               'v_m_s': s.v_m_s, 'r_rad_s': s.r_rad_s, 'ref_heading_rad': ref.heading_rad,
-               'ref_x_m': ref.x_m, 'ref_y_m': ref.y_m, 'ref_speed_m_s': ref.speed_m_s,
-               'curvature_per_m': ref.curvature_per_m, 'dkds_per_m2': ref.dkds_per_m2,
-               'dkds_path_per_m2': ref.dkds_path_per_m2,
-               'dkds_avoid_per_m2': ref.dkds_avoid_per_m2, 'arc_length_m': ref.arc_length_m,
-               'nearest_mine_range_m': g.nearest_mine_range_m, 'leg_index': g.leg_index,
-               'waypoints_reached': g.waypoints_reached, 'mode': int(g.mode),
-               'rpm': out.command.rpm, 'bow_rudder_rad': out.command.bow_rudder_rad,
-               'stern_rudder_rad': out.command.stern_rudder_rad, 'sigma': out.sigma,
-               'command_unsaturated': out.delta_unsaturated, 'saturated': out.saturated,
-               'detections_per_step': len(detections)}
-        for key, value in row.items():
-            cols[key].append(value)
+        # the state X and Yd with its derivatives (Reference.yd, yd_dot, yd_ddot) as floats
+        out = ctrl.compute((s.u_m_s, s.v_m_s, s.r_rad_s, psi, s.x_m, s.y_m),
+                           (ref.heading_rad, ref.x_m, ref.y_m),
+                           (ref.heading_rate_rad_s, ref.x_rate_m_s, ref.y_rate_m_s),
+                           (ref.heading_accel_rad_s2, ref.x_accel_m_s2, ref.y_accel_m_s2)) \
+            if open_loop is None else open_loop
+        cmd = out.command
+        rows.append((k * sc.dt_s, s.x_m, s.y_m, psi, s.u_m_s, s.v_m_s, s.r_rad_s,
+                     ref.heading_rad, ref.x_m, ref.y_m, ref.speed_m_s, ref.curvature_per_m,
+                     ref.dkds_per_m2, ref.dkds_path_per_m2, ref.dkds_avoid_per_m2,
+                     ref.arc_length_m, g.nearest_mine_range_m, g.leg_index,
+                     g.waypoints_reached, int(g.mode), cmd.rpm, cmd.bow_rudder_rad,
+                     cmd.stern_rudder_rad, out.sigma, out.delta_unsaturated, out.saturated,
+                     len(detections)))
         if g.mode is ReferenceMode.FINISHED or k == n:
             break  # the end (or the track is done): the graph's record is cut here too
-        plant.step(out.command, sc.dt_s)
+        plant.step(cmd, sc.dt_s)
         if progress is not None:
             progress(k + 1, n)
-    arrays = {k: np.array(v) for k, v in cols.items()}
+    columns = zip(*rows, strict=True)
+    arrays = {key: np.array(column) for key, column in zip(keys, columns, strict=True)}
     arrays['mine_estimates_xy_m'] = estimates_xy(estimates)
     arrays['mine_estimate_counts'] = np.array([e.detection_count for e in estimates], dtype=int)
     arrays['truth_mines_xy_m'] = sc.minefield.positions_m
