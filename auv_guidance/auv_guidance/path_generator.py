@@ -51,6 +51,7 @@ from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFoll
 __all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
 
 FloatArray = NDArray[np.float64]
+_TWO_PI = 2.0 * math.pi
 
 
 class GuidanceMode(Enum):
@@ -165,6 +166,26 @@ def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
     return m, int(np.count_nonzero(bad))
 
 
+def _ranges_bearings(mines: FloatArray, x_m: float, y_m: float, theta_rad: float
+                     ) -> tuple[list[float], list[float]]:
+    """Range from (x, y) and bearing relative to ``theta_rad`` (wrapped to [-pi, pi)) of each
+    mine row; inf and 0 for a non-finite row. ``np.hypot`` and ``np.arctan2`` (numpy's, whose
+    last bits differ from ``math``'s), the rest in float math."""
+    if not len(mines):
+        return [], []
+    dx, dy = mines[:, 0] - x_m, mines[:, 1] - y_m
+    ranges = [h if math.isfinite(d) else math.inf
+              for h, d in zip(np.hypot(dx, dy).tolist(), dx.tolist(), strict=True)]
+    bearings = [(a - theta_rad + math.pi) % _TWO_PI - math.pi if math.isfinite(r) else 0.0
+                for a, r in zip(np.arctan2(dy, dx).tolist(), ranges, strict=True)]
+    return ranges, bearings
+
+
+def _arrays(*columns: list[float]) -> tuple[FloatArray, ...]:
+    """The per-mine lists as float arrays (the planned and ALL_STOP cores take arrays)."""
+    return tuple(np.array(c, dtype=np.float64) for c in columns)
+
+
 class PathGenerator:
     """Stateful path generator along a ``Track`` (module docstring), ``map_ned``."""
 
@@ -193,7 +214,7 @@ class PathGenerator:
                 slow_speed_m_s=track.slow_speed_m_s
                 if self.params.avoidance.plan_speed_lever else track.speed_m_s)
         self._follower = TrackFollower(track, start_speed_m_s=start_speed_m_s)
-        self._prev_ranges: FloatArray = np.zeros(0)
+        self._prev_ranges: list[float] = []
         self._prev_ref: Reference | None = None
         self._stopped = False
         self._stop_message = ''
@@ -286,36 +307,27 @@ class PathGenerator:
         first = self._steps == 0
         self._steps += 1
         mines, n_bad = _mines_array(mines_xy)
-        n_mines = len(mines)
-        if n_mines:
-            dx, dy = mines[:, 0] - st.x_m, mines[:, 1] - st.y_m
-            with np.errstate(invalid='ignore'):
-                ranges = np.where(np.isfinite(dx), np.hypot(dx, dy), np.inf)
-                bearings = np.where(np.isfinite(ranges),
-                                    np.mod(np.arctan2(dy, dx) - st.theta_rad + math.pi,
-                                           2.0 * math.pi) - math.pi, 0.0)
-            nearest = float(ranges.min())
-        else:
-            ranges, bearings, nearest = np.zeros(0), np.zeros(0), math.inf
-        prev = np.full(ranges.shape, np.nan)  # no memory: not closing (SENSOR_M.M i > 1)
-        n_prev = min(prev.size, self._prev_ranges.size)
-        prev[:n_prev] = self._prev_ranges[:n_prev]
+        ranges, bearings = _ranges_bearings(mines, st.x_m, st.y_m, st.theta_rad)
+        nearest = min(ranges) if ranges else math.inf
+        prev = self._prev_ranges[:len(ranges)]  # no memory: NaN, not closing (SENSOR_M.M i > 1)
+        prev += [math.nan] * (len(ranges) - len(prev))
         self._prev_ranges = ranges
         notes = [f'{n_bad} non-finite mine rows ignored'] if n_bad else []
         if first and nearest < av.avoid_range_m:
-            notes.append(f'start inside R_avoid: mine {int(np.argmin(ranges))} at '
+            notes.append(f'start inside R_avoid: mine {ranges.index(nearest)} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
         if self._stopped:
-            return self._all_stop(mines, ranges, bearings, prev, nearest)
+            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest)
         status = self._follower.update(st.x_m, st.y_m, st.t_s, p.dt_s)
         if status.finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
         if self._planner is not None:
-            return self._step_planned(mines, ranges, bearings, prev, nearest, notes, status)
+            return self._step_planned(mines, *_arrays(ranges, bearings, prev), nearest, notes,
+                                      status)
         leg = self.track.leg(status.leg_index)
         if self._stalled(status.leg_index, along_track(st.x_m, st.y_m, leg), st.t_s):
             self._stopped = True
-            return self._all_stop(mines, ranges, bearings, prev, nearest, (
+            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
                 f'ALL_STOP: no progress on leg {status.leg_index} for '
                 f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
         d = signed_cross_track(st.x_m, st.y_m, leg)
@@ -327,21 +339,20 @@ class PathGenerator:
             dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
                                           cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
                                           approach_angle_max_rad=p.approach_angle_max_rad)
-        dka, n_used = 0.0, 0
-        if n_mines:
-            use = ranges <= av.sensor_range_m
-            if av.closing_only:
-                with np.errstate(invalid='ignore'):
-                    use &= ranges < prev
-            if p.all_stop_range_m > 0.0 and (use & (ranges <= p.all_stop_range_m)).any():
-                i = int(np.argmin(np.where(use, ranges, np.inf)))
-                self._stopped = True
-                return self._all_stop(mines, ranges, bearings, prev, nearest, (
-                    f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
-                    f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
-            n_used = int(np.count_nonzero(use))
-            if n_used:
-                dka = avoidance_dkds(ranges[use], bearings[use], av)
+        use = [r <= av.sensor_range_m and (not av.closing_only or r < q)
+               for r, q in zip(ranges, prev, strict=True)]
+        if p.all_stop_range_m > 0.0 and any(
+                u and r <= p.all_stop_range_m for u, r in zip(use, ranges, strict=True)):
+            masked = [r if u else math.inf for u, r in zip(use, ranges, strict=True)]
+            i = masked.index(min(masked))
+            self._stopped = True
+            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
+                f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
+                f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
+        n_used = sum(use)
+        dka = avoidance_dkds([r for r, u in zip(ranges, use, strict=True) if u],
+                             [b for b, u in zip(bearings, use, strict=True) if u],
+                             av) if n_used else 0.0
         # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
         # shared with the planned mode and its rollouts)
         total, self._state = integrate(st, dkp + dka, status.speed_m_s, self._limits)
