@@ -33,6 +33,8 @@ __all__ = ['GateMode', 'LocalizationParams', 'MineEstimate', 'MineLocalizer',
            'localization_errors', 'estimates_xy']
 
 FloatArray = NDArray[np.float64]
+_EYE2 = np.eye(2)
+_EYE2.setflags(write=False)
 
 
 class GateMode(Enum):
@@ -87,7 +89,7 @@ class _TrackFilter:
     def update(self, z: FloatArray, rz: FloatArray) -> None:
         gain = self.p @ np.linalg.inv(self.p + rz)
         self.x = self.x + gain @ (z - self.x)
-        p = (np.eye(2) - gain) @ self.p
+        p = (_EYE2 - gain) @ self.p
         self.p = 0.5 * (p + p.T)
         self.n += 1
         self.xy = (float(self.x[0]), float(self.x[1]))
@@ -110,11 +112,17 @@ class MineLocalizer:
         p = self.params
         self._r_polar = np.diag([p.range_noise_std_m ** 2, p.bearing_noise_std_rad ** 2])
         self._r_floor = p.position_noise_floor_m ** 2 * np.eye(2)
+        self._r_floor.setflags(write=False)
+        # a noise-free sonar: J 0 J^T + floor is the floor itself, bit for bit (every term is
+        # a signed zero, and a signed zero plus the floor's entries gives them unchanged)
+        self._noise_free = not self._r_polar.any()
 
     def _measure(self, d: Detection, x: float, y: float, psi: float
                  ) -> tuple[FloatArray, FloatArray]:
         a, r = psi + d.bearing_rad, d.range_m
         c, s = math.cos(a), math.sin(a)
+        if self._noise_free and abs(r) < 1e300:  # (no overflow to inf in the Jacobian)
+            return np.array([x + r * c, y + r * s]), self._r_floor
         jac = np.array([[c, -r * s], [s, r * c]])
         rz = jac @ self._r_polar @ jac.T
         return np.array([x + r * c, y + r * s]), rz + self._r_floor

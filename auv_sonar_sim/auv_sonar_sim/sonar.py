@@ -63,8 +63,7 @@ class Detection:
     bearing_rad: float
 
 
-def _wrap(a: FloatArray) -> FloatArray:
-    return np.mod(a + math.pi, 2.0 * math.pi) - math.pi
+_TWO_PI = 2.0 * math.pi
 
 
 class Sonar:
@@ -74,7 +73,7 @@ class Sonar:
         self.minefield = minefield
         self.params = params if params is not None else SonarParams()
         self._rng = np.random.default_rng(self.params.seed)
-        self._prev = np.full(len(minefield), np.inf)
+        self._prev = [math.inf] * len(minefield)
         self._first = True
 
     def scan(self, x_m: float, y_m: float, psi_rad: float) -> list[Detection]:
@@ -85,24 +84,30 @@ class Sonar:
         p = self.params
         pos = self.minefield.positions_m
         dx, dy = pos[:, 0] - x_m, pos[:, 1] - y_m
-        r = np.hypot(dx, dy)
-        b = _wrap(np.arctan2(dy, dx) - psi_rad)
-        seen = (r <= p.range_max_m) & (np.abs(b) <= 0.5 * p.fov_rad)
-        if p.closing_only:
-            seen &= (r < self._prev) & (not self._first)
+        # np.hypot and np.arctan2 (numpy's, whose last bits differ from math's); the rest per
+        # mine in float math (the same floats as numpy's elementwise operations)
+        r = np.hypot(dx, dy).tolist()
+        b = [(a - psi_rad + math.pi) % _TWO_PI - math.pi
+             for a in np.arctan2(dy, dx).tolist()]
+        u = self._rng.random(len(r)).tolist()  # one draw per mine and scan, detected or not
+        half_fov, closing = 0.5 * p.fov_rad, p.closing_only and not self._first
+        seen = [i for i in range(len(r))
+                if r[i] <= p.range_max_m and abs(b[i]) <= half_fov
+                and (not p.closing_only or (closing and r[i] < self._prev[i]))
+                and u[i] < p.detection_probability]
         self._prev, self._first = r, False
-        u = self._rng.random(r.size)  # one draw per mine and scan, detected or not
-        seen &= u < p.detection_probability
-        n = int(np.count_nonzero(seen))
-        rr = r[seen] + p.range_noise_std_m * self._rng.standard_normal(n)
-        bb = b[seen] + p.bearing_noise_std_rad * self._rng.standard_normal(n)
+        rr, bb = [r[i] for i in seen], [b[i] for i in seen]
+        if seen:  # (no contact: no normal draw; a draw of none leaves the stream as it is)
+            rr = [v + p.range_noise_std_m * z for v, z in
+                  zip(rr, self._rng.standard_normal(len(seen)).tolist(), strict=True)]
+            bb = [v + p.bearing_noise_std_rad * z for v, z in
+                  zip(bb, self._rng.standard_normal(len(seen)).tolist(), strict=True)]
         n_fa = int(self._rng.poisson(p.false_alarm_rate_per_scan)) \
             if p.false_alarm_rate_per_scan > 0.0 else 0
         if n_fa:  # (no false alarm draws nothing from the stream)
-            fr = p.range_max_m * np.sqrt(self._rng.random(n_fa))
-            fb = (self._rng.random(n_fa) - 0.5) * p.fov_rad
-            rr, bb = np.concatenate([rr, fr]), np.concatenate([bb, fb])
-        rr = np.maximum(rr, 0.0)
-        bb = _wrap(bb)
-        order = np.argsort(bb, kind='stable')
-        return [Detection(float(rr[i]), float(bb[i])) for i in order]
+            rr += (p.range_max_m * np.sqrt(self._rng.random(n_fa))).tolist()
+            bb += ((self._rng.random(n_fa) - 0.5) * p.fov_rad).tolist()
+        rr = [v if v > 0.0 else 0.0 for v in rr]  # (never -0.0: r >= +0)
+        bb = [(v + math.pi) % _TWO_PI - math.pi for v in bb]
+        order = sorted(range(len(bb)), key=bb.__getitem__)  # stable, as argsort's
+        return [Detection(rr[i], bb[i]) for i in order]
