@@ -43,6 +43,9 @@ def _wrap(a: float) -> float:
 _wrap_compiled = jit(_wrap)  # the same function, for rk4_hold
 
 
+_STATE_FIELDS = ('t_s', 'u_m_s', 'v_m_s', 'r_rad_s', 'psi_rad', 'x_m', 'y_m')
+
+
 @dataclass(frozen=True)
 class VehicleState:
     """Vehicle state at time ``t_s``: body speeds (base_link_frd, relative to the water) and
@@ -57,8 +60,11 @@ class VehicleState:
     y_m: float
 
     def __post_init__(self) -> None:
-        for name in ('t_s', 'u_m_s', 'v_m_s', 'r_rad_s', 'psi_rad', 'x_m', 'y_m'):
-            value = getattr(self, name)
+        values = (self.t_s, self.u_m_s, self.v_m_s, self.r_rad_s, self.psi_rad, self.x_m,
+                  self.y_m)
+        if all(map(math.isfinite, values)):
+            return
+        for name, value in zip(_STATE_FIELDS, values, strict=True):
             if not math.isfinite(value):
                 raise StateError(f'VehicleState.{name} must be finite, got {value!r}')
 
@@ -139,6 +145,7 @@ class Plant:
         self._model = ScalarModel.from_params(params)
         self._x = (0.0,) * 6
         self._t = 0.0
+        self._state: tuple[tuple[float, ...], float, VehicleState] | None = None
         self._act = (0.0, 0.0, 0.0)
         self._act_start = self._act
         self.reset(state0, actuators=actuators0)
@@ -160,8 +167,13 @@ class Plant:
     @property
     def state(self) -> VehicleState:
         """Current state (map_ned pose, base_link_frd speeds)."""
+        cached = self._state
+        if cached is not None and cached[0] is self._x and cached[1] == self._t:
+            return cached[2]  # (frozen: the same value until the next step or reset)
         u, v, r, psi, x, y = self._x
-        return VehicleState(t_s=self._t, u_m_s=u, v_m_s=v, r_rad_s=r, psi_rad=psi, x_m=x, y_m=y)
+        st = VehicleState(t_s=self._t, u_m_s=u, v_m_s=v, r_rad_s=r, psi_rad=psi, x_m=x, y_m=y)
+        self._state = (self._x, self._t, st)
+        return st
 
     @property
     def commanded_actuators(self) -> ActuatorCommand:

@@ -152,13 +152,18 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
             'detections_per_step')
     rows: list[tuple[object, ...]] = []  # one per step, in the order of ``keys``
     estimates: list = []  # type: ignore[type-arg]
+    mines_xy = estimates_xy(estimates)
     routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per route change
     for k in range(n + 1):  # rows 0..n: the last row is the state at the end, answered
         s = plant.state
         psi = heading_through_quaternion(s.psi_rad)  # what a node reads from odometry
         detections = sonar.scan(s.x_m, s.y_m, psi)
-        estimates = localizer.update(detections, s.x_m, s.y_m, psi)
-        g = guide(estimates_xy(estimates))
+        new = localizer.update(detections, s.x_m, s.y_m, psi)
+        if len(new) != len(estimates) or any(
+                a is not b for a, b in zip(new, estimates, strict=True)):
+            mines_xy = estimates_xy(new)  # (unchanged estimates are the same frozen objects)
+        estimates = new
+        g = guide(mines_xy)
         if g.route_xy_m is not None:
             routes.append([k * sc.dt_s, np.round(g.route_xy_m, 3).tolist()])
         ref = g.reference
