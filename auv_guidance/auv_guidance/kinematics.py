@@ -16,7 +16,7 @@ Two modes:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -145,4 +145,7 @@ def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
 
 def with_terms(ref: Reference, *, dkds_path_per_m2: float, dkds_avoid_per_m2: float) -> Reference:
     """Copy of ``ref`` carrying the path-keeping and avoidance parts of dk/ds (IV-22)."""
-    return replace(ref, dkds_path_per_m2=dkds_path_per_m2, dkds_avoid_per_m2=dkds_avoid_per_m2)
+    return Reference(ref.t_s, ref.heading_rad, ref.x_m, ref.y_m, ref.heading_rate_rad_s,
+                     ref.x_rate_m_s, ref.y_rate_m_s, ref.heading_accel_rad_s2, ref.x_accel_m_s2,
+                     ref.y_accel_m_s2, ref.speed_m_s, ref.curvature_per_m, ref.dkds_per_m2,
+                     ref.arc_length_m, dkds_path_per_m2, dkds_avoid_per_m2)  # (replace's cost)

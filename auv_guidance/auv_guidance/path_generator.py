@@ -283,7 +283,7 @@ class PathGenerator:
                 slow_speed_m_s=tr.slow_speed_m_s, speed_m_s=speed)
         with np.errstate(invalid='ignore'):
             closing = ranges < prev
-        known = mines[np.all(np.isfinite(mines), axis=1)]
+        known = mines[np.isfinite(mines).all(axis=1)]
         ref, self._state, n_used, note = self._hold_core.step(st, known, ranges, bearings,
                                                               closing, self._prev_ref)
         if reason:
