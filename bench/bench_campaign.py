@@ -1,6 +1,7 @@
 """Benchmark of the offline engine and of auv-campaign throughput (prints figures; no asserts).
 
-Run: make bench (or .venv/bin/python bench/bench_campaign.py [--runs N] [--workers N]).
+Run: make bench (or .venv/bin/python bench/bench_campaign.py [--runs N] [--workers N]
+[--breakdown]).
 Missions are cases of campaigns/thesis_montecarlo.yaml (150 s, ten mines in +-50 ft, kept
 25 ft clear of start and goal). The load average is printed beside every figure: other work
 on the machine slows every figure down.
@@ -12,11 +13,15 @@ import os
 import statistics
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 from auv_bringup.campaign import run_campaign
 from auv_bringup.campaign_spec import Campaign, load_campaign
+from auv_bringup.metrics import compute_metrics
 from auv_bringup.offline import run_offline
+from auv_bringup.scenario import Scenario
 from auv_dynamics.jit import JIT_AVAILABLE
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,10 +38,61 @@ def subset(c: Campaign, n: int, variants: tuple[str, ...]) -> Campaign:
     return Campaign(c.name, c.description, cases, c.success, c.families, variants)
 
 
+def breakdown(sc: Scenario, repeats: int = 5) -> None:
+    """CPU per control step of each core call of ``run_offline`` (``time.process_time`` around
+    the calls; the wrappers add about a microsecond to each), the median of ``repeats`` runs."""
+    from auv_autopilot.sliding_mode import SlidingModeController
+    from auv_dynamics.plant import Plant
+    from auv_guidance.path_generator import PathGenerator
+    from auv_sonar_sim.localization import MineLocalizer
+    from auv_sonar_sim.sonar import Sonar
+    acc: dict[str, float] = {}
+    targets = {'sonar': (Sonar, 'scan'), 'localizer': (MineLocalizer, 'update'),
+               'path generator': (PathGenerator, 'step'),
+               'autopilot': (SlidingModeController, 'compute'), 'plant': (Plant, 'step')}
+    originals = {name: getattr(cls, attr) for name, (cls, attr) in targets.items()}
+
+    def timed(name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        def call(*args: Any, **kwargs: Any) -> Any:
+            t = time.process_time()
+            out = fn(*args, **kwargs)
+            acc[name] += time.process_time() - t
+            return out
+        return call
+
+    per_step: dict[str, list[float]] = {}
+    try:
+        for name, (cls, attr) in targets.items():
+            setattr(cls, attr, timed(name, originals[name]))
+        for _ in range(repeats):
+            acc.clear()
+            acc.update(dict.fromkeys(targets, 0.0))
+            c0 = time.process_time()
+            rec = run_offline(sc)
+            total = time.process_time() - c0
+            c1 = time.process_time()
+            compute_metrics(rec)
+            metrics = time.process_time() - c1
+            n = len(rec.t_s)
+            rows = {**acc, 'loop and record': total - sum(acc.values()), 'all': total}
+            for name, value in rows.items():
+                per_step.setdefault(name, []).append(value / n * 1e6)
+            per_step.setdefault('compute_metrics (ms per run)', []).append(metrics * 1e3)
+    finally:
+        for name, (cls, attr) in targets.items():
+            setattr(cls, attr, originals[name])
+    print(f'CPU per control step of {sc.name} (median of {repeats}); {load()}')
+    for name, values in per_step.items():
+        unit = '' if name.startswith('compute_metrics') else ' us'
+        print(f'  {name:30s} {statistics.median(values):7.1f}{unit}')
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument('--runs', type=int, default=40, help='runs of each throughput figure')
     ap.add_argument('--workers', type=int, default=None, help='default: all cores')
+    ap.add_argument('--breakdown', action='store_true',
+                    help='also the CPU per step of each core call of the one mission')
     ap.add_argument('--mission-only', action='store_true',
                     help='only the one-mission figure (make bench runs it with AUV_NO_JIT=1 '
                          'too, to compare with the interpreted cores under the same load)')
@@ -61,8 +117,13 @@ def main() -> None:
         cpus.append(time.process_time() - c0)
     sim = float(rec.t_s[-1])
     w, cp = statistics.median(walls), statistics.median(cpus)
+    n_steps = len(rec.t_s)
     print(f'one {sim:.0f} s ten-mine mission ({sc.name}): median wall {w * 1e3:.0f} ms '
-          f'({sim / w:.0f}x real time), CPU {cp * 1e3:.0f} ms ({sim / cp:.0f}x); {load()}')
+          f'({sim / w:.0f}x real time), CPU {cp * 1e3:.0f} ms ({sim / cp:.0f}x; '
+          f'{cp / n_steps * 1e6:.0f} us per step; fastest of 7: {min(cpus) * 1e3:.0f} ms, '
+          f'{sim / min(cpus):.0f}x); {load()}')
+    if args.breakdown:
+        breakdown(sc)
     if args.mission_only:
         return
     for variants, label in ((('cottle1993', 'improved'), 'reflexive modes'),
