@@ -89,3 +89,23 @@ def test_empty_and_validation() -> None:
         AvoidanceParams(sensor_range_m=5.0, avoid_range_m=6.0)
     with pytest.raises(GuidanceError, match='ranges_m'):
         avoidance_dkds([1.0, 2.0], [0.1], P)
+
+
+def test_improved_term_sums_like_numpy() -> None:
+    """The IMPROVED term in float math sums in numpy's order: the value of the array formula
+    (range factor x bearing factor x sign, np.sum), bit for bit, for 0..300 mines."""
+    rng = np.random.default_rng(5)
+    r_sat = P.avoid_range_m + P.saturation_margin_m
+    for n in [*range(20), 31, 127, 128, 129, 300]:
+        for _ in range(20):
+            r = rng.uniform(0.0, 1.2 * P.sensor_range_m, n)
+            b = rng.uniform(-math.pi, math.pi, n)
+            b[rng.random(n) < 0.1] = 0.0
+            rr = np.maximum(r, r_sat)
+            rf = np.clip((P.sensor_range_m - rr) / (rr - P.avoid_range_m), 0.0,
+                         P.range_factor_max)
+            bf = np.maximum(1.0 - np.abs(b) / (0.5 * math.pi), 0.0)
+            expected = float(-P.k_scale_per_m2 * np.sum(rf * bf * np.where(b >= 0.0, 1.0, -1.0))
+                             ) if n else 0.0  # (no mine: 0.0, not -0.0)
+            got = avoidance_dkds(r, b, P)
+            assert got == expected and math.copysign(1.0, got) == math.copysign(1.0, expected)

@@ -160,3 +160,19 @@ def test_point_polyline_distance_against_dense_sampling():
     # dense samples are <= (longest segment) / 2000 apart: at most half that farther
     spacing = np.hypot(*np.diff(poly, axis=0).T).max() / 2000
     assert np.max(brute - exact) <= 0.5 * spacing + 1e-12
+
+
+def test_point_polyline_distance_pruned_equals_every_segment():
+    """The block-pruned search gives the floats of the distance to every segment, bit for bit
+    (long random-walk paths, points near and far, repeated vertices, large offsets)."""
+    from auv_bringup.metrics import _segment_d2, _segments
+    rng = np.random.default_rng(11)
+    for trial in range(40):
+        n = int(rng.integers(130, 1600))
+        poly = np.cumsum(rng.normal(size=(n, 2)) * rng.choice([0.01, 0.3, 5.0]), axis=0)
+        poly += rng.choice([0.0, 1e4])
+        poly[rng.integers(0, n, 5)] = poly[rng.integers(0, n, 5)]  # jumps and repeats
+        pts = poly[rng.integers(0, n, 300)] + rng.normal(size=(300, 2)) * rng.choice(
+            [0.001, 1.0, 30.0])
+        every = np.sqrt(_segment_d2(pts, *_segments(poly)).min(axis=1))
+        assert np.array_equal(point_polyline_distance(pts, poly), every), trial
