@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import tempfile
 import time
@@ -133,20 +134,36 @@ def main() -> None:
             continue
         sub = subset(c, args.runs, variants)
         with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), cpu_with_workers()
             run_campaign(sub, Path(tmp) / 'out', workers=args.workers, figures=False,
                          feasibility=False)
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, cpu_with_workers() - c0
         print(f'campaign throughput, {label}: {len(sub.cases)} runs of 150 s in {wall:.1f} s '
               f'= {len(sub.cases) / wall:.1f} runs/s (pool start-up included, feasibility '
-              f'off); {load()}')
+              f'off); {cpu_line(len(sub.cases), cpu)}; {load()}')
     with tempfile.TemporaryDirectory() as tmp:
         sub = subset(c, 20, ('improved',))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu_with_workers()
         run_campaign(sub, Path(tmp) / 'out', workers=args.workers, figures=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, cpu_with_workers() - c0
     print(f'campaign with feasibility checks: {len(sub.cases)} runs + their fields in '
-          f'{wall:.1f} s = {len(sub.cases) / wall:.1f} runs/s; {load()}')
+          f'{wall:.1f} s = {len(sub.cases) / wall:.1f} runs/s; {cpu_line(len(sub.cases), cpu)}'
+          f'; {load()}')
+
+
+def cpu_with_workers() -> float:
+    """CPU seconds of this process and of its finished children (the pool's workers)."""
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), \
+        resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def cpu_line(runs: int, cpu_s: float) -> str:
+    """The CPU a campaign took (parent and workers, start-up included) and the rate that
+    CPU allows on all cores when nothing else runs (other load slows the wall figure)."""
+    cores = os.cpu_count() or 1
+    return (f'{cpu_s:.1f} CPU-s: {runs / cpu_s:.1f} runs per CPU-s, {cores * runs / cpu_s:.1f} '
+            f'runs/s on {cores} free cores')
 
 
 if __name__ == '__main__':
