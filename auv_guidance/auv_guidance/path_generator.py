@@ -181,9 +181,11 @@ def _ranges_bearings(mines: FloatArray, x_m: float, y_m: float, theta_rad: float
     return ranges, bearings
 
 
-def _arrays(*columns: list[float]) -> tuple[FloatArray, ...]:
+def _arrays(ranges: list[float], bearings: list[float], prev: list[float]
+            ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The per-mine lists as float arrays (the planned and ALL_STOP cores take arrays)."""
-    return tuple(np.array(c, dtype=np.float64) for c in columns)
+    return (np.array(ranges, dtype=np.float64), np.array(bearings, dtype=np.float64),
+            np.array(prev, dtype=np.float64))
 
 
 class PathGenerator:
