@@ -207,7 +207,7 @@ class Plant:
             x, act = self._euler(c, duration_s)
         else:
             x, act = self._rk4(c, duration_s)
-        if not all(math.isfinite(e) for e in x):
+        if not all(map(math.isfinite, x)):
             raise StateError(f'Plant.step produced a non-finite state {x!r}; state unchanged')
         self._x, self._act = x, act
         self._t = self._t + duration_s

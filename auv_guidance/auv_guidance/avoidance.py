@@ -212,21 +212,27 @@ def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
     Returns:
         delKa; 0.0 for no mines. Always finite for finite inputs.
     """
-    r = np.asarray(ranges_m, dtype=np.float64).reshape(-1)
-    b = np.asarray(bearings_rad, dtype=np.float64).reshape(-1)
-    if r.shape != b.shape:
-        raise GuidanceError(f'avoidance_dkds: ranges_m {r.shape} and bearings_rad {b.shape} '
-                            'must have the same length')
+    if isinstance(ranges_m, list) and isinstance(bearings_rad, list) and \
+            all(type(v) is float for v in ranges_m + bearings_rad):
+        r_l, b_l = ranges_m, bearings_rad  # floats as they are (the path generator's)
+    else:
+        r = np.asarray(ranges_m, dtype=np.float64).reshape(-1)
+        b = np.asarray(bearings_rad, dtype=np.float64).reshape(-1)
+        r_l, b_l = r.tolist(), b.tolist()
+    if len(r_l) != len(b_l):
+        raise GuidanceError(f'avoidance_dkds: ranges_m ({len(r_l)},) and bearings_rad '
+                            f'({len(b_l)},) must have the same length')
     if params.mode is not AvoidanceMode.COTTLE1993:  # IMPROVED (PLANNED's inner layer)
         # per mine in float math (a handful of mines: cheaper than small arrays), summed in
         # numpy's order
         terms = [_range_factor(ri, params) * max(1.0 - abs(bi) / (0.5 * math.pi), 0.0)
                  * (1.0 if bi >= 0.0 else -1.0)
-                 for ri, bi in zip(r.tolist(), b.tolist(), strict=True)
+                 for ri, bi in zip(r_l, b_l, strict=True)
                  if math.isfinite(ri) and math.isfinite(bi)]
         if not terms:
             return 0.0
         return float(-params.k_scale_per_m2 * (0.0 + _pairwise_sum(terms, 0, len(terms))))
+    r, b = np.array(r_l, dtype=np.float64), np.array(b_l, dtype=np.float64)
     keep = np.isfinite(r) & np.isfinite(b)
     r, b = r[keep], b[keep]
     if r.size == 0:

@@ -341,20 +341,24 @@ class PathGenerator:
             dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
                                           cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
                                           approach_angle_max_rad=p.approach_angle_max_rad)
-        use = [r <= av.sensor_range_m and (not av.closing_only or r < q)
-               for r, q in zip(ranges, prev, strict=True)]
-        if p.all_stop_range_m > 0.0 and any(
-                u and r <= p.all_stop_range_m for u, r in zip(use, ranges, strict=True)):
-            masked = [r if u else math.inf for u, r in zip(use, ranges, strict=True)]
-            i = masked.index(min(masked))
+        used_r: list[float] = []  # the mines used: within sensor range (and closing)
+        used_b: list[float] = []
+        nearest_used = -1  # the first nearest of them
+        for i, (r, q) in enumerate(zip(ranges, prev, strict=True)):
+            if r <= av.sensor_range_m and (not av.closing_only or r < q):
+                if nearest_used < 0 or r < ranges[nearest_used]:
+                    nearest_used = i
+                used_r.append(r)
+                used_b.append(bearings[i])
+        if p.all_stop_range_m > 0.0 and used_r and \
+                ranges[nearest_used] <= p.all_stop_range_m:
+            i = nearest_used
             self._stopped = True
             return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
                 f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
                 f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
-        n_used = sum(use)
-        dka = avoidance_dkds([r for r, u in zip(ranges, use, strict=True) if u],
-                             [b for b, u in zip(bearings, use, strict=True) if u],
-                             av) if n_used else 0.0
+        n_used = len(used_r)
+        dka = avoidance_dkds(used_r, used_b, av) if n_used else 0.0
         # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
         # shared with the planned mode and its rollouts)
         total, self._state = integrate(st, dkp + dka, status.speed_m_s, self._limits)

@@ -87,21 +87,24 @@ class Sonar:
         # np.hypot and np.arctan2 (numpy's, whose last bits differ from math's); the rest per
         # mine in float math (the same floats as numpy's elementwise operations)
         r = np.hypot(dx, dy).tolist()
-        b = [(a - psi_rad + math.pi) % _TWO_PI - math.pi
-             for a in np.arctan2(dy, dx).tolist()]
+        angle = np.arctan2(dy, dx).tolist()
         u = self._rng.random(len(r)).tolist()  # one draw per mine and scan, detected or not
         half_fov, closing = 0.5 * p.fov_rad, p.closing_only and not self._first
-        seen = [i for i in range(len(r))
-                if r[i] <= p.range_max_m and abs(b[i]) <= half_fov
-                and (not p.closing_only or (closing and r[i] < self._prev[i]))
-                and u[i] < p.detection_probability]
+        rr: list[float] = []
+        bb: list[float] = []
+        for i, ri in enumerate(r):  # in view, (closing,) drawn: seen, in mine order
+            if ri <= p.range_max_m and (not p.closing_only or (closing and ri < self._prev[i])) \
+                    and u[i] < p.detection_probability:
+                bi = (angle[i] - psi_rad + math.pi) % _TWO_PI - math.pi
+                if abs(bi) <= half_fov:
+                    rr.append(ri)
+                    bb.append(bi)
         self._prev, self._first = r, False
-        rr, bb = [r[i] for i in seen], [b[i] for i in seen]
-        if seen:  # (no contact: no normal draw; a draw of none leaves the stream as it is)
+        if rr:  # (no contact: no normal draw; a draw of none leaves the stream as it is)
             rr = [v + p.range_noise_std_m * z for v, z in
-                  zip(rr, self._rng.standard_normal(len(seen)).tolist(), strict=True)]
+                  zip(rr, self._rng.standard_normal(len(rr)).tolist(), strict=True)]
             bb = [v + p.bearing_noise_std_rad * z for v, z in
-                  zip(bb, self._rng.standard_normal(len(seen)).tolist(), strict=True)]
+                  zip(bb, self._rng.standard_normal(len(bb)).tolist(), strict=True)]
         n_fa = int(self._rng.poisson(p.false_alarm_rate_per_scan)) \
             if p.false_alarm_rate_per_scan > 0.0 else 0
         if n_fa:  # (no false alarm draws nothing from the stream)
