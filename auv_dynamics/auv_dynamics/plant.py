@@ -171,7 +171,7 @@ class Plant:
         if cached is not None and cached[0] is self._x and cached[1] == self._t:
             return cached[2]  # (frozen: the same value until the next step or reset)
         u, v, r, psi, x, y = self._x
-        st = VehicleState(t_s=self._t, u_m_s=u, v_m_s=v, r_rad_s=r, psi_rad=psi, x_m=x, y_m=y)
+        st = VehicleState(self._t, u, v, r, psi, x, y)
         self._state = (self._x, self._t, st)
         return st
 

@@ -97,14 +97,12 @@ def advance(state: PathState, *, speed_m_s: float, dkds_per_m2: float, dt_s: flo
     dtheta = state.kappa_per_m * ds
     chord = ds * _sinc_half(dtheta) if mode is KinematicsMode.EXACT else ds
     mid = state.theta_rad + 0.5 * dtheta
-    return PathState(
-        x_m=state.x_m + chord * math.cos(mid),
-        y_m=state.y_m + chord * math.sin(mid),
-        theta_rad=wrap_angle(state.theta_rad + dtheta),
-        kappa_per_m=state.kappa_per_m + dkds_per_m2 * ds,
-        s_m=state.s_m + ds,
-        t_s=state.t_s + dt_s,
-    )
+    return PathState(state.x_m + chord * math.cos(mid),  # x, y, theta, kappa, s, t
+                     state.y_m + chord * math.sin(mid),
+                     wrap_angle(state.theta_rad + dtheta),
+                     state.kappa_per_m + dkds_per_m2 * ds,
+                     state.s_m + ds,
+                     state.t_s + dt_s)
 
 
 def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
@@ -134,13 +132,9 @@ def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
         else:
             x_accel = (x_rate - previous.x_rate_m_s) / dt_s
             y_accel = (y_rate - previous.y_rate_m_s) / dt_s
-    return Reference(
-        t_s=state.t_s, heading_rad=th, x_m=state.x_m, y_m=state.y_m,
-        heading_rate_rad_s=heading_rate, x_rate_m_s=x_rate, y_rate_m_s=y_rate,
-        heading_accel_rad_s2=heading_accel, x_accel_m_s2=x_accel, y_accel_m_s2=y_accel,
-        speed_m_s=u, curvature_per_m=k, dkds_per_m2=dkds_per_m2, arc_length_m=state.s_m,
-        dkds_path_per_m2=dkds_path_per_m2, dkds_avoid_per_m2=dkds_avoid_per_m2,
-    )
+    return Reference(  # (positional: field order; cheaper than keywords per step)
+        state.t_s, th, state.x_m, state.y_m, heading_rate, x_rate, y_rate, heading_accel,
+        x_accel, y_accel, u, k, dkds_per_m2, state.s_m, dkds_path_per_m2, dkds_avoid_per_m2)
 
 
 def with_terms(ref: Reference, *, dkds_path_per_m2: float, dkds_avoid_per_m2: float) -> Reference:
