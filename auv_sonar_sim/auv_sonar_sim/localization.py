@@ -135,12 +135,14 @@ class MineLocalizer:
         meas = [self._measure(d, x_m, y_m, psi_rad) for d in detections
                 if math.isfinite(d.range_m) and math.isfinite(d.bearing_rad)]
         p, pairs = self.params, []
+        track_xy = [tr.xy for tr in self._tracks]
         for j, (z, rz) in enumerate(meas):
             z0, z1 = float(z[0]), float(z[1])
-            for i, tr in enumerate(self._tracks):
-                dist = math.hypot(z0 - tr.xy[0], z1 - tr.xy[1])
+            for i, (tx, ty) in enumerate(track_xy):
+                dist = math.hypot(z0 - tx, z1 - ty)
                 if dist > p.gate_m:
                     continue
+                tr = self._tracks[i]
                 if p.gate_mode is GateMode.MAHALANOBIS:
                     nu = z - tr.x
                     if float(nu @ np.linalg.solve(tr.p + rz, nu)) > p.gate_chi2:
