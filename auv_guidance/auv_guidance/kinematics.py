@@ -16,7 +16,7 @@ Two modes:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
@@ -97,24 +97,24 @@ def advance(state: PathState, *, speed_m_s: float, dkds_per_m2: float, dt_s: flo
     dtheta = state.kappa_per_m * ds
     chord = ds * _sinc_half(dtheta) if mode is KinematicsMode.EXACT else ds
     mid = state.theta_rad + 0.5 * dtheta
-    return PathState(
-        x_m=state.x_m + chord * math.cos(mid),
-        y_m=state.y_m + chord * math.sin(mid),
-        theta_rad=wrap_angle(state.theta_rad + dtheta),
-        kappa_per_m=state.kappa_per_m + dkds_per_m2 * ds,
-        s_m=state.s_m + ds,
-        t_s=state.t_s + dt_s,
-    )
+    return PathState(state.x_m + chord * math.cos(mid),  # x, y, theta, kappa, s, t
+                     state.y_m + chord * math.sin(mid),
+                     wrap_angle(state.theta_rad + dtheta),
+                     state.kappa_per_m + dkds_per_m2 * ds,
+                     state.s_m + ds,
+                     state.t_s + dt_s)
 
 
 def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
               dkds_per_m2: float, dt_s: float,
               mode: KinematicsMode = KinematicsMode.EXACT,
-              previous: Reference | None = None) -> Reference:
+              previous: Reference | None = None, dkds_path_per_m2: float = 0.0,
+              dkds_avoid_per_m2: float = 0.0) -> Reference:
     """Reference at the current path state (IV-20, IV-21).
 
     ``previous`` is the reference of the step before; only COTTLE1993 uses it (backward
-    differences), and its first step has zero x/y acceleration.
+    differences), and its first step has zero x/y acceleration. ``dkds_path_per_m2`` and
+    ``dkds_avoid_per_m2`` are carried as they are (the parts of dk/ds, as ``with_terms``).
     """
     u, k, th = speed_m_s, state.kappa_per_m, state.theta_rad
     heading_rate = u * k
@@ -132,14 +132,14 @@ def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
         else:
             x_accel = (x_rate - previous.x_rate_m_s) / dt_s
             y_accel = (y_rate - previous.y_rate_m_s) / dt_s
-    return Reference(
-        t_s=state.t_s, heading_rad=th, x_m=state.x_m, y_m=state.y_m,
-        heading_rate_rad_s=heading_rate, x_rate_m_s=x_rate, y_rate_m_s=y_rate,
-        heading_accel_rad_s2=heading_accel, x_accel_m_s2=x_accel, y_accel_m_s2=y_accel,
-        speed_m_s=u, curvature_per_m=k, dkds_per_m2=dkds_per_m2, arc_length_m=state.s_m,
-    )
+    return Reference(  # (positional: field order; cheaper than keywords per step)
+        state.t_s, th, state.x_m, state.y_m, heading_rate, x_rate, y_rate, heading_accel,
+        x_accel, y_accel, u, k, dkds_per_m2, state.s_m, dkds_path_per_m2, dkds_avoid_per_m2)
 
 
 def with_terms(ref: Reference, *, dkds_path_per_m2: float, dkds_avoid_per_m2: float) -> Reference:
     """Copy of ``ref`` carrying the path-keeping and avoidance parts of dk/ds (IV-22)."""
-    return replace(ref, dkds_path_per_m2=dkds_path_per_m2, dkds_avoid_per_m2=dkds_avoid_per_m2)
+    return Reference(ref.t_s, ref.heading_rad, ref.x_m, ref.y_m, ref.heading_rate_rad_s,
+                     ref.x_rate_m_s, ref.y_rate_m_s, ref.heading_accel_rad_s2, ref.x_accel_m_s2,
+                     ref.y_accel_m_s2, ref.speed_m_s, ref.curvature_per_m, ref.dkds_per_m2,
+                     ref.arc_length_m, dkds_path_per_m2, dkds_avoid_per_m2)  # (replace's cost)

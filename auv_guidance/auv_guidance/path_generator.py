@@ -41,8 +41,7 @@ from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.errors import GuidanceError
-from auv_guidance.kinematics import (KinematicsMode, PathState, Reference, reference,
-                                     with_terms)
+from auv_guidance.kinematics import KinematicsMode, PathState, Reference, reference
 from auv_guidance.planned_step import PlannerCore
 from auv_guidance.planner import FollowLimits, Route, integrate
 from auv_guidance.steering import (SteeringMode, along_track, signed_cross_track, steering_dkds,
@@ -52,6 +51,7 @@ from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFoll
 __all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
 
 FloatArray = NDArray[np.float64]
+_TWO_PI = 2.0 * math.pi
 
 
 class GuidanceMode(Enum):
@@ -159,9 +159,33 @@ def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
         return np.zeros((0, 2)), 0
     if m.ndim != 2 or m.shape[1] != 2:
         raise GuidanceError(f'PathGenerator.step: mines_xy must have shape (N, 2), got {m.shape}')
+    if np.isfinite(m).all():
+        return m, 0
     bad = ~np.all(np.isfinite(m), axis=1)
     m[bad] = np.inf
     return m, int(np.count_nonzero(bad))
+
+
+def _ranges_bearings(mines: FloatArray, x_m: float, y_m: float, theta_rad: float
+                     ) -> tuple[list[float], list[float]]:
+    """Range from (x, y) and bearing relative to ``theta_rad`` (wrapped to [-pi, pi)) of each
+    mine row; inf and 0 for a non-finite row. ``np.hypot`` and ``np.arctan2`` (numpy's, whose
+    last bits differ from ``math``'s), the rest in float math."""
+    if not len(mines):
+        return [], []
+    dx, dy = mines[:, 0] - x_m, mines[:, 1] - y_m
+    ranges = [h if math.isfinite(d) else math.inf
+              for h, d in zip(np.hypot(dx, dy).tolist(), dx.tolist(), strict=True)]
+    bearings = [(a - theta_rad + math.pi) % _TWO_PI - math.pi if math.isfinite(r) else 0.0
+                for a, r in zip(np.arctan2(dy, dx).tolist(), ranges, strict=True)]
+    return ranges, bearings
+
+
+def _arrays(ranges: list[float], bearings: list[float], prev: list[float]
+            ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The per-mine lists as float arrays (the planned and ALL_STOP cores take arrays)."""
+    return (np.array(ranges, dtype=np.float64), np.array(bearings, dtype=np.float64),
+            np.array(prev, dtype=np.float64))
 
 
 class PathGenerator:
@@ -192,7 +216,7 @@ class PathGenerator:
                 slow_speed_m_s=track.slow_speed_m_s
                 if self.params.avoidance.plan_speed_lever else track.speed_m_s)
         self._follower = TrackFollower(track, start_speed_m_s=start_speed_m_s)
-        self._prev_ranges: FloatArray = np.zeros(0)
+        self._prev_ranges: list[float] = []
         self._prev_ref: Reference | None = None
         self._stopped = False
         self._stop_message = ''
@@ -235,11 +259,12 @@ class PathGenerator:
         return self.params.stall_timeout_s > 0.0 and t_s - t0 > self.params.stall_timeout_s
 
     def _hold(self, mode: GuidanceMode, nearest: float, msg: str) -> GuidanceOutput:
-        st = replace(self._state, kappa_per_m=0.0)
-        ref = with_terms(reference(st, speed_m_s=0.0, speed_rate_m_s2=0.0, dkds_per_m2=0.0,
-                                   dt_s=self.params.dt_s),
-                         dkds_path_per_m2=0.0, dkds_avoid_per_m2=0.0)
-        self._state = replace(st, t_s=st.t_s + self.params.dt_s)
+        s0 = self._state
+        st = PathState(s0.x_m, s0.y_m, s0.theta_rad, 0.0, s0.s_m, s0.t_s)
+        ref = reference(st, speed_m_s=0.0, speed_rate_m_s2=0.0, dkds_per_m2=0.0,
+                        dt_s=self.params.dt_s)
+        self._state = PathState(st.x_m, st.y_m, st.theta_rad, 0.0, st.s_m,
+                                st.t_s + self.params.dt_s)
         self._prev_ref = ref
         f = self._follower
         return GuidanceOutput(ref, f.leg_index, f.waypoints_reached, f.finished, mode, nearest,
@@ -260,7 +285,7 @@ class PathGenerator:
                 slow_speed_m_s=tr.slow_speed_m_s, speed_m_s=speed)
         with np.errstate(invalid='ignore'):
             closing = ranges < prev
-        known = mines[np.all(np.isfinite(mines), axis=1)]
+        known = mines[np.isfinite(mines).all(axis=1)]
         ref, self._state, n_used, note = self._hold_core.step(st, known, ranges, bearings,
                                                               closing, self._prev_ref)
         if reason:
@@ -284,32 +309,27 @@ class PathGenerator:
         first = self._steps == 0
         self._steps += 1
         mines, n_bad = _mines_array(mines_xy)
-        dx, dy = mines[:, 0] - st.x_m, mines[:, 1] - st.y_m
-        with np.errstate(invalid='ignore'):
-            ranges = np.where(np.isfinite(dx), np.hypot(dx, dy), np.inf)
-            bearings = np.where(np.isfinite(ranges),
-                                np.mod(np.arctan2(dy, dx) - st.theta_rad + math.pi,
-                                       2.0 * math.pi) - math.pi, 0.0)
-        nearest = float(np.min(ranges)) if ranges.size else math.inf
-        prev = np.full(ranges.shape, np.nan)  # no memory: not closing (SENSOR_M.M i > 1)
-        n_prev = min(prev.size, self._prev_ranges.size)
-        prev[:n_prev] = self._prev_ranges[:n_prev]
+        ranges, bearings = _ranges_bearings(mines, st.x_m, st.y_m, st.theta_rad)
+        nearest = min(ranges) if ranges else math.inf
+        prev = self._prev_ranges[:len(ranges)]  # no memory: NaN, not closing (SENSOR_M.M i > 1)
+        prev += [math.nan] * (len(ranges) - len(prev))
         self._prev_ranges = ranges
         notes = [f'{n_bad} non-finite mine rows ignored'] if n_bad else []
         if first and nearest < av.avoid_range_m:
-            notes.append(f'start inside R_avoid: mine {int(np.argmin(ranges))} at '
+            notes.append(f'start inside R_avoid: mine {ranges.index(nearest)} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
         if self._stopped:
-            return self._all_stop(mines, ranges, bearings, prev, nearest)
+            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest)
         status = self._follower.update(st.x_m, st.y_m, st.t_s, p.dt_s)
         if status.finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
         if self._planner is not None:
-            return self._step_planned(mines, ranges, bearings, prev, nearest, notes, status)
+            return self._step_planned(mines, *_arrays(ranges, bearings, prev), nearest, notes,
+                                      status)
         leg = self.track.leg(status.leg_index)
         if self._stalled(status.leg_index, along_track(st.x_m, st.y_m, leg), st.t_s):
             self._stopped = True
-            return self._all_stop(mines, ranges, bearings, prev, nearest, (
+            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
                 f'ALL_STOP: no progress on leg {status.leg_index} for '
                 f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
         d = signed_cross_track(st.x_m, st.y_m, leg)
@@ -321,26 +341,31 @@ class PathGenerator:
             dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
                                           cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
                                           approach_angle_max_rad=p.approach_angle_max_rad)
-        use = ranges <= av.sensor_range_m
-        if av.closing_only:
-            with np.errstate(invalid='ignore'):
-                use &= ranges < prev
-        if p.all_stop_range_m > 0.0 and np.any(use & (ranges <= p.all_stop_range_m)):
-            i = int(np.argmin(np.where(use, ranges, np.inf)))
+        used_r: list[float] = []  # the mines used: within sensor range (and closing)
+        used_b: list[float] = []
+        nearest_used = -1  # the first nearest of them
+        for i, (r, q) in enumerate(zip(ranges, prev, strict=True)):
+            if r <= av.sensor_range_m and (not av.closing_only or r < q):
+                if nearest_used < 0 or r < ranges[nearest_used]:
+                    nearest_used = i
+                used_r.append(r)
+                used_b.append(bearings[i])
+        if p.all_stop_range_m > 0.0 and used_r and \
+                ranges[nearest_used] <= p.all_stop_range_m:
+            i = nearest_used
             self._stopped = True
-            return self._all_stop(mines, ranges, bearings, prev, nearest, (
+            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
                 f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
                 f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
-        dka = avoidance_dkds(ranges[use], bearings[use], av)
+        n_used = len(used_r)
+        dka = avoidance_dkds(used_r, used_b, av) if n_used else 0.0
         # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
         # shared with the planned mode and its rollouts)
         total, self._state = integrate(st, dkp + dka, status.speed_m_s, self._limits)
         ref = reference(st, speed_m_s=status.speed_m_s, speed_rate_m_s2=status.speed_rate_m_s2,
                         dkds_per_m2=total, dt_s=p.dt_s, mode=p.kinematics,
-                        previous=self._prev_ref)
-        ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
+                        previous=self._prev_ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
         self._prev_ref = ref
-        n_used = int(np.count_nonzero(use))
         mode = GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING
         if status.switched:
             notes.append(f'waypoint {status.waypoints_reached} reached, leg {status.leg_index}')
