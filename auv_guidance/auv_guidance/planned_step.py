@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
-from auv_guidance.kinematics import PathState, Reference, reference, with_terms
+from auv_guidance.kinematics import PathState, Reference, reference
 from auv_guidance.planner import (FollowLimits, Route, approach_speed, closest_safe_point,
                                   integrate,
                                   loiter_route, plan_loiter, plan_route, rollout, route_dkds,
@@ -303,6 +303,6 @@ class PlannerCore:
         dka = avoidance_dkds(ranges[use], bearings[use], self.reflex)
         total, new = integrate(st, dkp + dka, speed, self.lim)
         ref = reference(st, speed_m_s=speed, speed_rate_m_s2=speed_rate, dkds_per_m2=total,
-                        dt_s=self.lim.dt_s, mode=self.lim.kinematics, previous=previous)
-        ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
+                        dt_s=self.lim.dt_s, mode=self.lim.kinematics, previous=previous,
+                        dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
         return ref, new, int(np.count_nonzero(use))

@@ -87,9 +87,16 @@ class Route:
         return len(self.points_xy_m) - 1
 
     def leg(self, i: int) -> Leg:
-        """Segment i as a steering leg."""
-        a, b = self.points_xy_m[i], self.points_xy_m[i + 1]
-        return Leg(float(a[0]), float(a[1]), float(b[0]), float(b[1]))
+        """Segment i as a steering leg (built once per route: followers call this per step)."""
+        legs: dict[int, Leg] | None = self.__dict__.get('_legs')
+        if legs is None:
+            legs = {}
+            object.__setattr__(self, '_legs', legs)
+        leg = legs.get(i)
+        if leg is None:
+            a, b = self.points_xy_m[i], self.points_xy_m[i + 1]
+            leg = legs[i] = Leg(float(a[0]), float(a[1]), float(b[0]), float(b[1]))
+        return leg
 
 
 def route_dkds(st: PathState, route: Route, seg: int, lim: FollowLimits) -> tuple[float, int]:
@@ -140,7 +147,10 @@ def integrate(st: PathState, dkds: float, speed_m_s: float, lim: FollowLimits
         total = (math.copysign(kmax, k_next) - st.kappa_per_m) / ds
     new = advance(st, speed_m_s=speed_m_s, dkds_per_m2=total, dt_s=lim.dt_s,
                   mode=lim.kinematics)
-    return total, replace(new, kappa_per_m=min(max(new.kappa_per_m, -kmax), kmax))
+    if -kmax <= new.kappa_per_m <= kmax:  # the clip would keep it as it is
+        return total, new
+    return total, PathState(new.x_m, new.y_m, new.theta_rad,
+                            min(max(new.kappa_per_m, -kmax), kmax), new.s_m, new.t_s)
 
 
 def rollout(st: PathState, route: Route, speed_m_s: float, target_m_s: float,
