@@ -87,16 +87,23 @@ class Route:
         return len(self.points_xy_m) - 1
 
     def leg(self, i: int) -> Leg:
-        """Segment i as a steering leg (built once per route: followers call this per step)."""
-        legs: dict[int, Leg] | None = self.__dict__.get('_legs')
-        if legs is None:
-            legs = {}
-            object.__setattr__(self, '_legs', legs)
-        leg = legs.get(i)
-        if leg is None:
+        """Segment i as a steering leg."""
+        return self.segment(i)[0]
+
+    def segment(self, i: int) -> tuple[Leg, float, float]:
+        """Segment i: its leg, curvature and dkappa/ds ramp (built once per route: the
+        follower and the rollouts ask for them on every step)."""
+        segs: dict[int, tuple[Leg, float, float]] | None = self.__dict__.get('_segments')
+        if segs is None:
+            segs = {}
+            object.__setattr__(self, '_segments', segs)
+        seg = segs.get(i)
+        if seg is None:
             a, b = self.points_xy_m[i], self.points_xy_m[i + 1]
-            leg = legs[i] = Leg(float(a[0]), float(a[1]), float(b[0]), float(b[1]))
-        return leg
+            seg = segs[i] = (Leg(float(a[0]), float(a[1]), float(b[0]), float(b[1])),
+                             float(self.curvatures_per_m[i]),
+                             0.0 if self.dkds_per_m2 is None else float(self.dkds_per_m2[i]))
+        return seg
 
 
 def route_dkds(st: PathState, route: Route, seg: int, lim: FollowLimits) -> tuple[float, int]:
@@ -108,7 +115,7 @@ def route_dkds(st: PathState, route: Route, seg: int, lim: FollowLimits) -> tupl
     path started on the route follows its clothoids without the law's lag."""
     n = route.n_segments
     while True:
-        leg = route.leg(seg)
+        leg, kap, ramp = route.segment(seg)
         a = along_track(st.x_m, st.y_m, leg)
         if a < leg.length_m:
             break
@@ -119,8 +126,6 @@ def route_dkds(st: PathState, route: Route, seg: int, lim: FollowLimits) -> tupl
         else:
             break
     off = min(max(a, 0.0), leg.length_m) - 0.5 * leg.length_m
-    kap = float(route.curvatures_per_m[seg])
-    ramp = 0.0 if route.dkds_per_m2 is None else float(route.dkds_per_m2[seg])
     dkp = ramp + steering_dkds_saturated(
         kappa=st.kappa_per_m, kappa_track=kap + ramp * off,
         dtheta=wrap_angle(st.theta_rad - leg.heading_rad - kap * off),

@@ -48,10 +48,12 @@ class Leg:
         length = math.hypot(self.x1_m - self.x0_m, self.y1_m - self.y0_m)
         if length <= 0.0:
             raise GuidanceError('Leg: start and end must differ (length_m > 0)')
-        # derived once (not fields): the length and the unit direction
+        # derived once (not fields): the length, the unit direction and the heading
         object.__setattr__(self, '_length_m', length)
         object.__setattr__(self, '_unit', ((self.x1_m - self.x0_m) / length,
                                            (self.y1_m - self.y0_m) / length))
+        object.__setattr__(self, '_heading', math.atan2(self.y1_m - self.y0_m,
+                                                        self.x1_m - self.x0_m))
 
     @property
     def length_m(self) -> float:
@@ -66,7 +68,7 @@ class Leg:
     @property
     def heading_rad(self) -> float:
         """Track orientation theta_im (IV-11), clockwise from north, in [-pi, pi]."""
-        return math.atan2(self.y1_m - self.y0_m, self.x1_m - self.x0_m)
+        return self._heading  # type: ignore[attr-defined, no-any-return]
 
 
 def signed_cross_track(x_m: float, y_m: float, leg: Leg) -> float:
