@@ -125,3 +125,19 @@ def test_errors_helper_and_validation() -> None:
         LocalizationParams(min_detections_to_report=0)
     with pytest.raises(SonarSimError, match='gate_m'):
         LocalizationParams(gate_m=0.0)
+
+
+def test_kalman_inverse_is_numpys_bit_for_bit() -> None:
+    """The filter's 2x2 inverse (numpy's gufunc called directly) equals ``np.linalg.inv`` bit
+    for bit, on covariance-like and general matrices, and raises as it does when singular."""
+    from auv_sonar_sim.localization import _inv
+    rng = np.random.default_rng(7)
+    for _ in range(2000):
+        a = rng.normal(size=(2, 2)) * 10.0 ** rng.uniform(-6, 6)
+        for m in (a, a @ a.T + 1e-4 * np.eye(2)):
+            assert np.array_equal(_inv(m), np.linalg.inv(m))
+            assert _inv(m).tobytes() == np.linalg.inv(m).tobytes()
+    with pytest.raises(np.linalg.LinAlgError):
+        _inv(np.zeros((2, 2)))
+    with pytest.raises(np.linalg.LinAlgError):
+        _inv(np.array([[1.0, 2.0], [2.0, 4.0]]))

@@ -36,6 +36,19 @@ FloatArray = NDArray[np.float64]
 _EYE2 = np.eye(2)
 _EYE2.setflags(write=False)
 
+try:  # np.linalg.inv of a float64 matrix is this gufunc under this error state; calling it
+    # directly skips the wrapper's checks and conversions (about 2 us of its 3.7 us), same bits
+    from numpy.linalg import _linalg as _la
+    from numpy.linalg import _umath_linalg as _ula
+
+    @np.errstate(call=_la._raise_linalgerror_singular,  # type: ignore[attr-defined]
+                 invalid='call', over='ignore', divide='ignore', under='ignore')
+    def _inv(a: FloatArray) -> FloatArray:
+        """``np.linalg.inv`` of a float64 (2, 2) array (LinAlgError when singular)."""
+        return _ula.inv(a, signature='d->d')  # type: ignore[no-any-return]
+except (ImportError, AttributeError):  # pragma: no cover - another numpy: its public inv
+    _inv = np.linalg.inv  # type: ignore[assignment]
+
 
 class GateMode(Enum):
     """Association gate."""
@@ -87,7 +100,7 @@ class _TrackFilter:
         self._estimate: MineEstimate | None = None
 
     def update(self, z: FloatArray, rz: FloatArray) -> None:
-        gain = self.p @ np.linalg.inv(self.p + rz)
+        gain = self.p @ _inv(self.p + rz)
         self.x = self.x + gain @ (z - self.x)
         p = (_EYE2 - gain) @ self.p
         self.p = 0.5 * (p + p.T)
