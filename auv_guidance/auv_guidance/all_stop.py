@@ -67,7 +67,10 @@ class AllStopHold:
         av = core.av
         unclear = core.route is not None and \
             core.route.rollout_clearance_m < av.avoid_range_m + av.plan_margin_m
-        if core.route is None or core.changed_near_route(known, st) or \
+        # estimates byte for byte those the hold was planned with: nothing new or moved
+        same = known.shape == core.plan_mines.shape and \
+            known.tobytes() == core.plan_mines.tobytes()
+        if core.route is None or (not same and core.changed_near_route(known, st)) or \
                 (unclear and st.t_s >= core.retry_t):  # best effort: look again for clear water
             core.retry_t = st.t_s + av.plan_retry_s
             note = self.plan(st, known)
