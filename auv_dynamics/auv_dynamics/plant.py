@@ -112,9 +112,9 @@ def validate_command(cmd: ActuatorCommand, limits: ActuatorLimits, *,
             raise CommandError(f'ActuatorCommand.{name} must be a finite number, got {value!r}')
     lo = -limits.rpm_max if allow_reverse else 0.0
     lim = limits.rudder_limit_rad
-    return ActuatorCommand(rpm=min(max(float(cmd.rpm), lo), limits.rpm_max),
-                           bow_rudder_rad=min(max(float(cmd.bow_rudder_rad), -lim), lim),
-                           stern_rudder_rad=min(max(float(cmd.stern_rudder_rad), -lim), lim))
+    return ActuatorCommand(min(max(float(cmd.rpm), lo), limits.rpm_max),  # (positional:
+                           min(max(float(cmd.bow_rudder_rad), -lim), lim),  # cheaper per step)
+                           min(max(float(cmd.stern_rudder_rad), -lim), lim))
 
 
 def _lag_factor(h: float, tau: float) -> tuple[float, float]:
