@@ -9,6 +9,8 @@ on the machine slows every figure down.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
+import multiprocessing
 import os
 import resource
 import statistics
@@ -141,6 +143,14 @@ def main() -> None:
         print(f'campaign throughput, {label}: {len(sub.cases)} runs of 150 s in {wall:.1f} s '
               f'= {len(sub.cases) / wall:.1f} runs/s (pool start-up included, feasibility '
               f'off); {cpu_line(len(sub.cases), cpu)}; {load()}')
+        if label == 'reflexive modes':
+            start = startup_cpu(sub.cases[0].scenario) * (args.workers or os.cpu_count() or 1)
+            runs = len(sub.cases)
+            print(f'  of which worker start-up (imports, compiled cache, first run of 1 s) '
+                  f'{start:.1f} CPU-s; without it {cpu - start:.1f} CPU-s = '
+                  f'{(cpu - start) / runs:.3f} CPU-s per run: '
+                  f'{(os.cpu_count() or 1) * runs / (cpu - start):.1f} runs/s on free cores '
+                  f'once the workers are up; {load()}')
     with tempfile.TemporaryDirectory() as tmp:
         sub = subset(c, 20, ('improved',))
         t0, c0 = time.perf_counter(), cpu_with_workers()
@@ -149,6 +159,20 @@ def main() -> None:
     print(f'campaign with feasibility checks: {len(sub.cases)} runs + their fields in '
           f'{wall:.1f} s = {len(sub.cases) / wall:.1f} runs/s; {cpu_line(len(sub.cases), cpu)}'
           f'; {load()}')
+
+
+def _warm(scenario: dict[str, Any]) -> None:
+    """What a fresh campaign worker pays once: the imports and a first (1 s) run."""
+    from auv_bringup.campaign_exec import run_case
+    run_case({**scenario, 'duration_s': 1.0})
+
+
+def startup_cpu(scenario: dict[str, Any]) -> float:
+    """CPU seconds a spawned campaign worker takes to start and make its first short run."""
+    c0 = cpu_with_workers()
+    with cf.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context('spawn')) as ex:
+        ex.submit(_warm, scenario).result()
+    return cpu_with_workers() - c0
 
 
 def cpu_with_workers() -> float:
