@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -46,10 +47,12 @@ def random_field(n: int, box_ft: float, seed: int, *, mode: str = 'planned',
         'minefield': {'random_uniform': mf}})
 
 
-def step_times(sc: Scenario, *, pace_s: float = 0.0, max_steps: int | None = None
-               ) -> tuple[list[float], int]:
-    """Wall time of each guidance step of the offline loop; optional 10 Hz pacing."""
-    plant, ctrl, guide = build_plant(sc), build_controller(sc), build_guidance(sc)
+def step_times(sc: Scenario, *, pace_s: float = 0.0, max_steps: int | None = None,
+               executor: ThreadPoolExecutor | None = None) -> tuple[list[float], int]:
+    """Wall time of each guidance step of the offline loop; optional 10 Hz pacing and
+    background replans (``executor``, as the node in real time)."""
+    plant, ctrl = build_plant(sc), build_controller(sc)
+    guide = build_guidance(sc, planner_executor=executor)
     sonar, loc = Sonar(sc.minefield, sc.sonar), MineLocalizer(sc.localization)
     out: list[float] = []
     n = sc.steps if max_steps is None else min(sc.steps, max_steps)
@@ -98,9 +101,14 @@ def main() -> None:
             allt += step_times(random_field(n, box, seed))[0]
         report(f'offline {n} mines +-{box:.0f} ft ({args.fields} fields)', allt)
     if args.realtime_s > 0.0:
-        sc = load_scenario(REPO / 'scenarios' / 'planned_blocked_ring.yaml')
-        t, _ = step_times(sc, pace_s=sc.dt_s, max_steps=round(args.realtime_s / sc.dt_s))
-        report(f'real time 10 Hz planned_blocked_ring ({args.realtime_s:.0f} s)', t)
+        for name in ('planned_blocked_ring', 'planned_ten_random_mines'):
+            sc = load_scenario(REPO / 'scenarios' / f'{name}.yaml')
+            steps = round(args.realtime_s / sc.dt_s)
+            t, _ = step_times(sc, pace_s=sc.dt_s, max_steps=steps)
+            report(f'real time 10 Hz {name}, replan in the step', t)
+            with ThreadPoolExecutor(1) as ex:  # as the node in real time
+                t, _ = step_times(sc, pace_s=sc.dt_s, max_steps=steps, executor=ex)
+            report(f'real time 10 Hz {name}, replan in the background', t)
     print(f'load average after: {os.getloadavg()}')
 
 

@@ -273,3 +273,27 @@ def test_speed_lever_clears_a_mine_the_nominal_speed_cannot() -> None:
     assert float(np.min(runs[True]['speed'])) < ft(2.0) - 0.1  # it slowed down
     assert float(np.min(runs[False]['speed'])) >= ft(2.0) - TOL
     _assert_flyable(runs[True])  # dkappa/ds within the limit scaled by 2 ft/s / speed
+
+
+def test_background_replan_gives_the_route_of_the_step_and_never_waits() -> None:
+    # real time: the replan runs on an executor; until it is done the core follows a straight
+    # route; the route taken over is the one the synchronous core plans from the same state
+    from concurrent.futures import ThreadPoolExecutor
+    mines = np.array([(0.0, 0.0), (4.0, -9.0), (-8.0, 3.0)])
+    sync = _generator()
+    sync.step(mines)
+    route_sync = sync.route
+    pg = _generator()
+    with ThreadPoolExecutor(1) as ex:
+        assert pg.planner is not None
+        pg.planner.executor = ex
+        first = pg.step(mines)
+        assert pg.route is not None and pg.route.purpose == 'straight'
+        pending = pg.planner._pending  # noqa: SLF001 - the test waits for the search
+        assert pending is not None
+        pending.result(timeout=30.0)
+        out = pg.step(mines)  # takes the plan over
+    assert route_sync is not None and pg.route is not None
+    np.testing.assert_array_equal(pg.route.points_xy_m, route_sync.points_xy_m)
+    assert 'route planned' in out.message
+    assert out.reference.arc_length_m > first.reference.arc_length_m  # it kept moving

@@ -266,3 +266,21 @@ def test_planned_mode_equals_core_and_publishes_the_route(make_harness) -> None:
     # a route was planned and published as nav_msgs/Path (the node's last published version)
     assert core.route_version >= 1
     assert h.node._route_version == core.route_version
+
+
+def test_real_time_planned_mode_replans_in_the_background(make_harness) -> None:
+    """Real time, planned mode: the planner runs on the node's thread pool; the timer keeps
+    publishing while it searches, then the route is published and followed."""
+    h = make_harness(**TRACK_PARAMS, lockstep=False, **{'avoidance.mode': 'planned'})
+    planner = h.node._gen.planner
+    assert planner is not None and planner.executor is not None
+    assert h.spin_until(lambda: len(h.outputs) >= 2)
+    now = h.node.get_clock().now().nanoseconds
+    msg = estimates(0, [(0, 5.0, 0.5), (1, 9.0, -1.5)])
+    msg.header.stamp = ns_to_stamp(now)
+    h.pubs['estimates'].publish(msg)
+    assert h.spin_until(lambda: h.node._route_version >= 1 and planner.route is not None
+                        and planner.route.purpose == 'goal')
+    n = len(h.outputs)
+    assert h.spin_until(lambda: len(h.outputs) >= n + 5)  # still stepping, on the route
+    assert all(math.isfinite(o.curvature_per_m) for o in h.outputs)

@@ -14,6 +14,8 @@ and the node keeps publishing that. See docs/nodes_guidance_sonar.md.
 """
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import math
 
 import numpy as np
@@ -146,8 +148,13 @@ class PathGeneratorNode(Node):
         profile, profile_speed = self._declare_profile()
         self._gen: PathGenerator | None = None
         self._profile: ProfileReferenceGenerator | None = None
+        self._executor: ThreadPoolExecutor | None = None
         if self._mode == 'track':
             self._gen = PathGenerator(track, params, start=start)
+            if not self._lockstep and self._gen.planner is not None:
+                # real time: replans in the background, a 10 Hz step never waits for a search
+                self._executor = ThreadPoolExecutor(1, thread_name_prefix='planner')
+                self._gen.planner.executor = self._executor
         else:
             self._profile = ProfileReferenceGenerator(profile, start=start,
                                                       speed_m_s=profile_speed, dt_s=dt_s,
@@ -171,6 +178,12 @@ class PathGeneratorNode(Node):
         self._timer = None if self._lockstep else self.create_timer(dt_s, self._on_timer)
         self.get_logger().info(f'path_generator: mode={self._mode}, lockstep={self._lockstep}, '
                                f'step_on={self._step_on if self._lockstep else "timer"}')
+
+    def destroy_node(self) -> None:
+        """Stop the planner thread (a replan under way is dropped), then the node."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
+        super().destroy_node()
 
     def _declare_track(self) -> Track:
         default = NODE_DEFAULTS['track'].waypoints

@@ -15,10 +15,17 @@ with, BLOCKED state and its retry time. Per step:
    generator's clips and advance (``planner.integrate``).
 
 Never a latched coasting stop: ALL_STOP and the stall timer are not used in this mode.
+
+Real time (``executor`` set by the node): a replan runs on the executor, on a copy of the core
+taken when it is needed, so a step never waits for a search; the core follows its current
+route (straight on before the first plan) and takes the result over at the first step after
+it is done. Lockstep and the offline engine replan inside the step (deterministic).
 """
 from __future__ import annotations
 
+import copy
 import itertools
+from concurrent.futures import Executor, Future
 import math
 from dataclasses import dataclass, replace
 
@@ -30,10 +37,14 @@ from auv_guidance.kinematics import PathState, Reference, reference, with_terms
 from auv_guidance.planner import (FollowLimits, Route, approach_speed, closest_safe_point,
                                   integrate,
                                   loiter_route, plan_loiter, plan_route, rollout, route_dkds,
-                                  route_done)
+                                  route_done, straight_route)
 from auv_guidance.route_search import SearchSpec, clothoid_resolution, min_clearance, search_box
 
 __all__ = ['PlannedStep', 'PlannerCore']
+
+# what a replan changes besides the route (adopted from a background replan's copy)
+_REPLAN_STATE = ('blocked', 'blocked_msg', 'retry_t', 'judge_t', 'plan_mines', 'slow',
+                 'rejected', 'replans', 'last_expansions')
 
 JUDGE_S = 1.0         # a best-effort hold is judged again this often (s)
 BEST_EFFORT_S = 40.0  # rollout horizon of the best-effort candidates (s)
@@ -80,6 +91,8 @@ class PlannerCore:
         self.last_expansions = 0
         self._target_leg = -1
         self.judge_t = -math.inf
+        self.executor: Executor | None = None  # set: replans run on it (real time)
+        self._pending: Future[tuple[PlannerCore, str]] | None = None
 
     @property
     def loiter_radius_m(self) -> float:
@@ -220,6 +233,18 @@ class PlannerCore:
         c, _, best = max(cands, key=lambda t: (t[0], -t[1]))
         return replace(best, rollout_clearance_m=c), best is self.route
 
+    def _adopt(self, result: tuple[PlannerCore, str]) -> str:
+        """Take over the route state a background replan left in its copy of the core."""
+        done, msg = result
+        if done.route is not None and self.route is not None and \
+                done.route.points_xy_m is self.route.points_xy_m:
+            self.route = done.route  # the same route re-judged: keep the segment reached
+        elif done.route is not self.route:
+            self.set_route(done.route)  # type: ignore[arg-type]
+        for name in _REPLAN_STATE:
+            setattr(self, name, getattr(done, name))
+        return msg
+
     def set_route(self, route: Route) -> None:
         self.route = route
         self.seg = 0
@@ -276,9 +301,19 @@ class PlannerCore:
                 self.slow = tight
                 notes.append('route tight ahead at the nominal speed: slowing down' if tight
                              else 'route clear ahead at the nominal speed: speeding up')
-        if need:
+        if self._pending is not None and self._pending.done():
+            notes.append(self._adopt(self._pending.result()))
+            self._pending = None
+        if need and self.executor is None:  # lockstep and offline: in the step, deterministic
             self._target_leg = leg_index
             notes.append(self._replan(st, known, goal, goal_radius_m, speed, changed=changed))
+        elif need and self._pending is None:  # real time: in the background (module docstring)
+            self._target_leg = leg_index
+            self._pending = self.executor.submit(
+                _replan_copy, copy.copy(self), st, known.copy(), goal, goal_radius_m, speed,
+                changed)
+            if self.route is None:  # nothing to follow yet: straight on until the plan comes
+                self.set_route(straight_route(st, self.av.sensor_range_m))
         else:
             self.last_expansions = 0
         if self.speed is None:
@@ -306,3 +341,14 @@ class PlannerCore:
                         dt_s=self.lim.dt_s, mode=self.lim.kinematics, previous=previous)
         ref = with_terms(ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
         return ref, new, int(np.count_nonzero(use))
+
+
+def _replan_copy(core: PlannerCore, st: PathState, known: FloatArray,
+                 goal: tuple[float, float], radius: float, speed: float, changed: bool
+                 ) -> tuple[PlannerCore, str]:
+    """A replan on ``core``, a shallow copy of the stepping core taken when it was submitted
+    (routes, estimates and parameters are never modified in place), off the step."""
+    done = core
+    done.executor, done._pending = None, None
+    msg = done._replan(st, known, goal, radius, speed, changed=changed)
+    return done, msg

@@ -30,8 +30,8 @@ from auv_guidance.route_search import SearchSpec, min_clearance, search_route
 from auv_guidance.steering import Leg, along_track, signed_cross_track, steering_dkds_saturated
 
 __all__ = ['FollowLimits', 'Route', 'approach_speed', 'closest_safe_point', 'integrate',
-           'loiter_route',
-           'plan_loiter', 'plan_route', 'rollout', 'route_dkds', 'route_done']
+           'loiter_route', 'plan_loiter', 'plan_route', 'rollout', 'route_dkds', 'route_done',
+           'straight_route']
 
 FloatArray = NDArray[np.float64]
 
@@ -70,7 +70,8 @@ class Route:
 
     ``purpose``: 'goal' (ends in the goal disc), 'safe_point' (ends at the closest safe point
     to a goal covered by a mine), 'to_loiter' (ends where a clear loiter circle starts),
-    'loiter' (a closed circle), 'loiter_ahead' (a best-effort hold: a straight lead-in and
+    'straight' (straight on while a first plan is computed), 'loiter' (a closed circle),
+    'loiter_ahead' (a best-effort hold: a straight lead-in and
     once round a circle, then that circle).
     """
 
@@ -218,6 +219,12 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
         return best, best_v, expansions, ''
     return (None if best is None else replace(best, purpose='rejected')), best_v, expansions, \
         reason
+
+
+def straight_route(st: PathState, length_m: float) -> Route:
+    """Straight on along the heading for ``length_m`` (while a first plan is under way)."""
+    end = (st.x_m + length_m * math.cos(st.theta_rad), st.y_m + length_m * math.sin(st.theta_rad))
+    return Route(np.array([[st.x_m, st.y_m], end]), np.zeros(1), 'straight')
 
 
 def loiter_route(st: PathState, side: float, radius_m: float, n: int = 36,

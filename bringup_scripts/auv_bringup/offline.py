@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable
+from concurrent.futures import Executor
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,8 +68,12 @@ def build_controller(sc: Scenario) -> SlidingModeController:
                                  min_speed_m_s=sc.min_speed_m_s)
 
 
-def build_guidance(sc: Scenario) -> Callable[[np.ndarray], GuidanceStep]:
-    """A step function: estimated mines (N, 2) -> the guidance output of this step."""
+def build_guidance(sc: Scenario, *, planner_executor: Executor | None = None
+                   ) -> Callable[[np.ndarray], GuidanceStep]:
+    """A step function: estimated mines (N, 2) -> the guidance output of this step.
+
+    ``planner_executor``: the planned mode replans on it, as the node does in real time
+    (benchmarks of real-time pacing); None: inside the step, deterministic."""
     if sc.guidance_kind is GuidanceKind.PROFILE:
         assert sc.profile is not None
         gen = ProfileReferenceGenerator(sc.profile, start=sc.start, speed_m_s=sc.speed_m_s,
@@ -79,6 +84,8 @@ def build_guidance(sc: Scenario) -> Callable[[np.ndarray], GuidanceStep]:
         return profile_step
     assert sc.track is not None
     pg = PathGenerator(sc.track, sc.path_params, start=sc.start)
+    if planner_executor is not None and pg.planner is not None:
+        pg.planner.executor = planner_executor
     version = [0]
 
     def track_step(mines_xy: np.ndarray) -> GuidanceStep:
