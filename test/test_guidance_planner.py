@@ -289,7 +289,7 @@ def test_background_replan_gives_the_route_of_the_step_and_never_waits() -> None
         pg.planner.executor = ex
         first = pg.step(mines)
         assert pg.route is not None and pg.route.purpose == 'straight'
-        pending = pg.planner._pending  # noqa: SLF001 - the test waits for the search
+        pending = pg.planner._pending
         assert pending is not None
         pending.result(timeout=30.0)
         out = pg.step(mines)  # takes the plan over
