@@ -309,6 +309,7 @@ class PlannerCore:
             notes.append(self._replan(st, known, goal, goal_radius_m, speed, changed=changed))
         elif need and self._pending is None:  # real time: in the background (module docstring)
             self._target_leg = leg_index
+            assert self.executor is not None
             self._pending = self.executor.submit(
                 _replan_copy, copy.copy(self), st, known.copy(), goal, goal_radius_m, speed,
                 changed)
