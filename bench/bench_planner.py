@@ -95,7 +95,7 @@ def main() -> None:
     for name in ('planned_ten_random_mines', 'planned_blocked_ring'):
         t, _ = step_times(load_scenario(REPO / 'scenarios' / f'{name}.yaml'))
         report(f'offline {name}', t)
-    for n, box in ((10, 50.0), (10, 100.0), (20, 100.0)):
+    for n, box in ((10, 50.0), (10, 100.0), (20, 100.0)) if args.fields > 0 else ():
         allt: list[float] = []
         for seed in range(args.fields):
             allt += step_times(random_field(n, box, seed))[0]
