@@ -215,3 +215,11 @@ def test_set_on_auv_mission_is_validated(tmp_path: Path,
     assert 'sonar' in capsys.readouterr().err
     assert not (tmp_path / 'm' / 'bag').exists()
 
+
+
+@pytest.mark.parametrize('name', ['thesis_montecarlo.yaml', 'planner_options.yaml'])
+def test_shipped_campaigns_resolve(name: str) -> None:
+    c = load_campaign(Path(__file__).resolve().parents[1] / 'campaigns' / name)
+    assert len(c.cases) == 200 * 6 * len(c.variants)  # seeds x families x variants
+    sc = c.cases[0].build()  # a case is a valid scenario, in the planned setting for both
+    assert sc.path_params.avoidance.avoid_range_m == pytest.approx(6.096)
