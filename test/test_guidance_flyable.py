@@ -16,6 +16,7 @@ from auv_guidance.feasibility import check_feasibility, check_safe_hold
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.planner import FollowLimits, Route, rollout
 from auv_guidance.route_search import SearchSpec, clothoid_resolution, search_route
+from route_checks import circumcircle_curvature, min_range
 
 R_AVOID = ft(20.0)
 KMAX = 0.05 / ft(1.0)
@@ -94,16 +95,10 @@ def test_flyable_certificate_keeps_both_limits() -> None:
     assert (r.verdict, r.reason) == ('feasible', 'path found')
     p = r.path_xy_m
     assert p is not None
-    d = np.min(np.hypot(p[:, None, 0] - mines[None, :, 0], p[:, None, 1] - mines[None, :, 1]),
-               axis=1)
-    assert float(np.min(d)) >= R_AVOID
-    # discrete curvature (circumcircles of consecutive samples) and its change per metre
-    a, b, c = p[:-2], p[1:-1], p[2:]
-    ab, bc, ca = (np.hypot(*(b - a).T), np.hypot(*(c - b).T), np.hypot(*(a - c).T))
-    cross = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
-    kappa = 2.0 * cross / (ab * bc * ca)
+    assert min_range(p, mines) >= R_AVOID
+    kappa, seg = circumcircle_curvature(p)  # discrete curvature and its change per metre
     assert float(np.max(np.abs(kappa))) <= KMAX * 1.02
-    assert float(np.max(np.abs(np.diff(kappa)) / bc[:-1])) <= DKDS * 1.1
+    assert float(np.max(np.abs(np.diff(kappa)) / seg[:-1])) <= DKDS * 1.1
 
 
 def test_safe_hold_in_open_water_and_inside_r_avoid() -> None:
@@ -126,8 +121,6 @@ def test_clearance_cost_prefers_room_to_turn() -> None:
                          clearance_m=R_AVOID + 0.3, spec=spec, goal_xy_m=(45.0, 0.0),
                          goal_radius_m=1.0)
         assert r.found
-        d = np.hypot(r.points_xy_m[:, None, 0] - mines[None, :, 0],
-                     r.points_xy_m[:, None, 1] - mines[None, :, 1])
-        return float(np.min(d))
+        return min_range(r.points_xy_m, mines)
     assert closest(0.0) < R_AVOID + 0.6   # through the gap (measured 6.60 m)
     assert closest(5.0) > R_AVOID + 4.0   # round the pair (measured 11.12 m)

@@ -19,6 +19,7 @@ from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams
 from auv_guidance.route_search import SearchSpec, search_route
 from auv_guidance.waypoints import Track, Waypoint
+from route_checks import circumcircle_curvature, min_range
 
 R_AVOID = ft(20.0)
 KMAX = 0.05 / ft(1.0)
@@ -192,15 +193,10 @@ def test_feasible_certificate_keeps_r_avoid_and_ends_in_the_goal_disc() -> None:
     assert (r.verdict, r.reason) == ('feasible', 'path found')
     p = r.path_xy_m
     assert p is not None
-    d = np.min(np.hypot(p[:, None, 0] - mines[None, :, 0], p[:, None, 1] - mines[None, :, 1]),
-               axis=1)
-    assert float(np.min(d)) >= R_AVOID
+    assert min_range(p, mines) >= R_AVOID
     assert float(np.hypot(*(p[-1] - GOAL))) <= ft(10.0)
     # discrete curvature of the certificate (circumcircle of consecutive samples) <= kappa_max
-    a, b, c = p[:-2], p[1:-1], p[2:]
-    ab, bc, ca = (np.hypot(*(b - a).T), np.hypot(*(c - b).T), np.hypot(*(a - c).T))
-    cross = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
-    assert float(np.max(2.0 * cross / (ab * bc * ca))) <= KMAX * 1.02
+    assert float(np.max(np.abs(circumcircle_curvature(p)[0]))) <= KMAX * 1.02
 
 
 def test_infeasible_start_inside_and_goal_covered() -> None:
