@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Generic, NoReturn, TypeVar
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 import rclpy.context
 import rclpy.logging
 
@@ -374,4 +375,7 @@ def quiet_teardown(node: Node | None) -> None:
             node.destroy_node()
     except Exception as exc:  # shutting down: report, never a traceback
         rclpy.logging.get_logger('run_node').warning(f'destroy_node: {exc}')
-    rclpy.try_shutdown()
+    try:
+        rclpy.try_shutdown()
+    except RCLError:  # the signal handler shut the context down between its check and ours
+        pass
