@@ -6,6 +6,8 @@ See the README section "Vehicle contract".
 """
 from __future__ import annotations
 
+import contextlib
+
 import math
 import os
 import signal
@@ -375,7 +377,6 @@ def quiet_teardown(node: Node | None) -> None:
             node.destroy_node()
     except Exception as exc:  # shutting down: report, never a traceback
         rclpy.logging.get_logger('run_node').warning(f'destroy_node: {exc}')
-    try:
+    # the signal handler may shut the context down between try_shutdown's check and its call
+    with contextlib.suppress(RCLError):
         rclpy.try_shutdown()
-    except RCLError:  # the signal handler shut the context down between its check and ours
-        pass
