@@ -6,6 +6,8 @@ See the README section "Vehicle contract".
 """
 from __future__ import annotations
 
+import contextlib
+
 import math
 import os
 import signal
@@ -15,6 +17,7 @@ from dataclasses import dataclass
 from typing import Any, Generic, NoReturn, TypeVar
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 import rclpy.context
 import rclpy.logging
 
@@ -374,4 +377,6 @@ def quiet_teardown(node: Node | None) -> None:
             node.destroy_node()
     except Exception as exc:  # shutting down: report, never a traceback
         rclpy.logging.get_logger('run_node').warning(f'destroy_node: {exc}')
-    rclpy.try_shutdown()
+    # the signal handler may shut the context down between try_shutdown's check and its call
+    with contextlib.suppress(RCLError):
+        rclpy.try_shutdown()
