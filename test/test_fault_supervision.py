@@ -19,7 +19,7 @@ import pytest
 import yaml
 from ros_harness import wait_until
 from rosbags.highlevel import AnyReader
-from test_mission import _wait_progress
+from test_mission import _wait_progress, long_v2
 
 from auv_bringup.errors import MissionError
 from auv_bringup.mission import run_mission
@@ -29,12 +29,12 @@ REPO = Path(__file__).resolve().parents[1]
 V2 = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
 
 
-def _start(tmp_path: Path, env: dict[str, str], duration_s: float = 100.0) -> tuple[
-        subprocess.Popen[str], Path]:
-    scenario = tmp_path / 'scenario.yaml'
-    scenario.write_text(yaml.safe_dump(dict(V2, duration_s=duration_s)))
+def _start(tmp_path: Path, env: dict[str, str], duration_s: float = 200.0
+           ) -> tuple[subprocess.Popen[str], Path]:
+    path = tmp_path / 'scenario.yaml'
+    path.write_text(yaml.safe_dump(long_v2(duration_s)))
     out = tmp_path / 'out'
-    proc = subprocess.Popen([str(Path(sys.prefix) / 'bin' / 'auv-mission'), str(scenario),
+    proc = subprocess.Popen([str(Path(sys.prefix) / 'bin' / 'auv-mission'), str(path),
                              '--out', str(out), '--no-figures'], env=env, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=True)
@@ -110,13 +110,13 @@ def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # 
 
     from auv_dynamics.ros_common import QOS_STREAM, TOPICS, ns_to_stamp
     from auv_msgs.msg import ActuatorCommand
-    proc, out = _start(tmp_path, ros_env, duration_s=60.0)
+    proc, out = _start(tmp_path, ros_env)  # 200 s, about 5 s of wall time
     node = rclpy.create_node('rogue_commander')
     try:
         pub = node.create_publisher(ActuatorCommand, TOPICS['command'], QOS_STREAM)
         _wait_progress(proc, 60)
         rogue = ActuatorCommand(propeller_rpm=0.0)
-        rogue.header.stamp = ns_to_stamp(1000 * 10**9)  # 1000 s: far past the end (60 s)
+        rogue.header.stamp = ns_to_stamp(1000 * 10**9)  # 1000 s: far past the end (200 s)
         for _ in range(20):
             pub.publish(rogue)
             time.sleep(0.05)
@@ -132,7 +132,7 @@ def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # 
     # the whole mission was flown (it ended at 41.6 of 88 s before); the last step or two may
     # miss the bag when the nodes stop before the recorder has them all, under load
     assert metrics['end_reason'] == 'duration'
-    assert metrics['sim_time_s'] >= 59.5, metrics
+    assert metrics['sim_time_s'] >= 199.5, metrics
 
 
 def test_a_stalled_graph_is_cut_short_and_says_so(tmp_path: Path) -> None:

@@ -5,6 +5,7 @@ plant as separate processes, in lockstep.
 """
 from __future__ import annotations
 
+import copy
 import os
 import re
 import signal
@@ -12,6 +13,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -26,8 +28,17 @@ REPO = Path(__file__).resolve().parents[1]
 V2 = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
 
 
+def long_v2(duration_s: float) -> dict[str, Any]:
+    """V-2 with its track extended past the goal, so that it runs the whole duration: runs
+    that a test interrupts must outlast their first progress line (printed every 2 s of wall
+    time; lockstep V-2 runs at about 37x, and its own track finishes at 82 s)."""
+    data = copy.deepcopy(dict(V2, duration_s=duration_s, name=f'V-2_{duration_s:.0f}s'))
+    data['guidance']['track']['waypoints'].append([200.0, 200.0])
+    return data
+
+
 def _scenario(duration_s: float, tmp_path: Path) -> Path:
-    data = dict(V2, duration_s=duration_s, name=f'V-2_{duration_s:.0f}s')
+    data = long_v2(duration_s)
     path = tmp_path / 'scenario.yaml'
     path.write_text(yaml.safe_dump(data))
     return path
@@ -96,7 +107,7 @@ def _wait_progress(proc: subprocess.Popen[str], timeout_s: float) -> None:
 
 def test_crashed_node_is_named_and_the_bag_survives(tmp_path: Path, ros_env) -> None:  # type: ignore[no-untyped-def]
     out = tmp_path / 'out'
-    proc = _start_cli(_scenario(100.0, tmp_path), out, ros_env)
+    proc = _start_cli(_scenario(200.0, tmp_path), out, ros_env)
     try:
         _wait_progress(proc, 60)
         params = out / 'params' / 'path_generator.yaml'
@@ -113,13 +124,13 @@ def test_crashed_node_is_named_and_the_bag_survives(tmp_path: Path, ros_env) -> 
     assert proc.returncode == 1
     assert 'path_generator' in err and 'exited' in err
     record = read_mission(out / 'bag')
-    assert 0 < record.n_steps < 1000  # everything up to the crash, readable
+    assert 0 < record.n_steps < 2000  # everything up to the crash, readable
     assert (out / 'metrics.json').exists()
 
 
 def test_ctrl_c_stops_the_graph_and_closes_the_bag(tmp_path: Path, ros_env) -> None:  # type: ignore[no-untyped-def]
     out = tmp_path / 'out'
-    proc = _start_cli(_scenario(100.0, tmp_path), out, ros_env)
+    proc = _start_cli(_scenario(200.0, tmp_path), out, ros_env)
     try:
         _wait_progress(proc, 60)
         proc.send_signal(signal.SIGINT)
@@ -129,7 +140,7 @@ def test_ctrl_c_stops_the_graph_and_closes_the_bag(tmp_path: Path, ros_env) -> N
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, err
     record = read_mission(out / 'bag')
-    assert 0 < record.n_steps < 1000
+    assert 0 < record.n_steps < 2000
     left = subprocess.run(['pgrep', '-f', str(out / 'params')], capture_output=True, text=True,
                           check=False)
     assert left.stdout.strip() == '', 'node processes survived the mission'
