@@ -328,7 +328,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         f_prev = fr[lv]
         soft = spec.soft_clearance_m
         short = spec.clearance_cost * np.mean(np.clip(1.0 - clr / soft, 0.0, None), axis=1) \
-            if soft > 0.0 and len(mines) else np.zeros(len(tr))
+            if soft > 0.0 and spec.clearance_cost > 0.0 and len(mines) else None
         for tt in np.flatnonzero(ok):
             t = int(tt)
             j = tr[t]
@@ -339,7 +339,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
                 continue
             g = g_cost[nid] + step * (1.0 + spec.turn_cost * abs(fr[j])
                                       + spec.switch_cost * abs(fr[j] - f_prev)
-                                      + float(short[t]))
+                                      + (0.0 if short is None else float(short[t])))
             if g >= best.get(k2, math.inf):
                 continue
             best[k2] = g
