@@ -19,6 +19,7 @@ import numpy as np
 from auv_bringup.metrics import compute_metrics
 from auv_bringup.offline import run_offline
 from auv_bringup.scenario import Scenario, scenario_from_dict
+from auv_dynamics.jit import enable_jit
 
 __all__ = [
     'FEASIBILITY_AVAILABLE',
@@ -72,6 +73,7 @@ def check_field(inputs: dict[str, Any]) -> dict[str, Any]:
         return {'verdict': 'not_computed', 'reason': 'auv_guidance.feasibility not installed',
                 'expansions': 0, 'wall_s': 0.0}
     from auv_guidance.kinematics import PathState
+    enable_jit()  # the search's compiled kernels, as in run_offline (same verdicts)
     t0 = time.perf_counter()
     x, y, theta, kappa = inputs['start']
     start = PathState(x_m=x, y_m=y, theta_rad=theta, kappa_per_m=kappa)
