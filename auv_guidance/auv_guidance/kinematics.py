@@ -22,10 +22,14 @@ from enum import Enum
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import wrap_angle
 
-__all__ = ['KinematicsMode', 'PathState', 'Reference', 'advance', 'reference', 'with_terms']
+__all__ = ['KinematicsMode', 'PathState', 'Reference', 'advance', 'advance_floats', 'reference',
+           'with_terms']
+
+_wrap = jit(wrap_angle)  # the same function, for the compiled step below
 
 FloatArray = NDArray[np.float64]
 
@@ -84,6 +88,7 @@ class Reference:
         return np.array([self.heading_accel_rad_s2, self.x_accel_m_s2, self.y_accel_m_s2])
 
 
+@jit
 def _sinc_half(dtheta: float) -> float:
     """sin(dtheta/2) / (dtheta/2), finite at zero (the thesis' 0/0 at K=0)."""
     h = 0.5 * dtheta
@@ -93,16 +98,23 @@ def _sinc_half(dtheta: float) -> float:
 def advance(state: PathState, *, speed_m_s: float, dkds_per_m2: float, dt_s: float,
             mode: KinematicsMode = KinematicsMode.EXACT) -> PathState:
     """Advance the path one step (IV-17 .. IV-19); curvature changes at the step's end."""
+    return PathState(*advance_floats(state.x_m, state.y_m, state.theta_rad, state.kappa_per_m,
+                                     state.s_m, state.t_s, speed_m_s, dkds_per_m2, dt_s,
+                                     mode is KinematicsMode.EXACT))
+
+
+@jit
+def advance_floats(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+                   t_s: float, speed_m_s: float, dkds_per_m2: float, dt_s: float, exact: bool
+                   ) -> tuple[float, float, float, float, float, float]:
+    """``advance`` on the state's floats (x, y, theta, kappa, s, t), positional (compiled in
+    the route rollout, ``planner.rollout``); ``exact``: ``KinematicsMode.EXACT``."""
     ds = speed_m_s * dt_s
-    dtheta = state.kappa_per_m * ds
-    chord = ds * _sinc_half(dtheta) if mode is KinematicsMode.EXACT else ds
-    mid = state.theta_rad + 0.5 * dtheta
-    return PathState(state.x_m + chord * math.cos(mid),  # x, y, theta, kappa, s, t
-                     state.y_m + chord * math.sin(mid),
-                     wrap_angle(state.theta_rad + dtheta),
-                     state.kappa_per_m + dkds_per_m2 * ds,
-                     state.s_m + ds,
-                     state.t_s + dt_s)
+    dtheta = kappa_per_m * ds
+    chord = ds * _sinc_half(dtheta) if exact else ds
+    mid = theta_rad + 0.5 * dtheta
+    return (x_m + chord * math.cos(mid), y_m + chord * math.sin(mid),
+            _wrap(theta_rad + dtheta), kappa_per_m + dkds_per_m2 * ds, s_m + ds, t_s + dt_s)
 
 
 def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,

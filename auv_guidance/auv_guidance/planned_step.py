@@ -38,7 +38,8 @@ from auv_guidance.planner import (FollowLimits, Route, approach_speed, closest_s
                                   integrate,
                                   loiter_route, plan_loiter, plan_route, rollout, route_dkds,
                                   route_done, straight_route)
-from auv_guidance.route_search import SearchSpec, clothoid_resolution, min_clearance, search_box
+from auv_guidance.route_search import (SearchSpec, clothoid_resolution, min_clearance,
+                                       path_clearance, search_box)
 
 __all__ = ['PlannedStep', 'PlannerCore']
 
@@ -219,7 +220,7 @@ class PlannerCore:
 
         def clr(r: Route, seg: int = 0) -> float:
             path = rollout(st, r, cur, self.slow_speed_m_s, self.lim, steps, seg)
-            return float(np.min(min_clearance(path, known))) if len(known) else math.inf
+            return path_clearance(path, known)
         cands: list[tuple[float, int, Route]] = []
         if self.route is not None:
             cands.append((clr(self.route, self.seg), 0, self.route))
@@ -295,7 +296,7 @@ class PlannerCore:
             cur = speed if self.speed is None else self.speed
             horizon = round(2.0 * self.av.plan_retry_s / self.lim.dt_s)
             path = rollout(st, self.route, cur, speed, self.lim, horizon, self.seg)
-            tight = len(known) > 0 and float(np.min(min_clearance(path, known))) < \
+            tight = len(known) > 0 and path_clearance(path, known) < \
                 self.av.avoid_range_m + self.av.plan_rollout_margin_m
             if tight != self.slow:
                 self.slow = tight

@@ -24,16 +24,21 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.jit import jit, jit_active
 from auv_dynamics.units import wrap_angle
-from auv_guidance.kinematics import KinematicsMode, PathState, advance
-from auv_guidance.route_search import SearchSpec, min_clearance, search_route
-from auv_guidance.steering import Leg, along_track, signed_cross_track, steering_dkds_saturated
+from auv_guidance.errors import GuidanceError
+from auv_guidance.kinematics import KinematicsMode, PathState, advance_floats
+from auv_guidance.route_search import (SearchSpec, min_clearance, path_clearance,
+                                       point_clearance, search_route)
+from auv_guidance.steering import Leg, along_xy, cross_xy, leg_geometry, saturated_law
 
 __all__ = ['FollowLimits', 'Route', 'approach_speed', 'closest_safe_point', 'integrate',
-           'loiter_route', 'plan_loiter', 'plan_route', 'rollout', 'route_dkds', 'route_done',
-           'straight_route']
+           'integrate_floats', 'loiter_route', 'plan_loiter', 'plan_route', 'rollout',
+           'rollout_floats', 'route_dkds', 'route_dkds_floats', 'route_done', 'straight_route']
 
 FloatArray = NDArray[np.float64]
+
+_wrap = jit(wrap_angle)  # the same function, for the compiled route follower below
 
 
 @dataclass(frozen=True)
@@ -52,16 +57,28 @@ class FollowLimits:
     def dkds_limit(self, speed_m_s: float) -> float:
         """|dkappa/ds| limit at this speed: the rudders' rate per second is fixed, so the
         per-metre limit grows as 1/speed below the nominal speed (0 nominal: no scaling)."""
-        if self.speed_nominal_m_s <= 0.0 or speed_m_s >= self.speed_nominal_m_s:
-            return self.dkds_max_per_m2
-        return self.dkds_max_per_m2 * self.speed_nominal_m_s / max(speed_m_s, 1e-6)
+        return _dkds_limit(self.dkds_max_per_m2, self.speed_nominal_m_s, speed_m_s)
+
+
+@jit
+def _dkds_limit(dkds_max: float, speed_nominal: float, speed_m_s: float) -> float:
+    """``FollowLimits.dkds_limit`` on floats."""
+    if speed_nominal <= 0.0 or speed_m_s >= speed_nominal:
+        return dkds_max
+    return dkds_max * speed_nominal / max(speed_m_s, 1e-6)
 
 
 def approach_speed(speed: float, target: float, lim: FollowLimits) -> tuple[float, float]:
     """Speed moved toward the target at the rate limit; (new speed, rate)."""
-    step = lim.speed_rate_m_s2 * lim.dt_s
-    new = speed + min(max(target - speed, -step), step)
+    new = _speed_toward(speed, target, lim.speed_rate_m_s2, lim.dt_s)
     return new, (new - speed) / lim.dt_s
+
+
+@jit
+def _speed_toward(speed: float, target: float, rate: float, dt_s: float) -> float:
+    """The new speed of ``approach_speed``."""
+    step = rate * dt_s
+    return speed + min(max(target - speed, -step), step)
 
 
 @dataclass(frozen=True)
@@ -89,22 +106,36 @@ class Route:
 
     def leg(self, i: int) -> Leg:
         """Segment i as a steering leg."""
-        return self.segment(i)[0]
+        a, b = self.points_xy_m[i], self.points_xy_m[i + 1]
+        return Leg(float(a[0]), float(a[1]), float(b[0]), float(b[1]))
 
-    def segment(self, i: int) -> tuple[Leg, float, float]:
-        """Segment i: its leg, curvature and dkappa/ds ramp (built once per route: the
-        follower and the rollouts ask for them on every step)."""
-        segs: dict[int, tuple[Leg, float, float]] | None = self.__dict__.get('_segments')
-        if segs is None:
-            segs = {}
-            object.__setattr__(self, '_segments', segs)
-        seg = segs.get(i)
-        if seg is None:
-            a, b = self.points_xy_m[i], self.points_xy_m[i + 1]
-            seg = segs[i] = (Leg(float(a[0]), float(a[1]), float(b[0]), float(b[1])),
-                             float(self.curvatures_per_m[i]),
-                             0.0 if self.dkds_per_m2 is None else float(self.dkds_per_m2[i]))
-        return seg
+    def table(self) -> FloatArray:
+        """Per segment (rows): x0, y0, unit x, unit y, length, heading (``Leg``'s geometry),
+        curvature and dkappa/ds ramp; built once per route (the follower and the rollouts
+        use it on every step). Interpreted (no compiled kernels), a list of rows of floats."""
+        key = '_table' if jit_active() else '_rows'
+        tab: FloatArray | None = self.__dict__.get(key)
+        if tab is None:
+            pts = self.points_xy_m.tolist()
+            kaps = self.curvatures_per_m.tolist()
+            ramps = [0.0] * len(kaps) if self.dkds_per_m2 is None else \
+                self.dkds_per_m2.tolist()
+            rows = []
+            for i in range(len(pts) - 1):
+                (x0, y0), (x1, y1) = pts[i], pts[i + 1]
+                if not all(math.isfinite(v) for v in (x0, y0, x1, y1)):
+                    raise GuidanceError(f'Leg: coordinates must be finite, got '
+                                        f'{(x0, y0, x1, y1)}')
+                length, ux, uy, heading = leg_geometry(x0, y0, x1, y1)
+                rows.append([x0, y0, ux, uy, length, heading, kaps[i], ramps[i]])
+            tab = np.array(rows, dtype=np.float64).reshape(-1, 8) if key == '_table' \
+                else rows  # type: ignore[assignment]
+            object.__setattr__(self, key, tab)
+        return tab
+
+
+# columns of Route.table()
+_X0, _Y0, _UX, _UY, _LEN, _HEAD, _KAP, _RAMP = range(8)
 
 
 def route_dkds(st: PathState, route: Route, seg: int, lim: FollowLimits) -> tuple[float, int]:
@@ -114,64 +145,109 @@ def route_dkds(st: PathState, route: Route, seg: int, lim: FollowLimits) -> tupl
     are those of its arc (the chord's heading turned by kappa (a - L/2), the curvature moved by
     the ramp); the steering law closes the errors to them and the ramp is fed forward, so a
     path started on the route follows its clothoids without the law's lag."""
-    n = route.n_segments
+    dkp, seg, _ = route_dkds_floats(st.x_m, st.y_m, st.theta_rad, st.kappa_per_m, route.table(),
+                                    seg, route.cyclic, lim.k_per_m, lim.kappa_max_per_m,
+                                    lim.approach_angle_max_rad)
+    return dkp, seg
+
+
+@jit
+def route_dkds_floats(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float,
+                      table: FloatArray, seg: int, cyclic: bool, k: float, kappa_max: float,
+                      amax: float) -> tuple[float, int, bool]:
+    """``route_dkds`` on the state's floats and the route's ``table()``; also whether the point
+    has passed the end of a non-cyclic route (``route_done`` at the segment returned)."""
+    n = len(table)
     while True:
-        leg, kap, ramp = route.segment(seg)
-        a = along_track(st.x_m, st.y_m, leg)
-        if a < leg.length_m:
+        row = table[seg]
+        a = along_xy(x_m, y_m, row[_X0], row[_Y0], row[_UX], row[_UY])
+        if a < row[_LEN]:
             break
         if seg + 1 < n:
             seg += 1
-        elif route.cyclic:
+        elif cyclic:
             seg = 0
         else:
             break
-    off = min(max(a, 0.0), leg.length_m) - 0.5 * leg.length_m
-    dkp = ramp + steering_dkds_saturated(
-        kappa=st.kappa_per_m, kappa_track=kap + ramp * off,
-        dtheta=wrap_angle(st.theta_rad - leg.heading_rad - kap * off),
-        cross_track=signed_cross_track(st.x_m, st.y_m, leg), k=lim.k_per_m,
-        kappa_max=lim.kappa_max_per_m, approach_angle_max_rad=lim.approach_angle_max_rad)
-    return dkp, seg
+    length, kap, ramp = row[_LEN], row[_KAP], row[_RAMP]
+    off = min(max(a, 0.0), length) - 0.5 * length
+    dkp = ramp + saturated_law(kappa_per_m, kap + ramp * off,
+                               _wrap(theta_rad - row[_HEAD] - kap * off),
+                               cross_xy(x_m, y_m, row[_X0], row[_Y0], row[_UX], row[_UY]),
+                               k, amax, kappa_max)
+    done = not cyclic and seg + 1 >= n and a >= length
+    return dkp, seg, done
 
 
 def route_done(st: PathState, route: Route, seg: int) -> bool:
     """The path point has passed the end of a non-cyclic route."""
     if route.cyclic or seg + 1 < route.n_segments:
         return False
-    leg = route.leg(seg)
-    return along_track(st.x_m, st.y_m, leg) >= leg.length_m
+    row = route.table()[seg]
+    return bool(along_xy(st.x_m, st.y_m, row[_X0], row[_Y0], row[_UX], row[_UY]) >= row[_LEN])
 
 
 def integrate(st: PathState, dkds: float, speed_m_s: float, lim: FollowLimits
               ) -> tuple[float, PathState]:
     """Clip dkappa/ds, apply the kappa clip's effective dkappa/ds, advance (as the generator)."""
-    kmax, ds, dmax = lim.kappa_max_per_m, speed_m_s * lim.dt_s, lim.dkds_limit(speed_m_s)
+    total, *new = integrate_floats(st.x_m, st.y_m, st.theta_rad, st.kappa_per_m, st.s_m, st.t_s,
+                                   dkds, speed_m_s, lim.kappa_max_per_m, lim.dkds_max_per_m2,
+                                   lim.speed_nominal_m_s, lim.dt_s,
+                                   lim.kinematics is KinematicsMode.EXACT)
+    return total, PathState(*new)
+
+
+@jit
+def integrate_floats(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+                     t_s: float, dkds: float, speed_m_s: float, kappa_max: float,
+                     dkds_max: float, speed_nominal: float, dt_s: float, exact: bool
+                     ) -> tuple[float, float, float, float, float, float, float]:
+    """``integrate`` on the state's floats: (dkappa/ds applied, x, y, theta, kappa, s, t)."""
+    kmax, ds, dmax = kappa_max, speed_m_s * dt_s, _dkds_limit(dkds_max, speed_nominal, speed_m_s)
     total = min(max(dkds, -dmax), dmax)
-    k_next = st.kappa_per_m + total * ds
+    k_next = kappa_per_m + total * ds
     if ds > 0.0 and abs(k_next) > kmax:
-        total = (math.copysign(kmax, k_next) - st.kappa_per_m) / ds
-    new = advance(st, speed_m_s=speed_m_s, dkds_per_m2=total, dt_s=lim.dt_s,
-                  mode=lim.kinematics)
-    if -kmax <= new.kappa_per_m <= kmax:  # the clip would keep it as it is
-        return total, new
-    return total, PathState(new.x_m, new.y_m, new.theta_rad,
-                            min(max(new.kappa_per_m, -kmax), kmax), new.s_m, new.t_s)
+        total = (math.copysign(kmax, k_next) - kappa_per_m) / ds
+    x, y, th, k, s, t = advance_floats(x_m, y_m, theta_rad, kappa_per_m, s_m, t_s, speed_m_s,
+                                       total, dt_s, exact)
+    if not -kmax <= k <= kmax:  # the kappa clip
+        k = min(max(k, -kmax), kmax)
+    return total, x, y, th, k, s, t
 
 
 def rollout(st: PathState, route: Route, speed_m_s: float, target_m_s: float,
             lim: FollowLimits, max_steps: int, seg: int = 0) -> FloatArray:
     """Path points (M, 2) the generator will produce following ``route`` from segment
     ``seg``, its speed moving from ``speed_m_s`` toward ``target_m_s`` (as ``PlannerCore``)."""
-    pts = [(st.x_m, st.y_m)]
+    return rollout_floats(st.x_m, st.y_m, st.theta_rad, st.kappa_per_m, st.s_m, st.t_s,
+                          route.table(), seg, route.cyclic, speed_m_s, target_m_s,
+                          lim.k_per_m, lim.kappa_max_per_m, lim.approach_angle_max_rad,
+                          lim.dkds_max_per_m2, lim.speed_nominal_m_s, lim.speed_rate_m_s2,
+                          lim.dt_s, lim.kinematics is KinematicsMode.EXACT, max_steps)
+
+
+@jit
+def rollout_floats(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+                   t_s: float, table: FloatArray, seg: int, cyclic: bool, speed_m_s: float,
+                   target_m_s: float, k: float, kappa_max: float, amax: float,
+                   dkds_max: float, speed_nominal: float, speed_rate: float, dt_s: float,
+                   exact: bool, max_steps: int) -> FloatArray:
+    """``rollout`` on the state's floats and the route's ``table()`` (one compiled loop)."""
+    pts = np.empty((max_steps + 1, 2))
+    pts[0, 0], pts[0, 1] = x_m, y_m
+    n = 1
+    x, y, th, kap, s, t, speed = x_m, y_m, theta_rad, kappa_per_m, s_m, t_s, speed_m_s
     for _ in range(max_steps):
-        dkp, seg = route_dkds(st, route, seg, lim)
-        if route_done(st, route, seg):
+        dkp, seg, done = route_dkds_floats(x, y, th, kap, table, seg, cyclic, k, kappa_max,
+                                           amax)
+        if done:
             break
-        speed_m_s, _ = approach_speed(speed_m_s, target_m_s, lim)
-        _, st = integrate(st, dkp, speed_m_s, lim)
-        pts.append((st.x_m, st.y_m))
-    return np.array(pts)
+        speed = _speed_toward(speed, target_m_s, speed_rate, dt_s)
+        _, x, y, th, kap, s, t = integrate_floats(x, y, th, kap, s, t, dkp, speed, kappa_max,
+                                                  dkds_max, speed_nominal, dt_s, exact)
+        pts[n, 0], pts[n, 1] = x, y
+        n += 1
+    return pts[:n]
 
 
 def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
@@ -222,7 +298,7 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
             steps = int(length / max(min(v, speed_m_s) * lim.dt_s, 1e-6)) + 200
             route = Route(pts, kaps, purpose, dkds_per_m2=ramps)
             path = rollout(st, route, speed_m_s, v, lim, steps)
-            clr = float(np.min(min_clearance(path, mines))) if len(mines) else math.inf
+            clr = path_clearance(path, mines)
             route = replace(route, rollout_clearance_m=clr)
             if clr >= need:
                 return route, v, expansions, ''
@@ -268,16 +344,16 @@ def plan_loiter(st: PathState, mines: FloatArray, *, clear_m: float, radius_m: f
     """A clear loiter circle at the pose, else a route to where one is clear (turning back)."""
     for side in (1.0, -1.0) if st.kappa_per_m >= 0.0 else (-1.0, 1.0):
         r = loiter_route(st, side, radius_m)
-        if len(mines) == 0 or float(np.min(min_clearance(r.points_xy_m, mines))) >= clear_m:
+        if len(mines) == 0 or path_clearance(r.points_xy_m, mines) >= clear_m:
             return r, 0
     nb = spec.heading_bins
 
     def clear_spot(x: float, y: float, b: int) -> bool:
         th = 2.0 * math.pi * b / nb
         for side in (1.0, -1.0):
-            c = np.array([x + radius_m * math.cos(th + side * 0.5 * math.pi),
-                          y + radius_m * math.sin(th + side * 0.5 * math.pi)])
-            if float(min_clearance(c, mines)) >= clear_m + radius_m:
+            if point_clearance(x + radius_m * math.cos(th + side * 0.5 * math.pi),
+                               y + radius_m * math.sin(th + side * 0.5 * math.pi),
+                               mines) >= clear_m + radius_m:
                 return True
         return False
     res = search_route(mines, start_xy_m=(st.x_m, st.y_m), start_heading_rad=st.theta_rad,

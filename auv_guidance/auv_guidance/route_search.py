@@ -29,10 +29,11 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.jit import jit
 from auv_guidance.errors import GuidanceError
 
-__all__ = ['SearchResult', 'SearchSpec', 'clothoid_resolution', 'min_clearance', 'search_box',
-           'search_route']
+__all__ = ['SearchResult', 'SearchSpec', 'clothoid_resolution', 'min_clearance',
+           'path_clearance', 'point_clearance', 'search_box', 'search_route']
 
 FloatArray = NDArray[np.float64]
 GoalTest = Callable[[float, float, int], bool]
@@ -220,6 +221,30 @@ def min_clearance(points_xy: FloatArray, mines_xy: FloatArray) -> FloatArray:
     d = pts[..., None, :] - mines_xy
     out: FloatArray = np.sqrt(np.min(np.einsum('...ij,...ij->...i', d, d), axis=-1))
     return out
+
+
+@jit
+def path_clearance(points_xy: FloatArray, mines_xy: FloatArray) -> float:
+    """``min(min_clearance(points_xy, mines_xy))`` of (M >= 1, 2) points and finite (N, 2)
+    mines, the same float (the squares summed as there; the root of the least); +inf
+    without mines. Compiled in the offline engine."""
+    best = math.inf
+    for j in range(len(mines_xy)):
+        dx = points_xy[:, 0] - mines_xy[j, 0]
+        dy = points_xy[:, 1] - mines_xy[j, 1]
+        best = min(best, np.min(dx * dx + dy * dy))
+    return math.sqrt(best)
+
+
+@jit
+def point_clearance(x_m: float, y_m: float, mines_xy: FloatArray) -> float:
+    """``min_clearance`` of the point (x, y) to finite (N, 2) mines, the same float; +inf
+    without mines. Compiled in the offline engine."""
+    if len(mines_xy) == 0:
+        return math.inf
+    dx = x_m - mines_xy[:, 0]
+    dy = y_m - mines_xy[:, 1]
+    return math.sqrt(np.min(dx * dx + dy * dy))
 
 
 def search_box(mines: FloatArray, points: FloatArray, pad_m: float

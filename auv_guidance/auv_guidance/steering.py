@@ -18,11 +18,14 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
+from auv_dynamics.jit import jit
 from auv_dynamics.units import wrap_angle
 from auv_guidance.errors import GuidanceError
 
-__all__ = ['Leg', 'SteeringMode', 'signed_cross_track', 'along_track', 'steering_dkds',
-           'steering_dkds_saturated']
+__all__ = ['Leg', 'SteeringMode', 'along_track', 'along_xy', 'cross_xy', 'leg_geometry',
+           'saturated_law', 'signed_cross_track', 'steering_dkds', 'steering_dkds_saturated']
+
+_wrap = jit(wrap_angle)  # the same function, for the compiled laws below
 
 
 class SteeringMode(Enum):
@@ -45,15 +48,11 @@ class Leg:
         values = (self.x0_m, self.y0_m, self.x1_m, self.y1_m)
         if not all(math.isfinite(v) for v in values):
             raise GuidanceError(f'Leg: coordinates must be finite, got {values}')
-        length = math.hypot(self.x1_m - self.x0_m, self.y1_m - self.y0_m)
-        if length <= 0.0:
-            raise GuidanceError('Leg: start and end must differ (length_m > 0)')
+        length, ux, uy, heading = leg_geometry(*values)
         # derived once (not fields): the length, the unit direction and the heading
         object.__setattr__(self, '_length_m', length)
-        object.__setattr__(self, '_unit', ((self.x1_m - self.x0_m) / length,
-                                           (self.y1_m - self.y0_m) / length))
-        object.__setattr__(self, '_heading', math.atan2(self.y1_m - self.y0_m,
-                                                        self.x1_m - self.x0_m))
+        object.__setattr__(self, '_unit', (ux, uy))
+        object.__setattr__(self, '_heading', heading)
 
     @property
     def length_m(self) -> float:
@@ -71,6 +70,31 @@ class Leg:
         return self._heading  # type: ignore[attr-defined, no-any-return]
 
 
+def leg_geometry(x0_m: float, y0_m: float, x1_m: float, y1_m: float
+                 ) -> tuple[float, float, float, float]:
+    """(length, unit x, unit y, heading) of the leg from (x0, y0) to (x1, y1).
+
+    Plain Python on purpose (never compiled): ``math.hypot`` of CPython is not libm's.
+    """
+    length = math.hypot(x1_m - x0_m, y1_m - y0_m)
+    if length <= 0.0:
+        raise GuidanceError('Leg: start and end must differ (length_m > 0)')
+    return (length, (x1_m - x0_m) / length, (y1_m - y0_m) / length,
+            math.atan2(y1_m - y0_m, x1_m - x0_m))
+
+
+@jit
+def cross_xy(x_m: float, y_m: float, x0_m: float, y0_m: float, ux: float, uy: float) -> float:
+    """``signed_cross_track`` on floats: leg start (x0, y0), unit direction (ux, uy)."""
+    return ux * (y_m - y0_m) - uy * (x_m - x0_m)
+
+
+@jit
+def along_xy(x_m: float, y_m: float, x0_m: float, y0_m: float, ux: float, uy: float) -> float:
+    """``along_track`` on floats: leg start (x0, y0), unit direction (ux, uy)."""
+    return ux * (x_m - x0_m) + uy * (y_m - y0_m)
+
+
 def signed_cross_track(x_m: float, y_m: float, leg: Leg) -> float:
     """Signed perpendicular distance D from the point to the leg's line (IV-13), ``map_ned``.
 
@@ -78,13 +102,13 @@ def signed_cross_track(x_m: float, y_m: float, leg: Leg) -> float:
     the leg start to the point; positive to starboard of the leg (see module docstring).
     """
     ux, uy = leg.unit
-    return ux * (y_m - leg.y0_m) - uy * (x_m - leg.x0_m)
+    return cross_xy(x_m, y_m, leg.x0_m, leg.y0_m, ux, uy)
 
 
 def along_track(x_m: float, y_m: float, leg: Leg) -> float:
     """Along-track progress of the point's projection from the leg start (m, ``map_ned``)."""
     ux, uy = leg.unit
-    return ux * (x_m - leg.x0_m) + uy * (y_m - leg.y0_m)
+    return along_xy(x_m, y_m, leg.x0_m, leg.y0_m, ux, uy)
 
 
 def steering_dkds(*, kappa: float, kappa_track: float, dtheta: float, cross_track: float,
@@ -126,7 +150,15 @@ def steering_dkds_saturated(*, kappa: float, kappa_track: float, dtheta: float,
                             f'(0, pi], got {approach_angle_max_rad}')
     if not kappa_max > 0.0:
         raise GuidanceError(f'steering_dkds_saturated: kappa_max must be > 0, got {kappa_max}')
-    amax = approach_angle_max_rad
+    return saturated_law(kappa, kappa_track, dtheta, cross_track, k, approach_angle_max_rad,
+                         kappa_max)
+
+
+@jit
+def saturated_law(kappa: float, kappa_track: float, dtheta: float, cross_track: float, k: float,
+                  amax: float, kappa_max: float) -> float:
+    """The body of ``steering_dkds_saturated`` (arguments checked there), positional, on floats
+    (compiled in the route rollout, ``planner.rollout``)."""
     dtheta_c = min(max(-k * cross_track / 3.0, -amax), amax)
-    kappa_c = min(max(-k * wrap_angle(dtheta - dtheta_c), -kappa_max), kappa_max)
+    kappa_c = min(max(-k * _wrap(dtheta - dtheta_c), -kappa_max), kappa_max)
     return -3.0 * k * (kappa - kappa_track - kappa_c)
