@@ -247,6 +247,65 @@ def point_clearance(x_m: float, y_m: float, mines_xy: FloatArray) -> float:
     return math.sqrt(np.min(dx * dx + dy * dy))
 
 
+@lru_cache(maxsize=8)
+def _hold_sides(spec: SearchSpec) -> list[list[FloatArray]]:
+    """Per heading bin and level: the unit vectors (T, 2) to starboard of each primitive's end
+    heading (a holding circle's centre direction), numpy's cos and sin as the search used."""
+    th_s = _primitives(spec)[2]
+    return [[np.stack([np.cos(hd[:, -1] + 0.5 * math.pi), np.sin(hd[:, -1] + 0.5 * math.pi)],
+                      axis=-1) for hd in per_bin] for per_bin in th_s]
+
+
+@jit
+def _clearances(px: FloatArray, py: FloatArray, mines_xy: FloatArray) -> FloatArray:
+    """``min_clearance`` of the points (px, py) (P,) to finite (N >= 1, 2) mines, the same
+    floats (per mine over all points: few array operations when interpreted)."""
+    best = np.full(len(px), np.inf)
+    for j in range(len(mines_xy)):
+        dx = px - mines_xy[j, 0]
+        dy = py - mines_xy[j, 1]
+        best = np.minimum(best, dx * dx + dy * dy)
+    return np.sqrt(best)
+
+
+@jit
+def _expand(off: FloatArray, x_m: float, y_m: float, mines_xy: FloatArray, floor_m: float,
+            sides: FloatArray, hold_radius_m: float, hold_clear_m: float, start_holds: bool,
+            x0_m: float, y0_m: float, box: FloatArray
+            ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """One node expansion's geometry: the primitives' end points (T, 2), the clearance of
+    each end (T,) and which primitives are valid (T,): every sample >= ``floor_m`` from every
+    mine, with ``hold_radius_m`` > 0 a holding circle clear by ``hold_clear_m`` on either side
+    of the end (or the end within two radii of the start while the start has none), inside
+    ``box`` (xmin, xmax, ymin, ymax; empty: unbounded). ``off``: the primitives' sample
+    offsets (T, S, 2), ``sides``: the unit vectors of ``_hold_sides`` (T, 2)."""
+    t_n, s_n = off.shape[0], off.shape[1]
+    px = off[:, :, 0].flatten() + x_m  # (T * S,), primitive-major
+    py = off[:, :, 1].flatten() + y_m
+    ends = np.empty((t_n, 2))
+    ends[:, 0] = px[s_n - 1::s_n]
+    ends[:, 1] = py[s_n - 1::s_n]
+    hold = hold_radius_m > 0.0 and len(mines_xy) > 0
+    if hold:  # the samples and the circle centres to either side of each end, at once
+        sx, sy = sides[:, 0] * hold_radius_m, sides[:, 1] * hold_radius_m
+        px = np.concatenate((px, ends[:, 0] + sx, ends[:, 0] - sx))
+        py = np.concatenate((py, ends[:, 1] + sy, ends[:, 1] - sy))
+    clr = _clearances(px, py, mines_xy) if len(mines_xy) else np.full(len(px), np.inf)
+    ok = np.empty(t_n, dtype=np.bool_)
+    for t in range(t_n):
+        ok[t] = np.all(clr[t * s_n:(t + 1) * s_n] >= floor_m)
+    if hold and ok.any():
+        n = t_n * s_n
+        hold_ok = (clr[n:n + t_n] >= hold_clear_m) | (clr[n + t_n:] >= hold_clear_m)
+        if not start_holds:
+            hold_ok |= np.hypot(ends[:, 0] - x0_m, ends[:, 1] - y0_m) < 2.0 * hold_radius_m
+        ok &= hold_ok
+    if len(box):
+        ok &= ((ends[:, 0] >= box[0]) & (ends[:, 0] <= box[1])
+               & (ends[:, 1] >= box[2]) & (ends[:, 1] <= box[3]))
+    return ends, clr[s_n - 1::s_n].copy(), ok
+
+
 def search_box(mines: FloatArray, points: FloatArray, pad_m: float
                ) -> tuple[float, float, float, float]:
     """(xmin, xmax, ymin, ymax) holding the mines and points with ``pad_m`` around them."""
@@ -283,7 +342,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
     """
     mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
     mines = mines[np.all(np.isfinite(mines), axis=1)]
-    off, end_bin, th_s, kap = _primitives(replace(spec, max_expansions=1))  # cache key
+    off, end_bin, _, kap = _primitives(replace(spec, max_expansions=1))  # cache key
     nb, cell, step = spec.heading_bins, spec.cell_m, spec.step_m
     fr = np.array(spec.curvature_fractions)
     lv0 = int(np.argmin(np.abs(fr * spec.kappa_max_per_m - start_kappa_per_m))) \
@@ -310,6 +369,12 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         side0 = np.array([math.cos(th0 + 0.5 * math.pi), math.sin(th0 + 0.5 * math.pi)])
         cc0 = np.array([[x0, y0]]) + np.stack([side0, -side0]) * hold_radius_m
         start_holds = bool(np.any(min_clearance(cc0, mines) >= clearance_m + hold_radius_m))
+    trs = [spec.transitions(lv) for lv in range(len(fr))]
+    sides = _hold_sides(replace(spec, max_expansions=1))
+    hold_clear = clearance_m + hold_radius_m
+    box = np.array(bounds if bounds is not None else (), dtype=np.float64)
+    soft = spec.soft_clearance_m
+    soft_cost = soft > 0.0 and spec.clearance_cost > 0.0 and len(mines) > 0
     # node: (x, y, bin, curvature level, transition index (-1 start), parent id, clearance)
     nodes: list[tuple[float, float, int, int, int, int, float]] = [(x0, y0, b0, lv0, -1, -1,
                                                                      c0)]
@@ -329,35 +394,22 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             continue
         closed.add(key)
         expansions += 1
-        pts = off[b][lv] + (x, y)  # (T, S, 2)
-        tr = spec.transitions(lv)
-        clr = min_clearance(pts, mines)  # (P, S)
-        if c >= clearance_m:
-            ok = np.all(clr >= clearance_m, axis=1)
-        else:  # inside: never below the start's clearance less escape_slack_m
-            ok = np.all(clr >= min(c0, clearance_m) - escape_slack_m, axis=1)
-        if hold_radius_m > 0.0 and len(mines) and ok.any():
-            th_end = th_s[b][lv][:, -1]
-            ends = pts[:, -1, :]
-            side = np.stack([np.cos(th_end + 0.5 * math.pi), np.sin(th_end + 0.5 * math.pi)],
-                            axis=-1) * hold_radius_m
-            cc = np.concatenate([ends + side, ends - side])  # (2T, 2)
-            good = min_clearance(cc, mines) >= clearance_m + hold_radius_m
-            hold_ok = good[:len(ends)] | good[len(ends):]
-            if not start_holds:
-                hold_ok |= np.hypot(ends[:, 0] - x0, ends[:, 1] - y0) < 2.0 * hold_radius_m
-            ok &= hold_ok
-        if bounds is not None:
-            ok &= ((pts[:, -1, 0] >= bounds[0]) & (pts[:, -1, 0] <= bounds[1])
-                   & (pts[:, -1, 1] >= bounds[2]) & (pts[:, -1, 1] <= bounds[3]))
+        tr = trs[lv]
+        ends_a, clr_end, ok = _expand(off[b][lv], x, y, mines,
+                                      clearance_m if c >= clearance_m else  # inside: never
+                                      min(c0, clearance_m) - escape_slack_m,  # below start
+                                      sides[b][lv], hold_radius_m, hold_clear, start_holds,
+                                      x0, y0, box)
         f_prev = fr[lv]
-        soft = spec.soft_clearance_m
-        short = spec.clearance_cost * np.mean(np.clip(1.0 - clr / soft, 0.0, None), axis=1) \
-            if soft > 0.0 and spec.clearance_cost > 0.0 and len(mines) else None
-        for tt in np.flatnonzero(ok):
-            t = int(tt)
+        short = spec.clearance_cost * np.mean(np.clip(
+            1.0 - min_clearance(off[b][lv] + (x, y), mines) / soft, 0.0, None), axis=1) \
+            if soft_cost else None
+        ends_l, clr_l = ends_a.tolist(), clr_end.tolist()
+        for t, good in enumerate(ok.tolist()):
+            if not good:
+                continue
             j = tr[t]
-            nx, ny = float(pts[t, -1, 0]), float(pts[t, -1, 1])
+            nx, ny = ends_l[t]
             nbin = int(end_bin[b][lv][t])
             k2 = (math.floor(nx / cell), math.floor(ny / cell), nbin, j if spec.clothoid else 0)
             if k2 in closed:
@@ -368,7 +420,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             if g >= best.get(k2, math.inf):
                 continue
             best[k2] = g
-            nodes.append((nx, ny, nbin, j, t, nid, float(clr[t, -1])))
+            nodes.append((nx, ny, nbin, j, t, nid, clr_l[t]))
             g_cost.append(g)
             new_id = len(nodes) - 1
             if is_goal(nx, ny, nbin):
