@@ -32,14 +32,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.jit import jit
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.kinematics import PathState, Reference, reference
 from auv_guidance.planner import (FollowLimits, Route, approach_speed, closest_safe_point,
-                                  integrate,
-                                  loiter_route, plan_loiter, plan_route, rollout, route_dkds,
+                                  follow_route, loiter_route, plan_loiter, plan_route, rollout,
                                   route_done, straight_route)
 from auv_guidance.route_search import (SearchSpec, clothoid_resolution, min_clearance,
-                                       path_clearance, search_box)
+                                       path_clearance, point_clearance, search_box)
 
 __all__ = ['PlannedStep', 'PlannerCore']
 
@@ -101,24 +101,17 @@ class PlannerCore:
         return self.av.plan_loiter_radius_factor / self.lim.kappa_max_per_m
 
     def changed_near_route(self, known: FloatArray, st: PathState) -> bool:
-        old = self.plan_mines
-        n_old = min(len(old), len(known))
-        moved = np.zeros(len(known), dtype=bool)
-        moved[n_old:] = True
-        if n_old:
-            with np.errstate(invalid='ignore'):
-                d = np.hypot(*(known[:n_old] - old[:n_old]).T)
-            moved[:n_old] = ~(d <= self.av.plan_replan_shift_m) & np.isfinite(known[:n_old, 0])
-        if not np.any(moved):
-            return False
-        cand = known[moved]
-        cand = cand[np.all(np.isfinite(cand), axis=1)]
-        if len(cand) == 0 or self.route is None:
-            return len(cand) > 0
-        pts = self.route.points_xy_m if self.route.cyclic else self.route.points_xy_m[self.seg:]
-        pts = np.vstack([[st.x_m, st.y_m], pts])
+        """A new estimate, or one moved by more than ``plan_replan_shift_m`` since the plan,
+        near the rest of the route (or any such estimate when there is no route)."""
+        route = self.route
+        if route is None:
+            pts, has_route = np.zeros((0, 2)), False
+        else:
+            pts, has_route = route.points_xy_m if route.cyclic else \
+                route.points_xy_m[self.seg:], True
         near = self.av.avoid_range_m + self.av.plan_margin_m + 2.0 * self.spec.step_m
-        return bool(np.min(min_clearance(pts, cand)) < near)
+        return bool(_changed_near(known, self.plan_mines, self.av.plan_replan_shift_m, pts,
+                                  st.x_m, st.y_m, near, has_route))
 
     def _search(self, st: PathState, mines: FloatArray, goal: tuple[float, float],
                 radius: float, speed: float, purpose: str) -> tuple[Route | None, str]:
@@ -334,15 +327,36 @@ class PlannerCore:
         IMPROVED reflexive term for closing mines inside R_avoid + ``plan_rollout_margin_m``,
         the generator's clips and advance. Returns (reference, next state, reflexive mines)."""
         assert self.route is not None
-        dkp, self.seg = route_dkds(st, self.route, self.seg, self.lim)
         band = self.av.avoid_range_m + self.av.plan_rollout_margin_m
         use = (ranges < band) & closing
-        dka = avoidance_dkds(ranges[use], bearings[use], self.reflex)
-        total, new = integrate(st, dkp + dka, speed, self.lim)
+        n_used = int(np.count_nonzero(use))
+        dka = avoidance_dkds(ranges[use], bearings[use], self.reflex) if n_used else 0.0
+        dkp, self.seg, total, new = follow_route(st, self.route, self.seg, dka, speed, self.lim)
         ref = reference(st, speed_m_s=speed, speed_rate_m_s2=speed_rate, dkds_per_m2=total,
                         dt_s=self.lim.dt_s, mode=self.lim.kinematics, previous=previous,
                         dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
-        return ref, new, int(np.count_nonzero(use))
+        return ref, new, n_used
+
+
+@jit
+def _changed_near(known: FloatArray, old: FloatArray, shift_m: float, pts: FloatArray,
+                  x_m: float, y_m: float, near_m: float, has_route: bool) -> bool:
+    """``PlannerCore.changed_near_route``: estimates ``known`` new or moved by more than
+    ``shift_m`` from ``old`` (row by row), any of them within ``near_m`` of the point (x, y)
+    or of the route points ``pts`` (without a route: any of them)."""
+    n_old = min(len(old), len(known))
+    moved = np.zeros(len(known), dtype=np.bool_)
+    moved[n_old:] = True
+    if n_old:
+        d = np.hypot(known[:n_old, 0] - old[:n_old, 0], known[:n_old, 1] - old[:n_old, 1])
+        moved[:n_old] = ~(d <= shift_m) & np.isfinite(known[:n_old, 0])
+    if not np.any(moved):
+        return False
+    cand = known[moved]
+    cand = cand[np.isfinite(cand[:, 0]) & np.isfinite(cand[:, 1])]
+    if len(cand) == 0 or not has_route:
+        return len(cand) > 0
+    return min(point_clearance(x_m, y_m, cand), path_clearance(pts, cand)) < near_m
 
 
 def _replan_copy(core: PlannerCore, st: PathState, known: FloatArray,

@@ -32,9 +32,10 @@ from auv_guidance.route_search import (SearchSpec, min_clearance, path_clearance
                                        point_clearance, search_route)
 from auv_guidance.steering import Leg, along_xy, cross_xy, leg_geometry, saturated_law
 
-__all__ = ['FollowLimits', 'Route', 'approach_speed', 'closest_safe_point', 'integrate',
-           'integrate_floats', 'loiter_route', 'plan_loiter', 'plan_route', 'rollout',
-           'rollout_floats', 'route_dkds', 'route_dkds_floats', 'route_done', 'straight_route']
+__all__ = ['FollowLimits', 'Route', 'approach_speed', 'closest_safe_point', 'follow_floats',
+           'follow_route', 'integrate', 'integrate_floats', 'loiter_route', 'plan_loiter',
+           'plan_route', 'rollout', 'rollout_floats', 'route_dkds', 'route_dkds_floats',
+           'route_done', 'straight_route']
 
 FloatArray = NDArray[np.float64]
 
@@ -213,6 +214,33 @@ def integrate_floats(x_m: float, y_m: float, theta_rad: float, kappa_per_m: floa
     if not -kmax <= k <= kmax:  # the kappa clip
         k = min(max(k, -kmax), kmax)
     return total, x, y, th, k, s, t
+
+
+def follow_route(st: PathState, route: Route, seg: int, dkds_avoid: float, speed_m_s: float,
+                 lim: FollowLimits) -> tuple[float, int, float, PathState]:
+    """One step along the route: ``route_dkds`` then ``integrate`` of it plus ``dkds_avoid``;
+    (path-keeping dkappa/ds, segment, dkappa/ds applied, next state)."""
+    dkp, seg, total, *new = follow_floats(
+        st.x_m, st.y_m, st.theta_rad, st.kappa_per_m, st.s_m, st.t_s, route.table(), seg,
+        route.cyclic, dkds_avoid, speed_m_s, lim.k_per_m, lim.kappa_max_per_m,
+        lim.approach_angle_max_rad, lim.dkds_max_per_m2, lim.speed_nominal_m_s, lim.dt_s,
+        lim.kinematics is KinematicsMode.EXACT)
+    return dkp, seg, total, PathState(*new)
+
+
+@jit
+def follow_floats(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+                  t_s: float, table: FloatArray, seg: int, cyclic: bool, dkds_avoid: float,
+                  speed_m_s: float, k: float, kappa_max: float, amax: float, dkds_max: float,
+                  speed_nominal: float, dt_s: float, exact: bool
+                  ) -> tuple[float, int, float, float, float, float, float, float, float]:
+    """``follow_route`` on the state's floats: (dkp, seg, total, x, y, theta, kappa, s, t)."""
+    dkp, seg, _ = route_dkds_floats(x_m, y_m, theta_rad, kappa_per_m, table, seg, cyclic, k,
+                                    kappa_max, amax)
+    total, x, y, th, kap, s, t = integrate_floats(x_m, y_m, theta_rad, kappa_per_m, s_m, t_s,
+                                                  dkp + dkds_avoid, speed_m_s, kappa_max,
+                                                  dkds_max, speed_nominal, dt_s, exact)
+    return dkp, seg, total, x, y, th, kap, s, t
 
 
 def rollout(st: PathState, route: Route, speed_m_s: float, target_m_s: float,
