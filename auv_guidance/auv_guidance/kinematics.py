@@ -53,6 +53,21 @@ class PathState:
     s_m: float = 0.0
     t_s: float = 0.0
 
+    @classmethod
+    def of(cls, x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+           t_s: float) -> PathState:
+        """The object the constructor makes (all fields, positional), without its per-field
+        ``object.__setattr__`` of a frozen dataclass (the per-step call)."""
+        out = object.__new__(cls)
+        d = out.__dict__
+        d['x_m'] = x_m
+        d['y_m'] = y_m
+        d['theta_rad'] = theta_rad
+        d['kappa_per_m'] = kappa_per_m
+        d['s_m'] = s_m
+        d['t_s'] = t_s
+        return out
+
 
 @dataclass(frozen=True)
 class Reference:
@@ -74,6 +89,34 @@ class Reference:
     arc_length_m: float
     dkds_path_per_m2: float = 0.0
     dkds_avoid_per_m2: float = 0.0
+
+    @classmethod
+    def of(cls, t_s: float, heading_rad: float, x_m: float, y_m: float,
+           heading_rate_rad_s: float, x_rate_m_s: float, y_rate_m_s: float,
+           heading_accel_rad_s2: float, x_accel_m_s2: float, y_accel_m_s2: float,
+           speed_m_s: float, curvature_per_m: float, dkds_per_m2: float, arc_length_m: float,
+           dkds_path_per_m2: float, dkds_avoid_per_m2: float) -> Reference:
+        """The object the constructor makes (all fields, positional), without its per-field
+        ``object.__setattr__`` of a frozen dataclass (the per-step call)."""
+        out = object.__new__(cls)
+        d = out.__dict__
+        d['t_s'] = t_s
+        d['heading_rad'] = heading_rad
+        d['x_m'] = x_m
+        d['y_m'] = y_m
+        d['heading_rate_rad_s'] = heading_rate_rad_s
+        d['x_rate_m_s'] = x_rate_m_s
+        d['y_rate_m_s'] = y_rate_m_s
+        d['heading_accel_rad_s2'] = heading_accel_rad_s2
+        d['x_accel_m_s2'] = x_accel_m_s2
+        d['y_accel_m_s2'] = y_accel_m_s2
+        d['speed_m_s'] = speed_m_s
+        d['curvature_per_m'] = curvature_per_m
+        d['dkds_per_m2'] = dkds_per_m2
+        d['arc_length_m'] = arc_length_m
+        d['dkds_path_per_m2'] = dkds_path_per_m2
+        d['dkds_avoid_per_m2'] = dkds_avoid_per_m2
+        return out
 
     def yd(self) -> FloatArray:
         """Yd = [psi_d, x_d, y_d]."""
@@ -98,9 +141,9 @@ def _sinc_half(dtheta: float) -> float:
 def advance(state: PathState, *, speed_m_s: float, dkds_per_m2: float, dt_s: float,
             mode: KinematicsMode = KinematicsMode.EXACT) -> PathState:
     """Advance the path one step (IV-17 .. IV-19); curvature changes at the step's end."""
-    return PathState(*advance_floats(state.x_m, state.y_m, state.theta_rad, state.kappa_per_m,
-                                     state.s_m, state.t_s, speed_m_s, dkds_per_m2, dt_s,
-                                     mode is KinematicsMode.EXACT))
+    return PathState.of(*advance_floats(state.x_m, state.y_m, state.theta_rad, state.kappa_per_m,
+                                        state.s_m, state.t_s, speed_m_s, dkds_per_m2, dt_s,
+                                        mode is KinematicsMode.EXACT))
 
 
 @jit
@@ -144,14 +187,15 @@ def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
         else:
             x_accel = (x_rate - previous.x_rate_m_s) / dt_s
             y_accel = (y_rate - previous.y_rate_m_s) / dt_s
-    return Reference(  # (positional: field order; cheaper than keywords per step)
+    return Reference.of(
         state.t_s, th, state.x_m, state.y_m, heading_rate, x_rate, y_rate, heading_accel,
         x_accel, y_accel, u, k, dkds_per_m2, state.s_m, dkds_path_per_m2, dkds_avoid_per_m2)
 
 
 def with_terms(ref: Reference, *, dkds_path_per_m2: float, dkds_avoid_per_m2: float) -> Reference:
     """Copy of ``ref`` carrying the path-keeping and avoidance parts of dk/ds (IV-22)."""
-    return Reference(ref.t_s, ref.heading_rad, ref.x_m, ref.y_m, ref.heading_rate_rad_s,
-                     ref.x_rate_m_s, ref.y_rate_m_s, ref.heading_accel_rad_s2, ref.x_accel_m_s2,
-                     ref.y_accel_m_s2, ref.speed_m_s, ref.curvature_per_m, ref.dkds_per_m2,
-                     ref.arc_length_m, dkds_path_per_m2, dkds_avoid_per_m2)  # (replace's cost)
+    return Reference.of(ref.t_s, ref.heading_rad, ref.x_m, ref.y_m, ref.heading_rate_rad_s,
+                        ref.x_rate_m_s, ref.y_rate_m_s, ref.heading_accel_rad_s2,
+                        ref.x_accel_m_s2, ref.y_accel_m_s2, ref.speed_m_s, ref.curvature_per_m,
+                        ref.dkds_per_m2, ref.arc_length_m, dkds_path_per_m2,
+                        dkds_avoid_per_m2)  # (replace's cost)

@@ -195,7 +195,7 @@ def integrate(st: PathState, dkds: float, speed_m_s: float, lim: FollowLimits
                                    dkds, speed_m_s, lim.kappa_max_per_m, lim.dkds_max_per_m2,
                                    lim.speed_nominal_m_s, lim.dt_s,
                                    lim.kinematics is KinematicsMode.EXACT)
-    return total, PathState(*new)
+    return total, PathState.of(*new)
 
 
 @jit
@@ -225,7 +225,7 @@ def follow_route(st: PathState, route: Route, seg: int, dkds_avoid: float, speed
         route.cyclic, dkds_avoid, speed_m_s, lim.k_per_m, lim.kappa_max_per_m,
         lim.approach_angle_max_rad, lim.dkds_max_per_m2, lim.speed_nominal_m_s, lim.dt_s,
         lim.kinematics is KinematicsMode.EXACT)
-    return dkp, seg, total, PathState(*new)
+    return dkp, seg, total, PathState.of(*new)
 
 
 @jit
