@@ -19,6 +19,7 @@ clear spot (possibly behind: turning back) when neither side of the current pose
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -112,28 +113,40 @@ class Route:
 
     def table(self) -> FloatArray:
         """Per segment (rows): x0, y0, unit x, unit y, length, heading (``Leg``'s geometry),
-        curvature and dkappa/ds ramp; built once per route (the follower and the rollouts
-        use it on every step). Interpreted (no compiled kernels), a list of rows of floats."""
-        key = '_table' if jit_active() else '_rows'
-        tab: FloatArray | None = self.__dict__.get(key)
-        if tab is None:
-            pts = self.points_xy_m.tolist()
-            kaps = self.curvatures_per_m.tolist()
-            ramps = [0.0] * len(kaps) if self.dkds_per_m2 is None else \
-                self.dkds_per_m2.tolist()
-            rows = []
-            for i in range(len(pts) - 1):
-                (x0, y0), (x1, y1) = pts[i], pts[i + 1]
-                if not all(math.isfinite(v) for v in (x0, y0, x1, y1)):
-                    raise GuidanceError(f'Leg: coordinates must be finite, got '
-                                        f'{(x0, y0, x1, y1)}')
-                length, ux, uy, heading = leg_geometry(x0, y0, x1, y1)
-                rows.append([x0, y0, ux, uy, length, heading, kaps[i], ramps[i]])
-            tab = np.array(rows, dtype=np.float64).reshape(-1, 8) if key == '_table' \
-                else rows  # type: ignore[assignment]
-            object.__setattr__(self, key, tab)
-        return tab
+        curvature and dkappa/ds ramp; built once per route, shared by its copies with the same
+        arrays (the follower and the rollouts use it on every step). Interpreted (no compiled
+        kernels): a list of rows of floats."""
+        key = (id(self.points_xy_m), jit_active())
+        hit = _TABLES.get(key)
+        if hit is not None and hit[0] is self.points_xy_m and \
+                hit[1] is self.curvatures_per_m and hit[2] is self.dkds_per_m2:
+            return hit[3]
+        pts = self.points_xy_m
+        if not np.isfinite(pts).all():
+            bad = int(np.flatnonzero(~np.isfinite(pts).all(axis=1))[0])
+            raise GuidanceError(f'Leg: coordinates must be finite, got point {bad}: '
+                                f'{pts[bad].tolist()}')
+        xy = pts.tolist()
+        kaps = self.curvatures_per_m.tolist()
+        ramps = [0.0] * len(kaps) if self.dkds_per_m2 is None else self.dkds_per_m2.tolist()
+        rows = []
+        for i in range(len(xy) - 1):
+            (x0, y0), (x1, y1) = xy[i], xy[i + 1]
+            length, ux, uy, heading = leg_geometry(x0, y0, x1, y1)
+            rows.append([x0, y0, ux, uy, length, heading, kaps[i], ramps[i]])
+        tab = np.array(rows, dtype=np.float64).reshape(-1, 8) if key[1] else rows
+        with _TABLES_LOCK:  # (a node's background replan builds tables too)
+            if len(_TABLES) >= 64:  # a few routes are alive at a time: drop the oldest
+                del _TABLES[next(iter(_TABLES))]
+            # the entry holds the arrays, so their ids stay theirs while it lives
+            _TABLES[key] = (pts, self.curvatures_per_m, self.dkds_per_m2, tab)
+        return tab  # type: ignore[return-value]
 
+
+# Route.table() per (id of the points array, compiled): (points, curvatures, ramps, table)
+_TABLES: dict[tuple[int, bool], tuple[FloatArray, FloatArray, FloatArray | None,
+                                      FloatArray | list[list[float]]]] = {}
+_TABLES_LOCK = threading.Lock()
 
 # columns of Route.table()
 _X0, _Y0, _UX, _UY, _LEN, _HEAD, _KAP, _RAMP = range(8)
