@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -120,7 +121,7 @@ class Route:
         hit = _TABLES.get(key)
         if hit is not None and hit[0] is self.points_xy_m and \
                 hit[1] is self.curvatures_per_m and hit[2] is self.dkds_per_m2:
-            return hit[3]
+            return cast(FloatArray, hit[3])  # (interpreted: the rows, indexed alike)
         pts = self.points_xy_m
         if not np.isfinite(pts).all():
             bad = int(np.flatnonzero(~np.isfinite(pts).all(axis=1))[0])
@@ -140,7 +141,7 @@ class Route:
                 del _TABLES[next(iter(_TABLES))]
             # the entry holds the arrays, so their ids stay theirs while it lives
             _TABLES[key] = (pts, self.curvatures_per_m, self.dkds_per_m2, tab)
-        return tab  # type: ignore[return-value]
+        return cast(FloatArray, tab)
 
 
 # Route.table() per (id of the points array, compiled): (points, curvatures, ramps, table)

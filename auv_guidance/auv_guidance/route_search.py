@@ -265,7 +265,8 @@ def _clearances(px: FloatArray, py: FloatArray, mines_xy: FloatArray) -> FloatAr
         dx = px - mines_xy[j, 0]
         dy = py - mines_xy[j, 1]
         best = np.minimum(best, dx * dx + dy * dy)
-    return np.sqrt(best)
+    out: FloatArray = np.sqrt(best)
+    return out
 
 
 @jit
