@@ -259,12 +259,13 @@ def _hold_sides(spec: SearchSpec) -> list[list[FloatArray]]:
 @jit
 def _clearances(px: FloatArray, py: FloatArray, mines_xy: FloatArray) -> FloatArray:
     """``min_clearance`` of the points (px, py) (P,) to finite (N >= 1, 2) mines, the same
-    floats (per mine over all points: few array operations when interpreted)."""
-    best = np.full(len(px), np.inf)
-    for j in range(len(mines_xy)):
-        dx = px - mines_xy[j, 0]
-        dy = py - mines_xy[j, 1]
-        best = np.minimum(best, dx * dx + dy * dy)
+    floats (few array operations when interpreted)."""
+    dx = px[:, None] - mines_xy[:, 0][None, :]  # (P, N)
+    dy = py[:, None] - mines_xy[:, 1][None, :]
+    d2 = dx * dx + dy * dy
+    best = d2[:, 0].copy()
+    for j in range(1, len(mines_xy)):  # the least over the mines (numba has no min(axis=))
+        best = np.minimum(best, d2[:, j])
     out: FloatArray = np.sqrt(best)
     return out
 
@@ -292,11 +293,11 @@ def _expand(off: FloatArray, x_m: float, y_m: float, mines_xy: FloatArray, floor
         px = np.concatenate((px, ends[:, 0] + sx, ends[:, 0] - sx))
         py = np.concatenate((py, ends[:, 1] + sy, ends[:, 1] - sy))
     clr = _clearances(px, py, mines_xy) if len(mines_xy) else np.full(len(px), np.inf)
-    ok = np.empty(t_n, dtype=np.bool_)
-    for t in range(t_n):
-        ok[t] = np.all(clr[t * s_n:(t + 1) * s_n] >= floor_m)
+    n = t_n * s_n
+    ok = clr[0:n:s_n] >= floor_m  # every sample of each primitive: sample i of all,
+    for i in range(1, s_n):  # for i < S
+        ok &= clr[i:n:s_n] >= floor_m
     if hold and ok.any():
-        n = t_n * s_n
         hold_ok = (clr[n:n + t_n] >= hold_clear_m) | (clr[n + t_n:] >= hold_clear_m)
         if not start_holds:
             hold_ok |= np.hypot(ends[:, 0] - x0_m, ends[:, 1] - y0_m) < 2.0 * hold_radius_m
@@ -304,7 +305,7 @@ def _expand(off: FloatArray, x_m: float, y_m: float, mines_xy: FloatArray, floor
     if len(box):
         ok &= ((ends[:, 0] >= box[0]) & (ends[:, 0] <= box[1])
                & (ends[:, 1] >= box[2]) & (ends[:, 1] <= box[3]))
-    return ends, clr[s_n - 1::s_n].copy(), ok
+    return ends, clr[s_n - 1:n:s_n].copy(), ok
 
 
 def search_box(mines: FloatArray, points: FloatArray, pad_m: float
