@@ -248,12 +248,20 @@ def point_clearance(x_m: float, y_m: float, mines_xy: FloatArray) -> float:
 
 
 @lru_cache(maxsize=8)
-def _hold_sides(spec: SearchSpec) -> list[list[FloatArray]]:
+def _expansion_tables(spec: SearchSpec) -> tuple[list[list[FloatArray]], list[list[list[int]]],
+                                                 list[list[float]]]:
     """Per heading bin and level: the unit vectors (T, 2) to starboard of each primitive's end
-    heading (a holding circle's centre direction), numpy's cos and sin as the search used."""
-    th_s = _primitives(spec)[2]
-    return [[np.stack([np.cos(hd[:, -1] + 0.5 * math.pi), np.sin(hd[:, -1] + 0.5 * math.pi)],
-                      axis=-1) for hd in per_bin] for per_bin in th_s]
+    heading (a holding circle's centre direction; numpy's cos and sin, as the search used) and
+    the end bins (as ints); per level and transition: the cost of the primitive without a
+    clearance cost (the search's expression, in Python floats: numpy's floats)."""
+    _, end_bin, th_s, _ = _primitives(spec)
+    sides = [[np.stack([np.cos(hd[:, -1] + 0.5 * math.pi), np.sin(hd[:, -1] + 0.5 * math.pi)],
+                       axis=-1) for hd in per_bin] for per_bin in th_s]
+    ends = [[e.tolist() for e in per_bin] for per_bin in end_bin]
+    fr, step = list(spec.curvature_fractions), spec.step_m
+    cost = [[step * (1.0 + spec.turn_cost * abs(fr[j]) + spec.switch_cost * abs(fr[j] - fr[lv])
+                     + 0.0) for j in spec.transitions(lv)] for lv in range(len(fr))]
+    return sides, ends, cost
 
 
 @jit
@@ -344,7 +352,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
     """
     mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
     mines = mines[np.all(np.isfinite(mines), axis=1)]
-    off, end_bin, _, kap = _primitives(replace(spec, max_expansions=1))  # cache key
+    off, _, _, kap = _primitives(replace(spec, max_expansions=1))  # cache key
     nb, cell, step = spec.heading_bins, spec.cell_m, spec.step_m
     fr = np.array(spec.curvature_fractions)
     lv0 = int(np.argmin(np.abs(fr * spec.kappa_max_per_m - start_kappa_per_m))) \
@@ -372,7 +380,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         cc0 = np.array([[x0, y0]]) + np.stack([side0, -side0]) * hold_radius_m
         start_holds = bool(np.any(min_clearance(cc0, mines) >= clearance_m + hold_radius_m))
     trs = [spec.transitions(lv) for lv in range(len(fr))]
-    sides = _hold_sides(replace(spec, max_expansions=1))
+    sides, end_bins, costs = _expansion_tables(replace(spec, max_expansions=1))
     hold_clear = clearance_m + hold_radius_m
     box = np.array(bounds if bounds is not None else (), dtype=np.float64)
     soft = spec.soft_clearance_m
@@ -407,18 +415,19 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             1.0 - min_clearance(off[b][lv] + (x, y), mines) / soft, 0.0, None), axis=1) \
             if soft_cost else None
         ends_l, clr_l = ends_a.tolist(), clr_end.tolist()
+        bins_l, cost_l, g0 = end_bins[b][lv], costs[lv], g_cost[nid]
         for t, good in enumerate(ok.tolist()):
             if not good:
                 continue
             j = tr[t]
             nx, ny = ends_l[t]
-            nbin = int(end_bin[b][lv][t])
+            nbin = bins_l[t]
             k2 = (math.floor(nx / cell), math.floor(ny / cell), nbin, j if spec.clothoid else 0)
             if k2 in closed:
                 continue
-            g = g_cost[nid] + step * (1.0 + spec.turn_cost * abs(fr[j])
-                                      + spec.switch_cost * abs(fr[j] - f_prev)
-                                      + (0.0 if short is None else float(short[t])))
+            g = g0 + (cost_l[t] if short is None else step * (
+                1.0 + spec.turn_cost * abs(fr[j]) + spec.switch_cost * abs(fr[j] - f_prev)
+                + float(short[t])))
             if g >= best.get(k2, math.inf):
                 continue
             best[k2] = g
