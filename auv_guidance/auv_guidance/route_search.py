@@ -248,20 +248,24 @@ def point_clearance(x_m: float, y_m: float, mines_xy: FloatArray) -> float:
 
 
 @lru_cache(maxsize=8)
-def _expansion_tables(spec: SearchSpec) -> tuple[list[list[FloatArray]], list[list[list[int]]],
+def _expansion_tables(spec: SearchSpec) -> tuple[list[list[FloatArray]], list[list[FloatArray]],
+                                                 list[list[FloatArray]], list[list[list[int]]],
                                                  list[list[float]]]:
-    """Per heading bin and level: the unit vectors (T, 2) to starboard of each primitive's end
-    heading (a holding circle's centre direction; numpy's cos and sin, as the search used) and
-    the end bins (as ints); per level and transition: the cost of the primitive without a
-    clearance cost (the search's expression, in Python floats: numpy's floats)."""
-    _, end_bin, th_s, _ = _primitives(spec)
+    """Per heading bin and level: the primitives' sample offsets in x and in y (T * S,),
+    primitive-major; the unit vectors (T, 2) to starboard of each primitive's end heading (a
+    holding circle's centre direction; numpy's cos and sin, as the search used); the end bins
+    (as ints). Per level and transition: the cost of the primitive without a clearance cost
+    (the search's expression, in Python floats: numpy's floats)."""
+    off, end_bin, th_s, _ = _primitives(spec)
+    off_x = [[o[:, :, 0].flatten() for o in per_bin] for per_bin in off]
+    off_y = [[o[:, :, 1].flatten() for o in per_bin] for per_bin in off]
     sides = [[np.stack([np.cos(hd[:, -1] + 0.5 * math.pi), np.sin(hd[:, -1] + 0.5 * math.pi)],
                        axis=-1) for hd in per_bin] for per_bin in th_s]
     ends = [[e.tolist() for e in per_bin] for per_bin in end_bin]
     fr, step = list(spec.curvature_fractions), spec.step_m
     cost = [[step * (1.0 + spec.turn_cost * abs(fr[j]) + spec.switch_cost * abs(fr[j] - fr[lv])
                      + 0.0) for j in spec.transitions(lv)] for lv in range(len(fr))]
-    return sides, ends, cost
+    return off_x, off_y, sides, ends, cost
 
 
 @jit
@@ -279,19 +283,20 @@ def _clearances(px: FloatArray, py: FloatArray, mines_xy: FloatArray) -> FloatAr
 
 
 @jit
-def _expand(off: FloatArray, x_m: float, y_m: float, mines_xy: FloatArray, floor_m: float,
-            sides: FloatArray, hold_radius_m: float, hold_clear_m: float, start_holds: bool,
-            x0_m: float, y0_m: float, box: FloatArray
+def _expand(off_x: FloatArray, off_y: FloatArray, s_n: int, x_m: float, y_m: float,
+            mines_xy: FloatArray, floor_m: float, sides: FloatArray, hold_radius_m: float,
+            hold_clear_m: float, start_holds: bool, x0_m: float, y0_m: float, box: FloatArray
             ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
     """One node expansion's geometry: the primitives' end points (T, 2), the clearance of
     each end (T,) and which primitives are valid (T,): every sample >= ``floor_m`` from every
     mine, with ``hold_radius_m`` > 0 a holding circle clear by ``hold_clear_m`` on either side
     of the end (or the end within two radii of the start while the start has none), inside
-    ``box`` (xmin, xmax, ymin, ymax; empty: unbounded). ``off``: the primitives' sample
-    offsets (T, S, 2), ``sides``: the unit vectors of ``_hold_sides`` (T, 2)."""
-    t_n, s_n = off.shape[0], off.shape[1]
-    px = off[:, :, 0].flatten() + x_m  # (T * S,), primitive-major
-    py = off[:, :, 1].flatten() + y_m
+    ``box`` (xmin, xmax, ymin, ymax; empty: unbounded). ``off_x``, ``off_y``: the primitives'
+    sample offsets (T * S,), S samples each; ``sides``: their unit vectors (T, 2) of
+    ``_expansion_tables``."""
+    t_n = len(off_x) // s_n
+    px = off_x + x_m  # (T * S,), primitive-major
+    py = off_y + y_m
     ends = np.empty((t_n, 2))
     ends[:, 0] = px[s_n - 1::s_n]
     ends[:, 1] = py[s_n - 1::s_n]
@@ -380,7 +385,8 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         cc0 = np.array([[x0, y0]]) + np.stack([side0, -side0]) * hold_radius_m
         start_holds = bool(np.any(min_clearance(cc0, mines) >= clearance_m + hold_radius_m))
     trs = [spec.transitions(lv) for lv in range(len(fr))]
-    sides, end_bins, costs = _expansion_tables(replace(spec, max_expansions=1))
+    off_x, off_y, sides, end_bins, costs = _expansion_tables(replace(spec, max_expansions=1))
+    s_n = spec.samples
     hold_clear = clearance_m + hold_radius_m
     box = np.array(bounds if bounds is not None else (), dtype=np.float64)
     soft = spec.soft_clearance_m
@@ -405,7 +411,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         closed.add(key)
         expansions += 1
         tr = trs[lv]
-        ends_a, clr_end, ok = _expand(off[b][lv], x, y, mines,
+        ends_a, clr_end, ok = _expand(off_x[b][lv], off_y[b][lv], s_n, x, y, mines,
                                       clearance_m if c >= clearance_m else  # inside: never
                                       min(c0, clearance_m) - escape_slack_m,  # below start
                                       sides[b][lv], hold_radius_m, hold_clear, start_holds,
