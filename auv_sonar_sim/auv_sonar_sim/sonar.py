@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta, validate_fields
 from auv_dynamics.units import ft
 from auv_sonar_sim.errors import SonarSimError
@@ -29,6 +30,7 @@ from auv_sonar_sim.minefield import Minefield
 __all__ = ['SonarParams', 'Detection', 'Sonar']
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,30 @@ class Detection:
 _TWO_PI = 2.0 * math.pi
 
 
+@jit
+def _in_range(pos_t: FloatArray, x: float, y: float, d: FloatArray, prev: FloatArray,
+              u: FloatArray, range_max: float, p_detect: float, closing_only: bool,
+              first: bool, seen: IntArray) -> int:
+    """Per mine (columns of ``pos_t``): ``d = (dx, dy)``, range ``np.hypot(dx, dy)`` into
+    ``prev``; the indices of the mines within range, closing (nearer than at the previous scan,
+    with ``closing_only``; none at the first scan) and drawn (``u < p_detect``) into ``seen``
+    in mine order; returns their count. (Compiled, ``np.hypot`` is libm's ``hypot``, numpy's.)
+    """
+    m = 0
+    for i in range(pos_t.shape[1]):
+        dx = pos_t[0, i] - x
+        dy = pos_t[1, i] - y
+        d[0, i] = dx
+        d[1, i] = dy
+        r = np.hypot(dx, dy)
+        if r <= range_max and (not closing_only or (not first and r < prev[i])) \
+                and u[i] < p_detect:
+            seen[m] = i
+            m += 1
+        prev[i] = r
+    return m
+
+
 class Sonar:
     """Sonar over a ground-truth ``Minefield`` (module docstring)."""
 
@@ -73,8 +99,14 @@ class Sonar:
         self.minefield = minefield
         self.params = params if params is not None else SonarParams()
         self._rng = np.random.default_rng(self.params.seed)
-        self._prev = [math.inf] * len(minefield)
+        n = len(minefield)
         self._first = True
+        # the positions as (2, N) and the per-scan buffers of _in_range
+        self._pos_t = np.ascontiguousarray(minefield.positions_m.T, dtype=np.float64)
+        self._prev = np.full(n, math.inf)  # range at the previous scan
+        self._d = np.empty((2, n))
+        self._u = np.empty(n)
+        self._seen = np.empty(n, dtype=np.int64)
 
     def scan(self, x_m: float, y_m: float, psi_rad: float) -> list[Detection]:
         """Contacts from the vehicle at (x, y) with heading psi (``map_ned``)."""
@@ -82,35 +114,37 @@ class Sonar:
             raise SonarSimError(f'Sonar.scan: pose must be finite, got ({x_m}, {y_m}, '
                                 f'{psi_rad})')
         p = self.params
-        pos = self.minefield.positions_m
-        dx, dy = pos[:, 0] - x_m, pos[:, 1] - y_m
-        # np.hypot and np.arctan2 (numpy's, whose last bits differ from math's); the rest per
-        # mine in float math (the same floats as numpy's elementwise operations)
-        r = np.hypot(dx, dy).tolist()
-        angle = np.arctan2(dy, dx).tolist()
-        u = self._rng.random(len(r)).tolist()  # one draw per mine and scan, detected or not
-        half_fov, closing = 0.5 * p.fov_rad, p.closing_only and not self._first
+        self._rng.random(out=self._u)  # one draw per mine and scan, seen or not
+        m = _in_range(self._pos_t, x_m, y_m, self._d, self._prev, self._u, p.range_max_m,
+                      p.detection_probability, p.closing_only, self._first, self._seen)
+        self._first = False
         rr: list[float] = []
         bb: list[float] = []
-        for i, ri in enumerate(r):  # in view, (closing,) drawn: seen, in mine order
-            if ri <= p.range_max_m and (not p.closing_only or (closing and ri < self._prev[i])) \
-                    and u[i] < p.detection_probability:
+        if m:  # bearings: np.arctan2 (numpy's, whose last bits differ from math's and libm's)
+            r = self._prev.tolist()
+            angle = np.arctan2(self._d[1], self._d[0]).tolist()
+            half_fov = 0.5 * p.fov_rad
+            for i in self._seen[:m].tolist():
                 bi = (angle[i] - psi_rad + math.pi) % _TWO_PI - math.pi
                 if abs(bi) <= half_fov:
-                    rr.append(ri)
+                    rr.append(r[i])
                     bb.append(bi)
-        self._prev, self._first = r, False
         if rr:  # (no contact: no normal draw; a draw of none leaves the stream as it is)
-            rr = [v + p.range_noise_std_m * z for v, z in
-                  zip(rr, self._rng.standard_normal(len(rr)).tolist(), strict=True)]
-            bb = [v + p.bearing_noise_std_rad * z for v, z in
-                  zip(bb, self._rng.standard_normal(len(bb)).tolist(), strict=True)]
+            k = len(rr)  # range then bearing noise: one call of 2k normals is two calls of k
+            z = self._rng.standard_normal(2 * k).tolist()
+            sr, sb = p.range_noise_std_m, p.bearing_noise_std_rad
+            rr = [v + sr * zi for v, zi in zip(rr, z, strict=False)]
+            bb = [v + sb * zi for v, zi in zip(bb, z[k:], strict=True)]
         n_fa = int(self._rng.poisson(p.false_alarm_rate_per_scan)) \
             if p.false_alarm_rate_per_scan > 0.0 else 0
         if n_fa:  # (no false alarm draws nothing from the stream)
             rr += (p.range_max_m * np.sqrt(self._rng.random(n_fa))).tolist()
             bb += ((self._rng.random(n_fa) - 0.5) * p.fov_rad).tolist()
+        if not rr:
+            return []
         rr = [v if v > 0.0 else 0.0 for v in rr]  # (never -0.0: r >= +0)
         bb = [(v + math.pi) % _TWO_PI - math.pi for v in bb]
+        if len(bb) == 1:
+            return [Detection(rr[0], bb[0])]
         order = sorted(range(len(bb)), key=bb.__getitem__)  # stable, as argsort's
         return [Detection(rr[i], bb[i]) for i in order]
