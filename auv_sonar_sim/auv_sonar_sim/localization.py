@@ -82,8 +82,9 @@ class _TrackEstimate(MineEstimate):
     offline engine reads the positions only): the same fields and values."""
 
     def __init__(self, tid: int, x_m: float, y_m: float, p: Mat2, n: int) -> None:
-        # (a frozen dataclass: its fields are set through the instance dict)
-        self.__dict__.update(id=tid, x_m=x_m, y_m=y_m, detection_count=n, _p=p, _cov=None)
+        d = self.__dict__  # (a frozen dataclass: its fields are set in the instance dict)
+        d['id'], d['x_m'], d['y_m'], d['detection_count'], d['_p'], d['_cov'] = \
+            tid, x_m, y_m, n, p, None
 
     @property
     def covariance_m2(self) -> FloatArray:
@@ -151,8 +152,16 @@ class MineLocalizer:
         """Fuse one scan taken at vehicle pose (x, y, psi) in ``map_ned``; returns estimates."""
         if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(psi_rad)):
             raise SonarSimError('MineLocalizer.update: pose must be finite')
-        meas = [self._measure(d.range_m, d.bearing_rad, x_m, y_m, psi_rad) for d in detections
-                if math.isfinite(d.range_m) and math.isfinite(d.bearing_rad)]
+        meas = []
+        for d in detections:
+            r, b = d.range_m, d.bearing_rad
+            if not (math.isfinite(r) and math.isfinite(b)):
+                continue
+            if self._noise_free and abs(r) < 1e300:  # (_measure's noise-free case, inline)
+                a = psi_rad + b
+                meas.append(((x_m + r * math.cos(a), y_m + r * math.sin(a)), self._r_floor))
+            else:
+                meas.append(self._measure(r, b, x_m, y_m, psi_rad))
         if not meas:
             return self._reported[:]
         gate, box, nbox, pairs = self.params.gate_m, self._gate_box, -self._gate_box, []

@@ -105,6 +105,7 @@ class Sonar:
         self._pos_t = np.ascontiguousarray(minefield.positions_m.T, dtype=np.float64)
         self._prev = np.full(n, math.inf)  # range at the previous scan
         self._d = np.empty((2, n))
+        self._dx, self._dy = self._d[0], self._d[1]
         self._u = np.empty(n)
         self._seen = np.empty(n, dtype=np.int64)
 
@@ -122,9 +123,9 @@ class Sonar:
         bb: list[float] = []
         if m:  # bearings: np.arctan2 (numpy's, whose last bits differ from math's and libm's)
             r = self._prev.tolist()
-            angle = np.arctan2(self._d[1], self._d[0]).tolist()
+            angle = np.arctan2(self._dy, self._dx).tolist()
             half_fov = 0.5 * p.fov_rad
-            for i in self._seen[:m].tolist():
+            for i in self._seen.tolist()[:m]:
                 bi = (angle[i] - psi_rad + math.pi) % _TWO_PI - math.pi
                 if abs(bi) <= half_fov:
                     rr.append(r[i])
@@ -133,8 +134,11 @@ class Sonar:
             k = len(rr)  # range then bearing noise: one call of 2k normals is two calls of k
             z = self._rng.standard_normal(2 * k).tolist()
             sr, sb = p.range_noise_std_m, p.bearing_noise_std_rad
-            rr = [v + sr * zi for v, zi in zip(rr, z, strict=False)]
-            bb = [v + sb * zi for v, zi in zip(bb, z[k:], strict=True)]
+            # (v + 0 z is v: a range is >= +0 and a wrapped bearing never -0)
+            if sr != 0.0:
+                rr = [v + sr * zi for v, zi in zip(rr, z, strict=False)]
+            if sb != 0.0:
+                bb = [v + sb * zi for v, zi in zip(bb, z[k:], strict=True)]
         n_fa = int(self._rng.poisson(p.false_alarm_rate_per_scan)) \
             if p.false_alarm_rate_per_scan > 0.0 else 0
         if n_fa:  # (no false alarm draws nothing from the stream)
@@ -142,7 +146,8 @@ class Sonar:
             bb += ((self._rng.random(n_fa) - 0.5) * p.fov_rad).tolist()
         if not rr:
             return []
-        rr = [v if v > 0.0 else 0.0 for v in rr]  # (never -0.0: r >= +0)
+        if n_fa or p.range_noise_std_m != 0.0:  # (else every range is a hypot, >= +0)
+            rr = [v if v > 0.0 else 0.0 for v in rr]  # (never -0.0: r >= +0)
         bb = [(v + math.pi) % _TWO_PI - math.pi for v in bb]
         if len(bb) == 1:
             return [Detection(rr[0], bb[0])]
