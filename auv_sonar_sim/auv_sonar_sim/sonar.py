@@ -69,26 +69,25 @@ _TWO_PI = 2.0 * math.pi
 
 
 @jit
-def _in_range(pos_t: FloatArray, x: float, y: float, d: FloatArray, prev: FloatArray,
-              u: FloatArray, range_max: float, p_detect: float, closing_only: bool,
-              first: bool, seen: IntArray) -> int:
-    """Per mine (columns of ``pos_t``): ``d = (dx, dy)``, range ``np.hypot(dx, dy)`` into
-    ``prev``; the indices of the mines within range, closing (nearer than at the previous scan,
-    with ``closing_only``; none at the first scan) and drawn (``u < p_detect``) into ``seen``
-    in mine order; returns their count. (Compiled, ``np.hypot`` is libm's ``hypot``, numpy's.)
-    """
+def _in_range(pos_t: FloatArray, x: float, y: float, w: FloatArray, range_max: float,
+              p_detect: float, closing_only: bool, first: bool, seen: IntArray) -> int:
+    """Per mine (columns of ``pos_t``): ``w[0:2] = (dx, dy)``, range ``np.hypot(dx, dy)`` into
+    ``w[2]`` (read first as the previous scan's); the indices of the mines within range,
+    closing (nearer than at the previous scan, with ``closing_only``; none at the first scan)
+    and drawn (``w[4] < p_detect``) into ``seen`` in mine order; returns their count.
+    (Compiled, ``np.hypot`` is libm's ``hypot``, as numpy's.)"""
     m = 0
     for i in range(pos_t.shape[1]):
         dx = pos_t[0, i] - x
         dy = pos_t[1, i] - y
-        d[0, i] = dx
-        d[1, i] = dy
+        w[0, i] = dx
+        w[1, i] = dy
         r = np.hypot(dx, dy)
-        if r <= range_max and (not closing_only or (not first and r < prev[i])) \
-                and u[i] < p_detect:
+        if r <= range_max and (not closing_only or (not first and r < w[2, i])) \
+                and w[4, i] < p_detect:
             seen[m] = i
             m += 1
-        prev[i] = r
+        w[2, i] = r
     return m
 
 
@@ -101,12 +100,12 @@ class Sonar:
         self._rng = np.random.default_rng(self.params.seed)
         n = len(minefield)
         self._first = True
-        # the positions as (2, N) and the per-scan buffers of _in_range
         self._pos_t = np.ascontiguousarray(minefield.positions_m.T, dtype=np.float64)
-        self._prev = np.full(n, math.inf)  # range at the previous scan
-        self._d = np.empty((2, n))
-        self._dx, self._dy = self._d[0], self._d[1]
-        self._u = np.empty(n)
+        # per-scan rows: dx, dy, range (the previous scan's until _in_range), bearing, draw
+        self._w = np.empty((5, n))
+        self._w[2] = math.inf
+        w = self._w
+        self._dx, self._dy, self._angle, self._u, self._r_angle = w[0], w[1], w[3], w[4], w[2:4]
         self._seen = np.empty(n, dtype=np.int64)
 
     def scan(self, x_m: float, y_m: float, psi_rad: float) -> list[Detection]:
@@ -116,14 +115,14 @@ class Sonar:
                                 f'{psi_rad})')
         p = self.params
         self._rng.random(out=self._u)  # one draw per mine and scan, seen or not
-        m = _in_range(self._pos_t, x_m, y_m, self._d, self._prev, self._u, p.range_max_m,
-                      p.detection_probability, p.closing_only, self._first, self._seen)
+        m = _in_range(self._pos_t, x_m, y_m, self._w, p.range_max_m, p.detection_probability,
+                      p.closing_only, self._first, self._seen)
         self._first = False
         rr: list[float] = []
         bb: list[float] = []
         if m:  # bearings: np.arctan2 (numpy's, whose last bits differ from math's and libm's)
-            r = self._prev.tolist()
-            angle = np.arctan2(self._dy, self._dx).tolist()
+            np.arctan2(self._dy, self._dx, out=self._angle)
+            r, angle = self._r_angle.tolist()
             half_fov = 0.5 * p.fov_rad
             for i in self._seen.tolist()[:m]:
                 bi = (angle[i] - psi_rad + math.pi) % _TWO_PI - math.pi
@@ -132,13 +131,13 @@ class Sonar:
                     bb.append(bi)
         if rr:  # (no contact: no normal draw; a draw of none leaves the stream as it is)
             k = len(rr)  # range then bearing noise: one call of 2k normals is two calls of k
-            z = self._rng.standard_normal(2 * k).tolist()
+            z = self._rng.standard_normal(2 * k)
             sr, sb = p.range_noise_std_m, p.bearing_noise_std_rad
             # (v + 0 z is v: a range is >= +0 and a wrapped bearing never -0)
-            if sr != 0.0:
-                rr = [v + sr * zi for v, zi in zip(rr, z, strict=False)]
-            if sb != 0.0:
-                bb = [v + sb * zi for v, zi in zip(bb, z[k:], strict=True)]
+            if sr != 0.0 or sb != 0.0:
+                zl = z.tolist()
+                rr = [v + sr * zi for v, zi in zip(rr, zl, strict=False)]
+                bb = [v + sb * zi for v, zi in zip(bb, zl[k:], strict=True)]
         n_fa = int(self._rng.poisson(p.false_alarm_rate_per_scan)) \
             if p.false_alarm_rate_per_scan > 0.0 else 0
         if n_fa:  # (no false alarm draws nothing from the stream)
