@@ -68,6 +68,15 @@ class Detection:
 _TWO_PI = 2.0 * math.pi
 
 
+def _detection(range_m: float, bearing_rad: float) -> Detection:
+    """``Detection(range_m, bearing_rad)``, its fields set in the instance dict (a frozen
+    dataclass's ``__init__`` sets each through ``object.__setattr__``, twice as slow)."""
+    d = object.__new__(Detection)
+    fields = d.__dict__
+    fields['range_m'], fields['bearing_rad'] = range_m, bearing_rad
+    return d
+
+
 @jit
 def _in_range(pos_t: FloatArray, x: float, y: float, w: FloatArray, range_max: float,
               p_detect: float, closing_only: bool, first: bool, seen: IntArray) -> int:
@@ -107,6 +116,9 @@ class Sonar:
         w = self._w
         self._dx, self._dy, self._angle, self._u, self._r_angle = w[0], w[1], w[3], w[4], w[2:4]
         self._seen = np.empty(n, dtype=np.int64)
+        # no bearing noise nor clutter: the bearings are final after the seen loop
+        self._wrap_now = self.params.bearing_noise_std_rad == 0.0 and \
+            self.params.false_alarm_rate_per_scan <= 0.0
 
     def scan(self, x_m: float, y_m: float, psi_rad: float) -> list[Detection]:
         """Contacts from the vehicle at (x, y) with heading psi (``map_ned``)."""
@@ -123,12 +135,12 @@ class Sonar:
         if m:  # bearings: np.arctan2 (numpy's, whose last bits differ from math's and libm's)
             np.arctan2(self._dy, self._dx, out=self._angle)
             r, angle = self._r_angle.tolist()
-            half_fov = 0.5 * p.fov_rad
+            half_fov, wrap_now = 0.5 * p.fov_rad, self._wrap_now
             for i in self._seen.tolist()[:m]:
                 bi = (angle[i] - psi_rad + math.pi) % _TWO_PI - math.pi
                 if abs(bi) <= half_fov:
-                    rr.append(r[i])
-                    bb.append(bi)
+                    rr.append(r[i])  # (wrap_now: the final wrap of the bearing, done here)
+                    bb.append((bi + math.pi) % _TWO_PI - math.pi if wrap_now else bi)
         if rr:  # (no contact: no normal draw; a draw of none leaves the stream as it is)
             k = len(rr)  # range then bearing noise: one call of 2k normals is two calls of k
             z = self._rng.standard_normal(2 * k)
@@ -147,8 +159,12 @@ class Sonar:
             return []
         if n_fa or p.range_noise_std_m != 0.0:  # (else every range is a hypot, >= +0)
             rr = [v if v > 0.0 else 0.0 for v in rr]  # (never -0.0: r >= +0)
-        bb = [(v + math.pi) % _TWO_PI - math.pi for v in bb]
+        if not self._wrap_now:
+            bb = [(v + math.pi) % _TWO_PI - math.pi for v in bb]
         if len(bb) == 1:
-            return [Detection(rr[0], bb[0])]
+            return [_detection(rr[0], bb[0])]
+        if len(bb) == 2:  # (stable: equal bearings keep mine order)
+            return [_detection(rr[1], bb[1]), _detection(rr[0], bb[0])] if bb[1] < bb[0] \
+                else [_detection(rr[0], bb[0]), _detection(rr[1], bb[1])]
         order = sorted(range(len(bb)), key=bb.__getitem__)  # stable, as argsort's
-        return [Detection(rr[i], bb[i]) for i in order]
+        return [_detection(rr[i], bb[i]) for i in order]
