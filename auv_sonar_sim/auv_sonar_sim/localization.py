@@ -216,7 +216,8 @@ class MineLocalizer:
 
 def estimates_xy(estimates: Sequence[MineEstimate]) -> FloatArray:
     """(N, 2) positions of the estimates (e.g. ``PathGenerator.step`` input), ``map_ned``."""
-    return np.array([[e.x_m, e.y_m] for e in estimates], dtype=np.float64).reshape(-1, 2)
+    xy = [v for e in estimates for v in (e.x_m, e.y_m)]
+    return np.fromiter(xy, np.float64, len(xy)).reshape(-1, 2)
 
 
 def localization_errors(estimates: Sequence[MineEstimate], minefield: Minefield) -> FloatArray:
