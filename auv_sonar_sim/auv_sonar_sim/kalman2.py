@@ -2,7 +2,7 @@
 
 numpy's 2x2 ``@`` goes to OpenBLAS's small-matrix kernels and ``np.linalg.inv`` to LAPACK
 ``gesv``; both use fused multiply-adds. With the track state held as floats, these functions
-give exactly their floats (test/test_sonar_kalman2.py checks them against numpy on random
+give exactly their floats (test/test_sonar_fast_paths.py checks them against numpy on random
 general, covariance-like, diagonal and signed-zero matrices):
 
 - a sum of two products ``a0 b0 + a1 b1`` is ``fma(a1, b1, fma(a0, b0, +0))`` (``_dot2``);

@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 from auv_dynamics.param_schema import meta, validate_fields
 from auv_dynamics.units import ft
 from auv_sonar_sim.errors import SonarSimError
-from auv_sonar_sim.kalman2 import _inv, Mat2, kalman_update, matmul2, matmul2_t  # noqa: F401
+from auv_sonar_sim.kalman2 import _inv  # noqa: F401 - numpy's inverse, used by kalman2 (tests)
+from auv_sonar_sim.kalman2 import Mat2, kalman_update, matmul2, matmul2_t
 from auv_sonar_sim.minefield import Minefield
 from auv_sonar_sim.sonar import Detection
 
