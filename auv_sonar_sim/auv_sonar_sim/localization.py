@@ -26,6 +26,8 @@ from numpy.typing import NDArray
 from auv_dynamics.param_schema import meta, validate_fields
 from auv_dynamics.units import ft
 from auv_sonar_sim.errors import SonarSimError
+from auv_sonar_sim.kalman2 import _inv  # noqa: F401 - numpy's inverse, used by kalman2 (tests)
+from auv_sonar_sim.kalman2 import Mat2, kalman_update, matmul2, matmul2_t
 from auv_sonar_sim.minefield import Minefield
 from auv_sonar_sim.sonar import Detection
 
@@ -33,23 +35,6 @@ __all__ = ['GateMode', 'LocalizationParams', 'MineEstimate', 'MineLocalizer',
            'localization_errors', 'estimates_xy']
 
 FloatArray = NDArray[np.float64]
-_EYE2 = np.eye(2)
-_EYE2.setflags(write=False)
-
-try:  # np.linalg.inv of a float64 matrix is this gufunc under this error state; calling it
-    # directly skips the wrapper's checks and conversions (about 2 us of its 3.7 us), same bits
-    from numpy.linalg import _linalg as _la
-    from numpy.linalg import _umath_linalg as _ula
-
-    @np.errstate(call=_la._raise_linalgerror_singular,  # type: ignore[attr-defined]
-                 invalid='call', over='ignore', divide='ignore', under='ignore')
-    def _inv(a: FloatArray) -> FloatArray:
-        """``np.linalg.inv`` of a float64 (2, 2) array (LinAlgError when singular)."""
-        return _ula.inv(a, signature='d->d')  # type: ignore[no-any-return]
-except (ImportError, AttributeError):  # pragma: no cover - another numpy: its public inv
-    _inv = np.linalg.inv  # type: ignore[assignment]
-
-
 class GateMode(Enum):
     """Association gate."""
 
@@ -93,27 +78,36 @@ class MineEstimate:
     detection_count: int
 
 
-class _TrackFilter:
-    def __init__(self, tid: int, z: FloatArray, rz: FloatArray) -> None:
-        self.id, self.x, self.p, self.n = tid, z.copy(), rz.copy(), 1
-        self.xy = (float(self.x[0]), float(self.x[1]))  # the gate's view of x
-        self._estimate: MineEstimate | None = None
+class _TrackEstimate(MineEstimate):
+    """A track's ``MineEstimate`` whose covariance array is built at its first read (the
+    offline engine reads the positions only): the same fields and values."""
 
-    def update(self, z: FloatArray, rz: FloatArray) -> None:
-        gain = self.p @ _inv(self.p + rz)
-        self.x = self.x + gain @ (z - self.x)
-        p = (_EYE2 - gain) @ self.p
-        self.p = 0.5 * (p + p.T)
-        self.n += 1
-        self.xy = (float(self.x[0]), float(self.x[1]))
-        self._estimate = None
+    def __init__(self, tid: int, x_m: float, y_m: float, p: Mat2, n: int) -> None:
+        d = self.__dict__  # (a frozen dataclass: its fields are set in the instance dict)
+        d['id'], d['x_m'], d['y_m'], d['detection_count'], d['_p'], d['_cov'] = \
+            tid, x_m, y_m, n, p, None
 
-    def estimate(self) -> MineEstimate:
-        if self._estimate is None:  # unchanged since the last call: the same (frozen) value
-            cov = self.p.copy()
+    @property
+    def covariance_m2(self) -> FloatArray:
+        cov: FloatArray | None = self.__dict__['_cov']
+        if cov is None:
+            cov = np.array(self.__dict__['_p']).reshape(2, 2)
             cov.setflags(write=False)
-            self._estimate = MineEstimate(self.id, self.xy[0], self.xy[1], cov, self.n)
-        return self._estimate
+            self.__dict__['_cov'] = cov
+        return cov
+
+
+class _TrackFilter:
+    __slots__ = ('estimate', 'id', 'n', 'p', 'x')
+
+    def __init__(self, tid: int, z: tuple[float, float], rz: Mat2) -> None:
+        self.id, self.x, self.p, self.n = tid, z, rz, 1
+        self.estimate: MineEstimate = _TrackEstimate(tid, z[0], z[1], rz, 1)
+
+    def update(self, z: tuple[float, float], rz: Mat2) -> None:
+        self.x, self.p = x, p = kalman_update(self.x, self.p, z, rz)
+        self.n += 1
+        self.estimate = _TrackEstimate(self.id, x[0], x[1], p, self.n)
 
 
 class MineLocalizer:
@@ -122,68 +116,109 @@ class MineLocalizer:
     def __init__(self, params: LocalizationParams | None = None) -> None:
         self.params = params if params is not None else LocalizationParams()
         self._tracks: list[_TrackFilter] = []
+        self._xy: list[tuple[float, float]] = []  # the tracks' positions (the gate's view)
+        self._reported: list[MineEstimate] = []  # (callers get copies)
         p = self.params
-        self._r_polar = np.diag([p.range_noise_std_m ** 2, p.bearing_noise_std_rad ** 2])
-        self._r_floor = p.position_noise_floor_m ** 2 * np.eye(2)
-        self._r_floor.setflags(write=False)
+        sr2, sb2 = p.range_noise_std_m ** 2, p.bearing_noise_std_rad ** 2
+        self._r_polar: Mat2 = (sr2, 0.0, 0.0, sb2)
+        f = p.position_noise_floor_m ** 2
+        self._r_floor: Mat2 = (f * 1.0, f * 0.0, f * 0.0, f * 1.0)  # (floor^2 I, as numpy's)
         # a noise-free sonar: J 0 J^T + floor is the floor itself, bit for bit (every term is
         # a signed zero, and a signed zero plus the floor's entries gives them unchanged)
-        self._noise_free = not self._r_polar.any()
+        self._noise_free = sr2 == 0.0 and sb2 == 0.0
+        # |dx| > gate implies hypot(dx, dy) > gate (a faithful hypot is >= |dx|); the margin
+        # keeps the shortcut clear of the last bit
+        self._gate_box = p.gate_m * (1.0 + 1e-12)
 
-    def _measure(self, d: Detection, x: float, y: float, psi: float
-                 ) -> tuple[FloatArray, FloatArray]:
-        a, r = psi + d.bearing_rad, d.range_m
+    def _measure(self, r: float, b: float, x: float, y: float, psi: float
+                 ) -> tuple[tuple[float, float], Mat2]:
+        a = psi + b
         c, s = math.cos(a), math.sin(a)
+        z = (x + r * c, y + r * s)
         if self._noise_free and abs(r) < 1e300:  # (no overflow to inf in the Jacobian)
-            return np.array([x + r * c, y + r * s]), self._r_floor
-        jac = np.array([[c, -r * s], [s, r * c]])
-        rz = jac @ self._r_polar @ jac.T
-        return np.array([x + r * c, y + r * s]), rz + self._r_floor
+            return z, self._r_floor
+        jac = (c, -r * s, s, r * c)
+        j = matmul2_t(matmul2(jac, self._r_polar), jac)
+        f = self._r_floor
+        return z, (j[0] + f[0], j[1] + f[1], j[2] + f[2], j[3] + f[3])
+
+    def _mahalanobis_rejects(self, tr: _TrackFilter, z: tuple[float, float], rz: Mat2
+                             ) -> bool:
+        nu = np.array(z) - np.array(tr.x)
+        s = np.array(tr.p).reshape(2, 2) + np.array(rz).reshape(2, 2)
+        return float(nu @ np.linalg.solve(s, nu)) > self.params.gate_chi2
 
     def update(self, detections: Sequence[Detection], x_m: float, y_m: float,
                psi_rad: float) -> list[MineEstimate]:
         """Fuse one scan taken at vehicle pose (x, y, psi) in ``map_ned``; returns estimates."""
         if not (math.isfinite(x_m) and math.isfinite(y_m) and math.isfinite(psi_rad)):
             raise SonarSimError('MineLocalizer.update: pose must be finite')
-        meas = [self._measure(d, x_m, y_m, psi_rad) for d in detections
-                if math.isfinite(d.range_m) and math.isfinite(d.bearing_rad)]
-        p, pairs = self.params, []
-        track_xy = [tr.xy for tr in self._tracks]
-        for j, (z, rz) in enumerate(meas):
-            z0, z1 = float(z[0]), float(z[1])
-            for i, (tx, ty) in enumerate(track_xy):
-                dist = math.hypot(z0 - tx, z1 - ty)
-                if dist > p.gate_m:
-                    continue
-                tr = self._tracks[i]
-                if p.gate_mode is GateMode.MAHALANOBIS:
-                    nu = z - tr.x
-                    if float(nu @ np.linalg.solve(tr.p + rz, nu)) > p.gate_chi2:
-                        continue
-                pairs.append((dist, i, j))
-        used_t: set[int] = set()
-        used_m: set[int] = set()
-        for _, i, j in sorted(pairs):
-            if i in used_t or j in used_m:
+        meas = []
+        for d in detections:
+            r, b = d.range_m, d.bearing_rad
+            if not (math.isfinite(r) and math.isfinite(b)):
                 continue
-            used_t.add(i)
-            used_m.add(j)
-            self._tracks[i].update(*meas[j])
+            if self._noise_free and abs(r) < 1e300:  # (_measure's noise-free case, inline)
+                a = psi_rad + b
+                meas.append(((x_m + r * math.cos(a), y_m + r * math.sin(a)), self._r_floor))
+            else:
+                meas.append(self._measure(r, b, x_m, y_m, psi_rad))
+        if not meas:
+            return self._reported[:]
+        gate, box, nbox, pairs = self.params.gate_m, self._gate_box, -self._gate_box, []
+        mahalanobis = self.params.gate_mode is GateMode.MAHALANOBIS
+        tracks, xy = self._tracks, self._xy
+        for j, (z, rz) in enumerate(meas):
+            z0, z1 = z
+            for i, (tx, ty) in enumerate(xy):
+                dx = z0 - tx
+                if dx > box or dx < nbox:
+                    continue  # (hypot >= max(|dx|, |dy|) > gate)
+                dy = z1 - ty
+                if dy > box or dy < nbox:
+                    continue
+                dist = math.hypot(dx, dy)
+                if dist > gate or (mahalanobis and self._mahalanobis_rejects(tracks[i], z, rz)):
+                    continue
+                pairs.append((dist, i, j))
+        n_report = self.params.min_detections_to_report
+        all_reported = n_report == 1  # (every track is reported, at its index)
+        used_m: set[int] = set()
+        if pairs:
+            used_t: set[int] = set()
+            if len(pairs) > 1:
+                pairs.sort()
+            for _, i, j in pairs:
+                if i in used_t or j in used_m:
+                    continue
+                used_t.add(i)
+                used_m.add(j)
+                tr = tracks[i]
+                tr.update(*meas[j])
+                xy[i] = tr.x
+                if all_reported:
+                    self._reported[i] = tr.estimate
         for j, (z, rz) in enumerate(meas):
             if j not in used_m:
-                self._tracks.append(_TrackFilter(len(self._tracks), z, rz))
-        return self.estimates
+                tr = _TrackFilter(len(tracks), z, rz)
+                tracks.append(tr)
+                xy.append(z)
+                if all_reported:
+                    self._reported.append(tr.estimate)
+        if not all_reported:
+            self._reported = [t.estimate for t in tracks if t.n >= n_report]
+        return self._reported[:]
 
     @property
     def estimates(self) -> list[MineEstimate]:
         """Tracks with at least ``min_detections_to_report`` contacts, in creation order."""
-        n = self.params.min_detections_to_report
-        return [t.estimate() for t in self._tracks if t.n >= n]
+        return self._reported[:]
 
 
 def estimates_xy(estimates: Sequence[MineEstimate]) -> FloatArray:
     """(N, 2) positions of the estimates (e.g. ``PathGenerator.step`` input), ``map_ned``."""
-    return np.array([[e.x_m, e.y_m] for e in estimates], dtype=np.float64).reshape(-1, 2)
+    xy = [v for e in estimates for v in (e.x_m, e.y_m)]
+    return np.fromiter(xy, np.float64, len(xy)).reshape(-1, 2)
 
 
 def localization_errors(estimates: Sequence[MineEstimate], minefield: Minefield) -> FloatArray:

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta, validate_fields
 from auv_dynamics.units import ft
 from auv_sonar_sim.errors import SonarSimError
@@ -29,6 +30,7 @@ from auv_sonar_sim.minefield import Minefield
 __all__ = ['SonarParams', 'Detection', 'Sonar']
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,38 @@ class Detection:
 _TWO_PI = 2.0 * math.pi
 
 
+def _detection(range_m: float, bearing_rad: float) -> Detection:
+    """``Detection(range_m, bearing_rad)``, its fields set in the instance dict (a frozen
+    dataclass's ``__init__`` sets each through ``object.__setattr__``, twice as slow)."""
+    d = object.__new__(Detection)
+    fields = d.__dict__
+    fields['range_m'], fields['bearing_rad'] = range_m, bearing_rad
+    return d
+
+
+@jit
+def _in_range(pos_t: FloatArray, x: float, y: float, w: FloatArray, range_max: float,
+              p_detect: float, closing_only: bool, first: bool, seen: IntArray) -> int:
+    """Per mine (columns of ``pos_t``): ``w[0:2] = (dx, dy)``, range ``np.hypot(dx, dy)`` into
+    ``w[2]`` (read first as the previous scan's); the indices of the mines within range,
+    closing (nearer than at the previous scan, with ``closing_only``; none at the first scan)
+    and drawn (``w[4] < p_detect``) into ``seen`` in mine order; returns their count.
+    (Compiled, ``np.hypot`` is libm's ``hypot``, as numpy's.)"""
+    m = 0
+    for i in range(pos_t.shape[1]):
+        dx = pos_t[0, i] - x
+        dy = pos_t[1, i] - y
+        w[0, i] = dx
+        w[1, i] = dy
+        r = np.hypot(dx, dy)
+        if r <= range_max and (not closing_only or (not first and r < w[2, i])) \
+                and w[4, i] < p_detect:
+            seen[m] = i
+            m += 1
+        w[2, i] = r
+    return m
+
+
 class Sonar:
     """Sonar over a ground-truth ``Minefield`` (module docstring)."""
 
@@ -73,8 +107,18 @@ class Sonar:
         self.minefield = minefield
         self.params = params if params is not None else SonarParams()
         self._rng = np.random.default_rng(self.params.seed)
-        self._prev = [math.inf] * len(minefield)
+        n = len(minefield)
         self._first = True
+        self._pos_t = np.ascontiguousarray(minefield.positions_m.T, dtype=np.float64)
+        # per-scan rows: dx, dy, range (the previous scan's until _in_range), bearing, draw
+        self._w = np.empty((5, n))
+        self._w[2] = math.inf
+        w = self._w
+        self._dx, self._dy, self._angle, self._u, self._r_angle = w[0], w[1], w[3], w[4], w[2:4]
+        self._seen = np.empty(n, dtype=np.int64)
+        # no bearing noise nor clutter: the bearings are final after the seen loop
+        self._wrap_now = self.params.bearing_noise_std_rad == 0.0 and \
+            self.params.false_alarm_rate_per_scan <= 0.0
 
     def scan(self, x_m: float, y_m: float, psi_rad: float) -> list[Detection]:
         """Contacts from the vehicle at (x, y) with heading psi (``map_ned``)."""
@@ -82,35 +126,45 @@ class Sonar:
             raise SonarSimError(f'Sonar.scan: pose must be finite, got ({x_m}, {y_m}, '
                                 f'{psi_rad})')
         p = self.params
-        pos = self.minefield.positions_m
-        dx, dy = pos[:, 0] - x_m, pos[:, 1] - y_m
-        # np.hypot and np.arctan2 (numpy's, whose last bits differ from math's); the rest per
-        # mine in float math (the same floats as numpy's elementwise operations)
-        r = np.hypot(dx, dy).tolist()
-        angle = np.arctan2(dy, dx).tolist()
-        u = self._rng.random(len(r)).tolist()  # one draw per mine and scan, detected or not
-        half_fov, closing = 0.5 * p.fov_rad, p.closing_only and not self._first
+        self._rng.random(out=self._u)  # one draw per mine and scan, seen or not
+        m = _in_range(self._pos_t, x_m, y_m, self._w, p.range_max_m, p.detection_probability,
+                      p.closing_only, self._first, self._seen)
+        self._first = False
         rr: list[float] = []
         bb: list[float] = []
-        for i, ri in enumerate(r):  # in view, (closing,) drawn: seen, in mine order
-            if ri <= p.range_max_m and (not p.closing_only or (closing and ri < self._prev[i])) \
-                    and u[i] < p.detection_probability:
+        if m:  # bearings: np.arctan2 (numpy's, whose last bits differ from math's and libm's)
+            np.arctan2(self._dy, self._dx, out=self._angle)
+            r, angle = self._r_angle.tolist()
+            half_fov, wrap_now = 0.5 * p.fov_rad, self._wrap_now
+            for i in self._seen.tolist()[:m]:
                 bi = (angle[i] - psi_rad + math.pi) % _TWO_PI - math.pi
                 if abs(bi) <= half_fov:
-                    rr.append(ri)
-                    bb.append(bi)
-        self._prev, self._first = r, False
+                    rr.append(r[i])  # (wrap_now: the final wrap of the bearing, done here)
+                    bb.append((bi + math.pi) % _TWO_PI - math.pi if wrap_now else bi)
         if rr:  # (no contact: no normal draw; a draw of none leaves the stream as it is)
-            rr = [v + p.range_noise_std_m * z for v, z in
-                  zip(rr, self._rng.standard_normal(len(rr)).tolist(), strict=True)]
-            bb = [v + p.bearing_noise_std_rad * z for v, z in
-                  zip(bb, self._rng.standard_normal(len(bb)).tolist(), strict=True)]
+            k = len(rr)  # range then bearing noise: one call of 2k normals is two calls of k
+            z = self._rng.standard_normal(2 * k)
+            sr, sb = p.range_noise_std_m, p.bearing_noise_std_rad
+            # (v + 0 z is v: a range is >= +0 and a wrapped bearing never -0)
+            if sr != 0.0 or sb != 0.0:
+                zl = z.tolist()
+                rr = [v + sr * zi for v, zi in zip(rr, zl, strict=False)]
+                bb = [v + sb * zi for v, zi in zip(bb, zl[k:], strict=True)]
         n_fa = int(self._rng.poisson(p.false_alarm_rate_per_scan)) \
             if p.false_alarm_rate_per_scan > 0.0 else 0
         if n_fa:  # (no false alarm draws nothing from the stream)
             rr += (p.range_max_m * np.sqrt(self._rng.random(n_fa))).tolist()
             bb += ((self._rng.random(n_fa) - 0.5) * p.fov_rad).tolist()
-        rr = [v if v > 0.0 else 0.0 for v in rr]  # (never -0.0: r >= +0)
-        bb = [(v + math.pi) % _TWO_PI - math.pi for v in bb]
+        if not rr:
+            return []
+        if n_fa or p.range_noise_std_m != 0.0:  # (else every range is a hypot, >= +0)
+            rr = [v if v > 0.0 else 0.0 for v in rr]  # (never -0.0: r >= +0)
+        if not self._wrap_now:
+            bb = [(v + math.pi) % _TWO_PI - math.pi for v in bb]
+        if len(bb) == 1:
+            return [_detection(rr[0], bb[0])]
+        if len(bb) == 2:  # (stable: equal bearings keep mine order)
+            return [_detection(rr[1], bb[1]), _detection(rr[0], bb[0])] if bb[1] < bb[0] \
+                else [_detection(rr[0], bb[0]), _detection(rr[1], bb[1])]
         order = sorted(range(len(bb)), key=bb.__getitem__)  # stable, as argsort's
-        return [Detection(rr[i], bb[i]) for i in order]
+        return [_detection(rr[i], bb[i]) for i in order]
