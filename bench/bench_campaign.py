@@ -52,7 +52,8 @@ def breakdown(sc: Scenario, repeats: int = 5) -> None:
     acc: dict[str, float] = {}
     targets = {'sonar': (Sonar, 'scan'), 'localizer': (MineLocalizer, 'update'),
                'path generator': (PathGenerator, 'step'),
-               'autopilot': (SlidingModeController, 'compute'), 'plant': (Plant, 'step')}
+               'autopilot': (SlidingModeController, 'compute_floats'),
+               'plant': (Plant, 'advance')}
     originals = {name: getattr(cls, attr) for name, (cls, attr) in targets.items()}
 
     def timed(name: str, fn: Callable[..., Any]) -> Callable[..., Any]:

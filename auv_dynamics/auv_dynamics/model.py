@@ -30,6 +30,7 @@ __all__ = [
     'ScalarModel',
     'derivatives',
     'forcing',
+    'free_accelerations',
     'input_matrix',
     'jacobian',
     'mass_matrix',
@@ -134,10 +135,7 @@ class ScalarModel:
 
     def free_accelerations(self, u: float, v: float, r: float) -> tuple[float, float, float]:
         """Rows 1..3 of M^-1 F(X): (U_dot, V_dot, R_dot) with zero control."""
-        m = self.mass
-        return ((m * v * r - self.xuu * u * abs(u)) * self.inv_mx,
-                (-m * r * u + self.yv * v * u + self.yr * r * u) * self.inv_my,
-                (self.nv * v * u + self.nr * r * u) * self.inv_iz)
+        return free_accelerations(self.coefficients, u, v, r)
 
     @property
     def coefficients(self) -> Coefficients:
@@ -151,6 +149,18 @@ class ScalarModel:
         """X_dot of III-5 (with current ``cx, cy`` on x_dot, y_dot), as a tuple of floats."""
         return scalar_derivatives(self.coefficients, float(u), float(v), float(r), float(psi),
                                   float(n2), float(drb), float(drs), float(cx), float(cy))
+
+
+@jit
+def free_accelerations(k: tuple[float, ...] | FloatArray, u: float, v: float,
+                       r: float) -> tuple[float, float, float]:
+    """Rows 1..3 of M^-1 F(X) with zero control; ``k`` starts with
+    :attr:`ScalarModel.coefficients` (the autopilot's law passes its constants after them)."""
+    inv_mx, inv_my, inv_iz, m, xuu = k[0], k[1], k[2], k[3], k[4]
+    yv, yr, nv, nr = k[6], k[7], k[8], k[9]
+    return ((m * v * r - xuu * u * abs(u)) * inv_mx,
+            (-m * r * u + yv * v * u + yr * r * u) * inv_my,
+            (nv * v * u + nr * r * u) * inv_iz)
 
 
 @jit

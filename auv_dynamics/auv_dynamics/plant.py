@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from auv_dynamics.errors import CommandError, ParameterError, StateError
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.jit import jit
+from auv_dynamics.jit import jit, jit_active
 from auv_dynamics.model import Coefficients, ScalarModel, scalar_derivatives
 from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
 
@@ -110,11 +110,31 @@ def validate_command(cmd: ActuatorCommand, limits: ActuatorLimits, *,
             ok = False
         if not ok:
             raise CommandError(f'ActuatorCommand.{name} must be a finite number, got {value!r}')
-    lo = -limits.rpm_max if allow_reverse else 0.0
-    lim = limits.rudder_limit_rad
-    return ActuatorCommand(min(max(float(cmd.rpm), lo), limits.rpm_max),  # (positional:
-                           min(max(float(cmd.bow_rudder_rad), -lim), lim),  # cheaper per step)
-                           min(max(float(cmd.stern_rudder_rad), -lim), lim))
+    return ActuatorCommand(*clip_command(float(cmd.rpm), float(cmd.bow_rudder_rad),
+                                         float(cmd.stern_rudder_rad), *_clip_bounds(
+                                             limits, allow_reverse)))
+
+
+def _clip_bounds(limits: ActuatorLimits, allow_reverse: bool) -> tuple[float, float, float]:
+    """(rpm low, rpm high, rudder limit) of ``limits``."""
+    return (-float(limits.rpm_max) if allow_reverse else 0.0, float(limits.rpm_max),
+            float(limits.rudder_limit_rad))
+
+
+@jit
+def clip_command(rpm: float, bow: float, stern: float, rpm_lo: float, rpm_hi: float,
+                 rudder_limit: float) -> tuple[float, float, float]:
+    """A finite command clipped to [rpm_lo, rpm_hi] and +-rudder_limit."""
+    return (min(max(rpm, rpm_lo), rpm_hi), min(max(bow, -rudder_limit), rudder_limit),
+            min(max(stern, -rudder_limit), rudder_limit))
+
+
+#: The constants of a hold (``hc`` of :func:`hold_step`), fixed for a plant and a duration:
+#: substeps, h, the lag factors (rpm half, full, rudder half, full; 0 without lag), the clip
+#: bounds (rpm low, high, rudder limit), the lags' presence (rpm, rudder: 1.0 or 0.0) and the
+#: current (x, y). A tuple in plain Python, a float64 array for the compiled kernel (cheaper to
+#: pass).
+HoldConstants = tuple[float, ...] | NDArray[np.float64]
 
 
 def _lag_factor(h: float, tau: float) -> tuple[float, float]:
@@ -137,31 +157,59 @@ class Plant:
         if not isinstance(integrator, IntegratorMode):
             raise ParameterError(f'Plant.integrator must be an IntegratorMode, got '
                                  f'{integrator!r}')
-        self.params = params
-        self.limits = limits
-        self.current = current
-        self.integrator = integrator
-        self.dt_s = float(dt_s)
+        self._params = params
+        self._limits = limits
+        self._current = current
+        self._integrator = integrator
+        self._dt_s = float(dt_s)
         self._model = ScalarModel.from_params(params)
+        self._k = self._model.coefficients
+        # the last hold's duration and its constants (plain, compiled)
+        self._hold: tuple[float, tuple[float, ...], FloatArray] = (math.nan, (), np.zeros(0))
         self._x = (0.0,) * 6
         self._t = 0.0
         self._state: tuple[tuple[float, ...], float, VehicleState] | None = None
         self._act = (0.0, 0.0, 0.0)
-        self._act_start = self._act
         self.reset(state0, actuators=actuators0)
+
+    # The configuration is fixed at construction (the hold constants are cached from it).
+    @property
+    def params(self) -> VehicleParams:
+        """Vehicle coefficients."""
+        return self._params
+
+    @property
+    def limits(self) -> ActuatorLimits:
+        """Actuator limits and lags."""
+        return self._limits
+
+    @property
+    def current(self) -> Current:
+        """Uniform water current."""
+        return self._current
+
+    @property
+    def integrator(self) -> IntegratorMode:
+        """RK4 or COTTLE1993."""
+        return self._integrator
+
+    @property
+    def dt_s(self) -> float:
+        """RK4 substep (s)."""
+        return self._dt_s
 
     @property
     def reverse_thrust(self) -> bool:
         """Whether negative rpm is allowed (only in COTTLE1993 mode)."""
-        return self.integrator is IntegratorMode.COTTLE1993
+        return self._integrator is IntegratorMode.COTTLE1993
 
     def reset(self, state: VehicleState, *, actuators: ActuatorCommand | None = None) -> None:
         """Set the state (heading wrapped) and the actuator positions (default all zero)."""
-        self._t = state.t_s
-        self._x = (state.u_m_s, state.v_m_s, state.r_rad_s, _wrap(state.psi_rad), state.x_m,
-                   state.y_m)
+        self._t = float(state.t_s)
+        self._x = (float(state.u_m_s), float(state.v_m_s), float(state.r_rad_s),
+                   _wrap(float(state.psi_rad)), float(state.x_m), float(state.y_m))
         act = ActuatorCommand(0.0, 0.0, 0.0) if actuators is None else actuators
-        act = validate_command(act, self.limits, allow_reverse=self.reverse_thrust)
+        act = validate_command(act, self._limits, allow_reverse=self.reverse_thrust)
         self._act = (act.rpm, act.bow_rudder_rad, act.stern_rudder_rad)
 
     @property
@@ -174,6 +222,16 @@ class Plant:
         st = VehicleState(self._t, u, v, r, psi, x, y)
         self._state = (self._x, self._t, st)
         return st
+
+    @property
+    def x(self) -> tuple[float, float, float, float, float, float]:
+        """X = (U, V, R, psi, x, y) now, as floats (what :attr:`state` holds, no object)."""
+        return self._x
+
+    @property
+    def t_s(self) -> float:
+        """Time of the current state (s)."""
+        return self._t
 
     @property
     def commanded_actuators(self) -> ActuatorCommand:
@@ -192,61 +250,101 @@ class Plant:
             CommandError: the command is not finite (the state is left untouched).
             ParameterError: ``duration_s`` is not finite and > 0.
         """
-        cmd = validate_command(command, self.limits, allow_reverse=self.reverse_thrust)
-        if not (math.isfinite(duration_s) and duration_s > 0.0):
-            raise ParameterError(f'Plant.step duration_s must be finite and > 0, got '
-                                 f'{duration_s!r}')
-        c = (cmd.rpm, cmd.bow_rudder_rad, cmd.stern_rudder_rad)
-        lim = self.limits
-        # Without a lag the actuators jump to the command at the start of the hold.
-        a = self._act
-        self._act_start = (a[0] if lim.rpm_time_constant_s > 0.0 else c[0],
-                           a[1] if lim.rudder_time_constant_s > 0.0 else c[1],
-                           a[2] if lim.rudder_time_constant_s > 0.0 else c[2])
-        if self.integrator is IntegratorMode.COTTLE1993:
-            x, act = self._euler(c, duration_s)
+        self.advance(command.rpm, command.bow_rudder_rad, command.stern_rudder_rad, duration_s)
+        return self.state
+
+    def advance(self, rpm: float, bow_rudder_rad: float, stern_rudder_rad: float,
+                duration_s: float) -> None:
+        """:meth:`step` for a command given as floats, without building the new
+        :class:`VehicleState` (read :attr:`x` and :attr:`t_s`); the same checks and clipping.
+
+        Raises:
+            CommandError, ParameterError, StateError: as :meth:`step`.
+        """
+        if not (type(rpm) is float and type(bow_rudder_rad) is float
+                and type(stern_rudder_rad) is float
+                and math.isfinite(rpm + bow_rudder_rad + stern_rudder_rad)):  # (all finite)
+            cmd = validate_command(ActuatorCommand(rpm, bow_rudder_rad, stern_rudder_rad),
+                                   self._limits, allow_reverse=self.reverse_thrust)  # (raises)
+            rpm, bow_rudder_rad, stern_rudder_rad = (cmd.rpm, cmd.bow_rudder_rad,
+                                                     cmd.stern_rudder_rad)
+        hold = self._hold
+        if duration_s != hold[0]:
+            hold = self._hold = self._hold_constants(duration_s)
+        if self._integrator is IntegratorMode.COTTLE1993:
+            x, act = self._euler(clip_command(rpm, bow_rudder_rad, stern_rudder_rad,
+                                              *hold[1][6:9]), duration_s)
+            ok = all(map(math.isfinite, x))
         else:
-            x, act = self._rk4(c, duration_s)
-        if not all(map(math.isfinite, x)):
+            u, v, r, psi, px, py = self._x
+            a_rpm, a_b, a_s = self._act
+            out = hold_step(self._k, u, v, r, psi, px, py, a_rpm, a_b, a_s, rpm, bow_rudder_rad,
+                            stern_rudder_rad, hold[2] if jit_active() else hold[1])
+            x, act, ok = out[:6], out[6:9], out[9]
+        if not ok:
             raise StateError(f'Plant.step produced a non-finite state {x!r}; state unchanged')
         self._x, self._act = x, act
         self._t = self._t + duration_s
-        return self.state
+
+    def _hold_constants(self, duration_s: float) -> tuple[float, tuple[float, ...], FloatArray]:
+        """The constants of a hold of ``duration_s`` (checked; :data:`HoldConstants`)."""
+        if not (math.isfinite(duration_s) and duration_s > 0.0):
+            raise ParameterError(f'Plant.step duration_s must be finite and > 0, got '
+                                 f'{duration_s!r}')
+        n = max(1, math.ceil(duration_s / self._dt_s - 1e-9))
+        h = duration_s / n
+        lim = self._limits
+        hc = (n, float(h), *_lag_factor(h, lim.rpm_time_constant_s),
+              *_lag_factor(h, lim.rudder_time_constant_s),
+              *_clip_bounds(lim, self.reverse_thrust),
+              1.0 if lim.rpm_time_constant_s > 0.0 else 0.0,
+              1.0 if lim.rudder_time_constant_s > 0.0 else 0.0,
+              float(self._current.x_m_s), float(self._current.y_m_s))
+        return duration_s, hc, np.array(hc, dtype=np.float64)
 
     def _euler(self, c: tuple[float, float, float],
                h: float) -> tuple[tuple[float, float, float, float, float, float],
                                   tuple[float, float, float]]:
-        lim = self.limits
-        a = self._act_start
+        lim = self._limits
+        a = self._act  # without a lag the actuators jump to the command at the hold's start
+        a = (a[0] if lim.rpm_time_constant_s > 0.0 else c[0],
+             a[1] if lim.rudder_time_constant_s > 0.0 else c[1],
+             a[2] if lim.rudder_time_constant_s > 0.0 else c[2])
         u, v, r, psi, x, y = self._x
         d = self._model.derivatives(u, v, r, psi, self._n2(a[0]), a[1], a[2],
-                                    self.current.x_m_s, self.current.y_m_s)
+                                    self._current.x_m_s, self._current.y_m_s)
         _, er = _lag_factor(h, lim.rpm_time_constant_s)
         _, ed = _lag_factor(h, lim.rudder_time_constant_s)
         act = (c[0] + (a[0] - c[0]) * er, c[1] + (a[1] - c[1]) * ed, c[2] + (a[2] - c[2]) * ed)
         return ((u + h * d[0], v + h * d[1], r + h * d[2], _wrap(psi + h * d[3]),
                  x + h * d[4], y + h * d[5]), act)
 
-    def _rk4(self, c: tuple[float, float, float],
-             duration_s: float) -> tuple[tuple[float, float, float, float, float, float],
-                                         tuple[float, float, float]]:
-        n = max(1, math.ceil(duration_s / self.dt_s - 1e-9))
-        h = duration_s / n
-        lim = self.limits
-        er_half, er_full = _lag_factor(h, lim.rpm_time_constant_s)
-        ed_half, ed_full = _lag_factor(h, lim.rudder_time_constant_s)
-        u, v, r, psi, x, y = self._x
-        a_rpm, a_b, a_s = self._act_start
-        out = rk4_hold(self._model.coefficients, float(u), float(v), float(r), float(psi),
-                       float(x), float(y), float(a_rpm), float(a_b), float(a_s), float(c[0]),
-                       float(c[1]), float(c[2]), n, float(h), er_half, er_full, ed_half,
-                       ed_full, float(self.current.x_m_s), float(self.current.y_m_s))
-        return out[:6], out[6:]
+
+@jit
+def hold_step(k: Coefficients, u: float, v: float, r: float, psi: float, x: float,
+              y: float, a_rpm: float, a_b: float, a_s: float, rpm: float, bow: float,
+              stern: float, hc: HoldConstants) -> tuple[float, float, float, float, float, float,
+                                                        float, float, float, bool]:
+    """One hold of :meth:`Plant.advance` in RK4 mode: the finite command (rpm, bow, stern)
+    clipped, then :func:`rk4_hold` from the actuator positions ``a_*``; the state, the
+    actuators and whether the state is finite."""
+    c_rpm, c_b, c_s = clip_command(rpm, bow, stern, hc[6], hc[7], hc[8])
+    # Without a lag the actuators jump to the command at the start of the hold.
+    if hc[9] == 0.0:
+        a_rpm = c_rpm
+    if hc[10] == 0.0:
+        a_b, a_s = c_b, c_s
+    u, v, r, psi, x, y, a_rpm, a_b, a_s = rk4_hold(
+        k, u, v, r, psi, x, y, a_rpm, a_b, a_s, c_rpm, c_b, c_s, int(hc[0]), hc[1], hc[2],
+        hc[3], hc[4], hc[5], hc[11], hc[12])
+    ok = math.isfinite(u) and math.isfinite(v) and math.isfinite(r) and \
+        math.isfinite(psi) and math.isfinite(x) and math.isfinite(y)
+    return u, v, r, psi, x, y, a_rpm, a_b, a_s, ok
 
 
 @jit
-def rk4_hold(k: Coefficients, u: float, v: float, r: float, psi: float, x: float, y: float,
-             a_rpm: float, a_b: float, a_s: float, c_rpm: float, c_b: float, c_s: float,
+def rk4_hold(k: Coefficients, u: float, v: float, r: float, psi: float, x: float,
+             y: float, a_rpm: float, a_b: float, a_s: float, c_rpm: float, c_b: float, c_s: float,
              n: int, h: float, er_half: float, er_full: float, ed_half: float, ed_full: float,
              cx: float, cy: float) -> tuple[float, float, float, float, float, float, float,
                                             float, float]:

@@ -10,18 +10,20 @@ run and a lockstep graph run see bit-identical inputs and give the same trajecto
 from __future__ import annotations
 
 import dataclasses
+import math
+import operator
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
-from auv_autopilot.sliding_mode import SlidingModeController, SlidingModeOutput
+from auv_autopilot.sliding_mode import LawFloats, SlidingModeController
 from auv_dynamics.frames import heading_through_quaternion
 from auv_dynamics.jit import enable_jit
 from auv_dynamics.params import VehicleParams
-from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
+from auv_dynamics.plant import Plant, VehicleState
 from auv_guidance.kinematics import Reference
 from auv_guidance.path_generator import GuidanceMode, PathGenerator
 from auv_guidance.profiles import ProfileReferenceGenerator
@@ -41,8 +43,7 @@ MODE_CODES = {GuidanceMode.TRACKING: ReferenceMode.TRACKING,
               GuidanceMode.BLOCKED: ReferenceMode.BLOCKED}
 
 
-@dataclass(frozen=True)
-class GuidanceStep:
+class GuidanceStep(NamedTuple):
     """What the path generator node publishes for one step."""
 
     reference: Reference
@@ -99,14 +100,12 @@ def build_guidance(sc: Scenario, *, planner_executor: Executor | None = None
     return track_step
 
 
-def _open_loop_output(sc: Scenario) -> SlidingModeOutput:
-    """The fixed command of an open-loop scenario, shaped like a law output (no sigma)."""
+def _open_loop_output(sc: Scenario) -> LawFloats:
+    """The fixed command of an open-loop scenario, shaped like the law's floats (no sigma)."""
     assert sc.open_loop is not None
-    cmd = ActuatorCommand(sc.open_loop.rpm, sc.open_loop.bow_rudder_rad,
-                          sc.open_loop.stern_rudder_rad)
-    nan3 = np.full(3, np.nan)
-    return SlidingModeOutput(sigma=nan3, delta_unsaturated=nan3, command=cmd,
-                             saturated=(False, False, False), low_speed=False)
+    nan = math.nan
+    return (nan, nan, nan, nan, nan, nan, sc.open_loop.rpm, sc.open_loop.bow_rudder_rad,
+            sc.open_loop.stern_rudder_rad, False, False, False, False, 0)
 
 
 def mission_rows(record: MissionRecord, sc: Scenario) -> MissionRecord:
@@ -150,51 +149,49 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
     plant, ctrl, guide = build_plant(sc), build_controller(sc), build_guidance(sc)
     sonar, localizer = Sonar(sc.minefield, sc.sonar), MineLocalizer(sc.localization)
     open_loop = None if sc.open_loop is None else _open_loop_output(sc)
-    n = sc.steps
+    n, dt = sc.steps, sc.dt_s
     keys = ('t_s', 'x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s', 'ref_heading_rad',
             'ref_x_m', 'ref_y_m', 'ref_speed_m_s', 'curvature_per_m', 'dkds_per_m2',
             'dkds_path_per_m2', 'dkds_avoid_per_m2', 'arc_length_m', 'nearest_mine_range_m',
-            'leg_index', 'waypoints_reached', 'mode', 'rpm', 'bow_rudder_rad',
-            'stern_rudder_rad', 'sigma', 'command_unsaturated', 'saturated',
-            'detections_per_step')
+            'leg_index', 'waypoints_reached', 'mode', 'detections_per_step')
     rows: list[tuple[object, ...]] = []  # one per step, in the order of ``keys``
+    laws: list[LawFloats] = []  # the law's floats (LawFloats) of each step
+    law = ctrl.compute_floats
     estimates: list = []  # type: ignore[type-arg]
     mines_xy = estimates_xy(estimates)
     routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per route change
     for k in range(n + 1):  # rows 0..n: the last row is the state at the end, answered
-        s = plant.state
-        psi = heading_through_quaternion(s.psi_rad)  # what a node reads from odometry
-        detections = sonar.scan(s.x_m, s.y_m, psi)
-        new = localizer.update(detections, s.x_m, s.y_m, psi)
-        if len(new) != len(estimates) or any(
-                a is not b for a, b in zip(new, estimates, strict=True)):
+        u, v, r, psi, px, py = plant.x  # (plant.state's floats, without the object)
+        psi = heading_through_quaternion(psi)  # what a node reads from odometry
+        detections = sonar.scan(px, py, psi)
+        new = localizer.update(detections, px, py, psi)
+        if len(new) != len(estimates) or not all(map(operator.is_, new, estimates)):
             mines_xy = estimates_xy(new)  # (unchanged estimates are the same frozen objects)
         estimates = new
         g = guide(mines_xy)
         if g.route_xy_m is not None:
-            routes.append([k * sc.dt_s, np.round(g.route_xy_m, 3).tolist()])
+            routes.append([k * dt, np.round(g.route_xy_m, 3).tolist()])
         ref = g.reference
         # the state X and Yd with its derivatives (Reference.yd, yd_dot, yd_ddot) as floats
-        out = ctrl.compute((s.u_m_s, s.v_m_s, s.r_rad_s, psi, s.x_m, s.y_m),
-                           (ref.heading_rad, ref.x_m, ref.y_m),
-                           (ref.heading_rate_rad_s, ref.x_rate_m_s, ref.y_rate_m_s),
-                           (ref.heading_accel_rad_s2, ref.x_accel_m_s2, ref.y_accel_m_s2)) \
+        out = law(u, v, r, psi, px, py, ref.heading_rad, ref.x_m, ref.y_m,
+                  ref.heading_rate_rad_s, ref.x_rate_m_s, ref.y_rate_m_s,
+                  ref.heading_accel_rad_s2, ref.x_accel_m_s2, ref.y_accel_m_s2) \
             if open_loop is None else open_loop
-        cmd = out.command
-        rows.append((k * sc.dt_s, s.x_m, s.y_m, psi, s.u_m_s, s.v_m_s, s.r_rad_s,
-                     ref.heading_rad, ref.x_m, ref.y_m, ref.speed_m_s, ref.curvature_per_m,
-                     ref.dkds_per_m2, ref.dkds_path_per_m2, ref.dkds_avoid_per_m2,
-                     ref.arc_length_m, g.nearest_mine_range_m, g.leg_index,
-                     g.waypoints_reached, int(g.mode), cmd.rpm, cmd.bow_rudder_rad,
-                     cmd.stern_rudder_rad, out.sigma, out.delta_unsaturated, out.saturated,
-                     len(detections)))
+        laws.append(out)
+        rows.append((k * dt, px, py, psi, u, v, r, ref.heading_rad, ref.x_m, ref.y_m,
+                     ref.speed_m_s, ref.curvature_per_m, ref.dkds_per_m2, ref.dkds_path_per_m2,
+                     ref.dkds_avoid_per_m2, ref.arc_length_m, g.nearest_mine_range_m,
+                     g.leg_index, g.waypoints_reached, int(g.mode), len(detections)))
         if g.mode is ReferenceMode.FINISHED or k == n:
             break  # the end (or the track is done): the graph's record is cut here too
-        plant.step(cmd, sc.dt_s)
+        plant.advance(out[6], out[7], out[8], dt)  # the command (the plant clips it)
         if progress is not None:
             progress(k + 1, n)
     columns = zip(*rows, strict=True)
     arrays = {key: np.array(column) for key, column in zip(keys, columns, strict=True)}
+    lf = np.array(laws, dtype=np.float64)  # (steps, 14); the flags as 0.0 / 1.0
+    arrays.update(rpm=lf[:, 6], bow_rudder_rad=lf[:, 7], stern_rudder_rad=lf[:, 8],
+                  sigma=lf[:, 0:3], command_unsaturated=lf[:, 3:6], saturated=lf[:, 9:12] != 0.0)
     arrays['mine_estimates_xy_m'] = estimates_xy(estimates)
     arrays['mine_estimate_counts'] = np.array([e.detection_count for e in estimates], dtype=int)
     arrays['truth_mines_xy_m'] = sc.minefield.positions_m
