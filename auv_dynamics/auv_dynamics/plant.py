@@ -129,11 +129,11 @@ def clip_command(rpm: float, bow: float, stern: float, rpm_lo: float, rpm_hi: fl
             min(max(stern, -rudder_limit), rudder_limit))
 
 
-#: The constants of a hold (``hc`` of :func:`hold_step`), fixed for a plant and a duration:
-#: substeps, h, the lag factors (rpm half, full, rudder half, full; 0 without lag), the clip
-#: bounds (rpm low, high, rudder limit), the lags' presence (rpm, rudder: 1.0 or 0.0) and the
-#: current (x, y). A tuple in plain Python, a float64 array for the compiled kernel (cheaper to
-#: pass).
+#: The constants of a hold (``kh`` of :func:`hold_step`), fixed for a plant and a duration:
+#: ScalarModel.coefficients (0..13), then substeps, h, the lag factors (rpm half, full, rudder
+#: half, full; 0 without lag), the clip bounds (rpm low, high, rudder limit), the lags'
+#: presence (rpm, rudder: 1.0 or 0.0) and the current (x, y) (14..26). A tuple in plain
+#: Python, a float64 array for the compiled kernel (cheaper to pass).
 HoldConstants = tuple[float, ...] | NDArray[np.float64]
 
 
@@ -273,13 +273,13 @@ class Plant:
             hold = self._hold = self._hold_constants(duration_s)
         if self._integrator is IntegratorMode.COTTLE1993:
             x, act = self._euler(clip_command(rpm, bow_rudder_rad, stern_rudder_rad,
-                                              *hold[1][6:9]), duration_s)
+                                              *hold[1][20:23]), duration_s)
             ok = all(map(math.isfinite, x))
         else:
             u, v, r, psi, px, py = self._x
             a_rpm, a_b, a_s = self._act
-            out = hold_step(self._k, u, v, r, psi, px, py, a_rpm, a_b, a_s, rpm, bow_rudder_rad,
-                            stern_rudder_rad, hold[2] if jit_active() else hold[1])
+            out = hold_step(hold[2] if jit_active() else hold[1], u, v, r, psi, px, py, a_rpm,
+                            a_b, a_s, rpm, bow_rudder_rad, stern_rudder_rad)
             x, act, ok = out[:6], out[6:9], out[9]
         if not ok:
             raise StateError(f'Plant.step produced a non-finite state {x!r}; state unchanged')
@@ -294,7 +294,7 @@ class Plant:
         n = max(1, math.ceil(duration_s / self._dt_s - 1e-9))
         h = duration_s / n
         lim = self._limits
-        hc = (n, float(h), *_lag_factor(h, lim.rpm_time_constant_s),
+        hc = (*self._k, n, float(h), *_lag_factor(h, lim.rpm_time_constant_s),
               *_lag_factor(h, lim.rudder_time_constant_s),
               *_clip_bounds(lim, self.reverse_thrust),
               1.0 if lim.rpm_time_constant_s > 0.0 else 0.0,
@@ -321,22 +321,24 @@ class Plant:
 
 
 @jit
-def hold_step(k: Coefficients, u: float, v: float, r: float, psi: float, x: float,
+def hold_step(kh: HoldConstants, u: float, v: float, r: float, psi: float, x: float,
               y: float, a_rpm: float, a_b: float, a_s: float, rpm: float, bow: float,
-              stern: float, hc: HoldConstants) -> tuple[float, float, float, float, float, float,
-                                                        float, float, float, bool]:
+              stern: float) -> tuple[float, float, float, float, float, float, float, float,
+                                     float, bool]:
     """One hold of :meth:`Plant.advance` in RK4 mode: the finite command (rpm, bow, stern)
     clipped, then :func:`rk4_hold` from the actuator positions ``a_*``; the state, the
     actuators and whether the state is finite."""
-    c_rpm, c_b, c_s = clip_command(rpm, bow, stern, hc[6], hc[7], hc[8])
+    k = (kh[0], kh[1], kh[2], kh[3], kh[4], kh[5], kh[6], kh[7], kh[8], kh[9], kh[10], kh[11],
+         kh[12], kh[13])  # (a tuple: the RK4 loop reads it fastest)
+    c_rpm, c_b, c_s = clip_command(rpm, bow, stern, kh[20], kh[21], kh[22])
     # Without a lag the actuators jump to the command at the start of the hold.
-    if hc[9] == 0.0:
+    if kh[23] == 0.0:
         a_rpm = c_rpm
-    if hc[10] == 0.0:
+    if kh[24] == 0.0:
         a_b, a_s = c_b, c_s
     u, v, r, psi, x, y, a_rpm, a_b, a_s = rk4_hold(
-        k, u, v, r, psi, x, y, a_rpm, a_b, a_s, c_rpm, c_b, c_s, int(hc[0]), hc[1], hc[2],
-        hc[3], hc[4], hc[5], hc[11], hc[12])
+        k, u, v, r, psi, x, y, a_rpm, a_b, a_s, c_rpm, c_b, c_s, int(kh[14]), kh[15], kh[16],
+        kh[17], kh[18], kh[19], kh[25], kh[26])
     ok = math.isfinite(u) and math.isfinite(v) and math.isfinite(r) and \
         math.isfinite(psi) and math.isfinite(x) and math.isfinite(y)
     return u, v, r, psi, x, y, a_rpm, a_b, a_s, ok

@@ -41,6 +41,8 @@ MODE_CODES = {GuidanceMode.TRACKING: ReferenceMode.TRACKING,
               GuidanceMode.FINISHED: ReferenceMode.FINISHED,
               GuidanceMode.ALL_STOP: ReferenceMode.ALL_STOP,
               GuidanceMode.BLOCKED: ReferenceMode.BLOCKED}
+# the same by the members' values (an Enum member's hash is a Python call, its _value_ is not)
+_MODE_OF_VALUE = {g._value_: code for g, code in MODE_CODES.items()}
 
 
 class GuidanceStep(NamedTuple):
@@ -96,7 +98,7 @@ def build_guidance(sc: Scenario, *, planner_executor: Executor | None = None
             version[0] = pg.route_version
             route = pg.route.points_xy_m
         return GuidanceStep(out.reference, out.leg_index, out.waypoints_reached,
-                            MODE_CODES[out.mode], out.nearest_mine_range_m, route)
+                            _MODE_OF_VALUE[out.mode._value_], out.nearest_mine_range_m, route)
     return track_step
 
 
@@ -156,7 +158,7 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
             'leg_index', 'waypoints_reached', 'mode', 'detections_per_step')
     rows: list[tuple[object, ...]] = []  # one per step, in the order of ``keys``
     laws: list[LawFloats] = []  # the law's floats (LawFloats) of each step
-    law = ctrl.compute_floats
+    law, finished = ctrl.compute_floats, ReferenceMode.FINISHED
     estimates: list = []  # type: ignore[type-arg]
     mines_xy = estimates_xy(estimates)
     routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per route change
@@ -182,13 +184,15 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
                      ref.speed_m_s, ref.curvature_per_m, ref.dkds_per_m2, ref.dkds_path_per_m2,
                      ref.dkds_avoid_per_m2, ref.arc_length_m, g.nearest_mine_range_m,
                      g.leg_index, g.waypoints_reached, int(g.mode), len(detections)))
-        if g.mode is ReferenceMode.FINISHED or k == n:
+        if g.mode is finished or k == n:
             break  # the end (or the track is done): the graph's record is cut here too
         plant.advance(out[6], out[7], out[8], dt)  # the command (the plant clips it)
         if progress is not None:
             progress(k + 1, n)
     columns = zip(*rows, strict=True)
-    arrays = {key: np.array(column) for key, column in zip(keys, columns, strict=True)}
+    # (as float64: the integer columns are small integers, exact; MissionRecord converts them)
+    arrays = {key: np.array(column, dtype=np.float64)
+              for key, column in zip(keys, columns, strict=True)}
     lf = np.array(laws, dtype=np.float64)  # (steps, 14); the flags as 0.0 / 1.0
     arrays.update(rpm=lf[:, 6], bow_rudder_rad=lf[:, 7], stern_rudder_rad=lf[:, 8],
                   sigma=lf[:, 0:3], command_unsaturated=lf[:, 3:6], saturated=lf[:, 9:12] != 0.0)
