@@ -170,10 +170,9 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
         if len(new) != len(estimates) or not all(map(operator.is_, new, estimates)):
             mines_xy = estimates_xy(new)  # (unchanged estimates are the same frozen objects)
         estimates = new
-        g = guide(mines_xy)
-        if g.route_xy_m is not None:
-            routes.append([k * dt, np.round(g.route_xy_m, 3).tolist()])
-        ref = g.reference
+        ref, leg, reached, mode, nearest, route = guide(mines_xy)  # (a GuidanceStep)
+        if route is not None:
+            routes.append([k * dt, np.round(route, 3).tolist()])
         # the state X and Yd with its derivatives (Reference.yd, yd_dot, yd_ddot) as floats
         out = law(u, v, r, psi, px, py, ref.heading_rad, ref.x_m, ref.y_m,
                   ref.heading_rate_rad_s, ref.x_rate_m_s, ref.y_rate_m_s,
@@ -182,9 +181,9 @@ def run_offline(sc: Scenario, *, progress: Callable[[int, int], None] | None = N
         laws.append(out)
         rows.append((k * dt, px, py, psi, u, v, r, ref.heading_rad, ref.x_m, ref.y_m,
                      ref.speed_m_s, ref.curvature_per_m, ref.dkds_per_m2, ref.dkds_path_per_m2,
-                     ref.dkds_avoid_per_m2, ref.arc_length_m, g.nearest_mine_range_m,
-                     g.leg_index, g.waypoints_reached, int(g.mode), len(detections)))
-        if g.mode is finished or k == n:
+                     ref.dkds_avoid_per_m2, ref.arc_length_m, nearest, leg, reached, int(mode),
+                     len(detections)))
+        if mode is finished or k == n:
             break  # the end (or the track is done): the graph's record is cut here too
         plant.advance(out[6], out[7], out[8], dt)  # the command (the plant clips it)
         if progress is not None:
