@@ -7,7 +7,8 @@ without them, each mission is flown once recording what ``Sonar.scan``,
 replaced by the recording (the same trajectory, checked): the CPU of the replayed run is the
 engine's own (plus three list lookups per step). The law and the plant are also timed alone
 on the recorded states, references and commands (a plain loop around each call, whose own
-cost is included). ``time.process_time`` around whole runs, the fastest of ``--repeat``.
+cost is included). ``time.process_time`` around whole runs, the fastest of ``--repeat``; first,
+the CPU of one pass of the whole runs (nothing replayed).
 
 Run: .venv/bin/python bench/bench_engine.py [--runs 40] [--repeat 7]
 It also runs on an older source tree (``compute``/``step`` instead of ``compute_floats``/
@@ -140,6 +141,7 @@ def main() -> None:
              and k.variant in ('cottle1993', 'improved')][:args.runs]
     scs = [k.build() for k in cases]
     off.run_offline(scs[0])  # compiled kernels loaded
+    whole = fastest(lambda: [off.run_offline(sc) for sc in scs], 1)
     tapes = [record(sc) for sc in scs]
     for sc, (tape, rec) in zip(scs, tapes, strict=True):  # the replay flies the same mission
         again = replay(sc, tape)
@@ -165,6 +167,8 @@ def main() -> None:
                     plant.step(ActuatorCommand(*cmd), sc.dt_s)
     plant = fastest(fly_plants, args.repeat)
     us = 1e6 / n
+    print(f'{len(scs)} whole runs: {whole:.2f} CPU-s ({whole / len(scs):.3f} per run, '
+          f'{whole * us:.1f} us per step)')
     print(f'engine own part (law, plant, loop, record; sonar, localizer and path generator '
           f'replayed), {len(scs)} runs, {n} steps, fastest of {args.repeat}: '
           f'{own * us:.1f} us per step; law alone {law * us:.1f} us, plant alone '
