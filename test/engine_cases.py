@@ -39,11 +39,13 @@ def law_cases(n: int) -> list[Row]:
 
 
 def plant_cases(n: int) -> list[Row]:
-    """Three ``Plant.advance`` holds from each of ``n`` random states, four configurations."""
+    """Three ``Plant.advance`` holds from each of ``n`` random states, five configurations."""
     rng = np.random.default_rng(6)
     configs: list[dict[str, object]] = [
         {}, {'limits': ActuatorLimits(rudder_time_constant_s=0.3, rpm_time_constant_s=0.5)},
-        {'current': Current(0.1, -0.05), 'dt_s': 0.03}, {'integrator': IntegratorMode.COTTLE1993}]
+        {'current': Current(0.1, -0.05), 'dt_s': 0.03}, {'integrator': IntegratorMode.COTTLE1993},
+        {'integrator': IntegratorMode.COTTLE1993,
+         'limits': ActuatorLimits(rudder_time_constant_s=0.2, rpm_time_constant_s=0.4)}]
     out: list[Row] = []
     for cfg in configs:
         plant = Plant(P, state0=VehicleState(0.0, 0.6, 0.0, 0.0, 0.0, 0.0, 0.0),

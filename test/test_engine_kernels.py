@@ -63,7 +63,7 @@ def test_law_compiled_equals_interpreted_bit_for_bit() -> None:
 def test_plant_hold_compiled_equals_interpreted_bit_for_bit() -> None:
     compiled = _compiled('plant_cases', N_PLANT)
     interpreted = _interpreted('plant_cases', N_PLANT)
-    assert len(compiled) == 4 * 3 * N_PLANT
+    assert len(compiled) == 5 * 3 * N_PLANT
     for i, (a, b) in enumerate(zip(compiled, interpreted, strict=True)):
         assert a == b, f'case {i}'
 
