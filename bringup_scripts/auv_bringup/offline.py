@@ -90,11 +90,12 @@ def build_guidance(sc: Scenario, *, planner_executor: Executor | None = None
     if planner_executor is not None and pg.planner is not None:
         pg.planner.executor = planner_executor
     version = [0]
+    planned = pg.planner is not None  # (only a planner has routes)
 
     def track_step(mines_xy: np.ndarray) -> GuidanceStep:
         out = pg.step(mines_xy)
         route = None
-        if pg.route_version != version[0] and pg.route is not None:
+        if planned and pg.route_version != version[0] and pg.route is not None:
             version[0] = pg.route_version
             route = pg.route.points_xy_m
         return GuidanceStep(out.reference, out.leg_index, out.waypoints_reached,
