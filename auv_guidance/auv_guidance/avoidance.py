@@ -38,7 +38,8 @@ from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, ft
 from auv_guidance.errors import GuidanceError
 
-__all__ = ['AvoidanceMode', 'AvoidanceParams', 'avoidance_dkds', 'THESIS_K_SCALE_PER_FT2']
+__all__ = ['AvoidanceMode', 'AvoidanceParams', 'avoidance_dkds', 'avoidance_dkds_finite',
+           'THESIS_K_SCALE_PER_FT2']
 
 FloatArray = NDArray[np.float64]
 
@@ -168,21 +169,6 @@ class AvoidanceParams:
             self.saturation_margin_m
 
 
-def _range_factor(r: float, p: AvoidanceParams) -> float:
-    """IMPROVED range factor: (R_s - R)/(R - R_a), clipped to [0, range_factor_max]."""
-    r_sat = p.avoid_range_m + p.saturation_margin_m
-    rr = r if r > r_sat else r_sat
-    out = (p.sensor_range_m - rr) / (rr - p.avoid_range_m)
-    lo = out if out > 0.0 else 0.0
-    hi = p.range_factor_max
-    return lo if lo < hi else hi
-
-
-def _sign(b: FloatArray) -> FloatArray:
-    """Per-mine sign of the bearing with sign(0) = +1 (starboard, turn to port)."""
-    return np.where(b >= 0.0, 1.0, -1.0)
-
-
 def _pairwise_sum(a: list[float], lo: int, n: int) -> float:
     """numpy's pairwise summation of ``a[lo:lo + n]`` (its ``np.sum`` of a float64 array is
     ``0.0 +`` this), so that scalar code sums in numpy's order and gives its floats."""
@@ -231,30 +217,55 @@ def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
     if len(r_l) != len(b_l):
         raise GuidanceError(f'avoidance_dkds: ranges_m ({len(r_l)},) and bearings_rad '
                             f'({len(b_l)},) must have the same length')
+    keep = [i for i, (ri, bi) in enumerate(zip(r_l, b_l, strict=True))
+            if math.isfinite(ri) and math.isfinite(bi)]
+    if len(keep) < len(r_l):
+        r_l, b_l = [r_l[i] for i in keep], [b_l[i] for i in keep]
+    return avoidance_dkds_finite(r_l, b_l, params)
+
+
+def avoidance_dkds_finite(ranges_m: list[float], bearings_rad: list[float],
+                          params: AvoidanceParams) -> float:
+    """``avoidance_dkds`` of finite float lists of equal length, unchecked (its body; the path
+    generator calls it per step with the floats of the mines it selected)."""
+    n = len(ranges_m)
+    if not n:
+        return 0.0
+    avoid, sensor = params.avoid_range_m, params.sensor_range_m
+    rf_max = params.range_factor_max
     if params.mode is not AvoidanceMode.COTTLE1993:  # IMPROVED (PLANNED's inner layer)
         # per mine in float math (a handful of mines: cheaper than small arrays), summed in
-        # numpy's order
-        terms = [_range_factor(ri, params) * max(1.0 - abs(bi) / (0.5 * math.pi), 0.0)
-                 * (1.0 if bi >= 0.0 else -1.0)
-                 for ri, bi in zip(r_l, b_l, strict=True)
-                 if math.isfinite(ri) and math.isfinite(bi)]
-        if not terms:
-            return 0.0
-        return float(-params.k_scale_per_m2 * (0.0 + _pairwise_sum(terms, 0, len(terms))))
-    r, b = np.array(r_l, dtype=np.float64), np.array(b_l, dtype=np.float64)
-    keep = np.isfinite(r) & np.isfinite(b)
-    r, b = r[keep], b[keep]
-    if r.size == 0:
-        return 0.0
+        # numpy's order. Range factor (R_s - R)/(R - R_a) clipped to [0, range_factor_max].
+        r_sat = avoid + params.saturation_margin_m
+        terms = []
+        for ri, bi in zip(ranges_m, bearings_rad, strict=True):
+            rr = ri if ri > r_sat else r_sat
+            rf = (sensor - rr) / (rr - avoid)
+            rf = rf if rf > 0.0 else 0.0
+            terms.append((rf if rf < rf_max else rf_max)
+                         * max(1.0 - abs(bi) / (0.5 * math.pi), 0.0)
+                         * (1.0 if bi >= 0.0 else -1.0))
+        return -params.k_scale_per_m2 * (0.0 + _pairwise_sum(terms, 0, n))
     # COTTLE1993: delKr = abs((Rs - R)./(R - Ra)); delKb = 1 - abs(BRG)*2/pi;
-    # delKa = -sum(delKr.*delKb.*abs(BRG)/BRG)*Kscale  (MATLAB: (a*b')/(b*b'), a scalar)
-    den = r - params.avoid_range_m
-    near = np.abs(den) < 1e-12
-    rf = np.where(near, params.range_factor_max,
-                  np.abs((params.sensor_range_m - r) / np.where(near, 1.0, den)))
-    bf = 1.0 - np.abs(b) * 2.0 / math.pi
-    a = rf * bf * np.abs(b)
-    bb = float(np.dot(b, b))
-    if bb == 0.0:
-        return float(-params.k_scale_per_m2 * np.sum(rf * bf * _sign(b)))
-    return float(-params.k_scale_per_m2 * np.dot(a, b) / bb)
+    # delKa = -sum(delKr.*delKb.*abs(BRG)/BRG)*Kscale  (MATLAB: (a*b')/(b*b'), a scalar).
+    # Per mine in float math (numpy's element-wise operations, in its order); the two dot
+    # products by numpy (its BLAS sums in its own order) except for one mine (one product).
+    rfbf = []
+    for ri, bi in zip(ranges_m, bearings_rad, strict=True):
+        den = ri - avoid
+        rf = rf_max if abs(den) < 1e-12 else abs((sensor - ri) / den)
+        rfbf.append(rf * (1.0 - abs(bi) * 2.0 / math.pi))
+    if n == 1:
+        b0 = bearings_rad[0]
+        bb = 0.0 + b0 * b0
+        ab = 0.0 + rfbf[0] * abs(b0) * b0
+    else:
+        b = np.array(bearings_rad, dtype=np.float64)
+        bb = float(np.dot(b, b))
+        ab = float(np.dot(np.array([v * abs(bi) for v, bi in zip(rfbf, bearings_rad,
+                                                               strict=True)]), b))
+    if bb == 0.0:  # all bearings 0: per-mine sign +1
+        signed = [v * (1.0 if bi >= 0.0 else -1.0)
+                  for v, bi in zip(rfbf, bearings_rad, strict=True)]
+        return float(-params.k_scale_per_m2 * np.sum(np.array(signed)))
+    return -params.k_scale_per_m2 * ab / bb

@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
-from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
+from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds_finite
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference, reference
 from auv_guidance.planned_step import PlannerCore
@@ -149,6 +149,26 @@ class GuidanceOutput:
     heading_error_rad: float = 0.0
     mines_considered: int = 0
 
+    @classmethod
+    def of(cls, reference: Reference, leg_index: int, waypoints_reached: int, finished: bool,
+           mode: GuidanceMode, nearest_mine_range_m: float, message: str, cross_track_m: float,
+           heading_error_rad: float, mines_considered: int) -> GuidanceOutput:
+        """The object the constructor makes (all fields, positional), without its per-field
+        ``object.__setattr__`` of a frozen dataclass (a fifth of the cost; the per-step call)."""
+        out = object.__new__(cls)
+        d = out.__dict__
+        d['reference'] = reference
+        d['leg_index'] = leg_index
+        d['waypoints_reached'] = waypoints_reached
+        d['finished'] = finished
+        d['mode'] = mode
+        d['nearest_mine_range_m'] = nearest_mine_range_m
+        d['message'] = message
+        d['cross_track_m'] = cross_track_m
+        d['heading_error_rad'] = heading_error_rad
+        d['mines_considered'] = mines_considered
+        return out
+
 
 def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
     """(N, 2) float copy of the mines with non-finite rows replaced by +inf, and their count."""
@@ -166,19 +186,18 @@ def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
     return m, int(np.count_nonzero(bad))
 
 
-def _ranges_bearings(mines: FloatArray, x_m: float, y_m: float, theta_rad: float
-                     ) -> tuple[list[float], list[float]]:
-    """Range from (x, y) and bearing relative to ``theta_rad`` (wrapped to [-pi, pi)) of each
-    mine row; inf and 0 for a non-finite row. ``np.hypot`` and ``np.arctan2`` (numpy's, whose
-    last bits differ from ``math``'s), the rest in float math."""
-    if not len(mines):
-        return [], []
-    dx, dy = mines[:, 0] - x_m, mines[:, 1] - y_m
-    ranges = [h if math.isfinite(d) else math.inf
-              for h, d in zip(np.hypot(dx, dy).tolist(), dx.tolist(), strict=True)]
-    bearings = [(a - theta_rad + math.pi) % _TWO_PI - math.pi if math.isfinite(r) else 0.0
-                for a, r in zip(np.arctan2(dy, dx).tolist(), ranges, strict=True)]
-    return ranges, bearings
+def _bearings(dx: FloatArray, dy: FloatArray, ranges: list[float], theta_rad: float
+              ) -> list[float]:
+    """Bearing of each mine from its offsets ``dx``, ``dy`` relative to ``theta_rad`` (wrapped
+    to [-pi, pi)); 0 where the range is not finite. ``np.arctan2`` on the whole arrays
+    (numpy's, whose last bits differ from ``math``'s and numba's), the rest in float math."""
+    return [(a - theta_rad + math.pi) % _TWO_PI - math.pi if math.isfinite(r) else 0.0
+            for a, r in zip(np.arctan2(dy, dx).tolist(), ranges, strict=True)]
+
+
+def _memory(prev: list[float], n: int) -> list[float]:
+    """The previous step's ranges for ``n`` mines (no memory: NaN, not closing)."""
+    return prev[:n] + [math.nan] * (n - len(prev))
 
 
 def _arrays(ranges: list[float], bearings: list[float], prev: list[float]
@@ -186,6 +205,9 @@ def _arrays(ranges: list[float], bearings: list[float], prev: list[float]
     """The per-mine lists as float arrays (the planned and ALL_STOP cores take arrays)."""
     return (np.array(ranges, dtype=np.float64), np.array(bearings, dtype=np.float64),
             np.array(prev, dtype=np.float64))
+
+
+_F64 = np.dtype(np.float64)
 
 
 class PathGenerator:
@@ -224,6 +246,8 @@ class PathGenerator:
         self._hold_core: AllStopHold | None = None
         self._steps = 0
         self._best_along = (-1, -math.inf, self._state.t_s)  # leg, progress (m), time (s)
+        self._mines_key: tuple[tuple[int, ...], bytes] | None = None  # see _mines
+        self._mines_val: tuple[FloatArray, int, FloatArray, FloatArray] | None = None
 
     @property
     def state(self) -> PathState:
@@ -298,6 +322,25 @@ class PathGenerator:
                               GuidanceMode.ALL_STOP, nearest, self._stop_message, 0.0, 0.0,
                               n_used)
 
+    def _mines(self, mines_xy: ArrayLike | None
+               ) -> tuple[FloatArray, int, FloatArray, FloatArray]:
+        """``_mines_array`` of the input (read-only) and its two columns, contiguous. Kept while
+        a float64 input array holds the same bytes (the estimates change less often than the
+        steps: the engine and the node hand over the same array until they do)."""
+        key = None
+        if type(mines_xy) is np.ndarray and mines_xy.dtype == _F64:
+            key = (mines_xy.shape, mines_xy.tobytes())
+            if key == self._mines_key:
+                assert self._mines_val is not None
+                return self._mines_val
+        mines, n_bad = _mines_array(mines_xy)
+        mines.setflags(write=False)
+        val = (mines, n_bad, np.ascontiguousarray(mines[:, 0]),
+               np.ascontiguousarray(mines[:, 1]))
+        if key is not None:
+            self._mines_key, self._mines_val = key, val
+        return val
+
     def step(self, mines_xy: ArrayLike | None = None) -> GuidanceOutput:
         """Generate one reference (module docstring).
 
@@ -308,32 +351,41 @@ class PathGenerator:
         p, av, st = self.params, self.params.avoidance, self._state
         first = self._steps == 0
         self._steps += 1
-        mines, n_bad = _mines_array(mines_xy)
-        ranges, bearings = _ranges_bearings(mines, st.x_m, st.y_m, st.theta_rad)
-        nearest = min(ranges) if ranges else math.inf
-        prev = self._prev_ranges[:len(ranges)]  # no memory: NaN, not closing (SENSOR_M.M i > 1)
-        prev += [math.nan] * (len(ranges) - len(prev))
+        mines, n_bad, mx, my = self._mines(mines_xy)
+        x, y, th = st.x_m, st.y_m, st.theta_rad
+        n = len(mx)
+        # ranges by np.hypot (libm's, which math.hypot of CPython is not; inf for a non-finite
+        # row); bearings (np.arctan2 of the same offsets) only where they are used
+        dx, dy = (mx - x, my - y) if n else (mx, my)
+        ranges: list[float] = np.hypot(dx, dy).tolist() if n else []
+        nearest = min(ranges) if n else math.inf
+        prev = self._prev_ranges  # the previous step's (SENSOR_M.M i > 1)
         self._prev_ranges = ranges
         notes = [f'{n_bad} non-finite mine rows ignored'] if n_bad else []
         if first and nearest < av.avoid_range_m:
             notes.append(f'start inside R_avoid: mine {ranges.index(nearest)} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
         if self._stopped:
-            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest)
-        status = self._follower.update(st.x_m, st.y_m, st.t_s, p.dt_s)
-        if status.finished:
+            return self._all_stop(mines, *_arrays(ranges, _bearings(dx, dy, ranges, th),
+                                                  _memory(prev, n)), nearest)
+        leg_index, reached, finished, speed, speed_rate, switched = \
+            self._follower.update_fields(x, y, st.t_s, p.dt_s)
+        if finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
         if self._planner is not None:
-            return self._step_planned(mines, *_arrays(ranges, bearings, prev), nearest, notes,
-                                      status)
-        leg = self.track.leg(status.leg_index)
-        if self._stalled(status.leg_index, along_track(st.x_m, st.y_m, leg), st.t_s):
+            return self._step_planned(mines, *_arrays(ranges, _bearings(dx, dy, ranges, th),
+                                                      _memory(prev, n)), nearest, notes,
+                                      LegStatus(leg_index, reached, finished, speed,
+                                                speed_rate, switched))
+        leg = self.track.leg(leg_index)
+        if self._stalled(leg_index, along_track(x, y, leg), st.t_s):
             self._stopped = True
-            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
-                f'ALL_STOP: no progress on leg {status.leg_index} for '
+            return self._all_stop(mines, *_arrays(ranges, _bearings(dx, dy, ranges, th),
+                                                  _memory(prev, n)), nearest, (
+                f'ALL_STOP: no progress on leg {leg_index} for '
                 f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
-        d = signed_cross_track(st.x_m, st.y_m, leg)
-        dtheta = wrap_angle(st.theta_rad - leg.heading_rad)
+        d = signed_cross_track(x, y, leg)
+        dtheta = wrap_angle(th - leg.heading_rad)
         if p.steering is SteeringMode.LINEAR:
             dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
                                 cross_track=d, k=p.k_per_m)
@@ -341,36 +393,40 @@ class PathGenerator:
             dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
                                           cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
                                           approach_angle_max_rad=p.approach_angle_max_rad)
-        used_r: list[float] = []  # the mines used: within sensor range (and closing)
-        used_b: list[float] = []
-        nearest_used = -1  # the first nearest of them
-        for i, (r, q) in enumerate(zip(ranges, prev, strict=True)):
-            if r <= av.sensor_range_m and (not av.closing_only or r < q):
-                if nearest_used < 0 or r < ranges[nearest_used]:
-                    nearest_used = i
-                used_r.append(r)
-                used_b.append(bearings[i])
-        if p.all_stop_range_m > 0.0 and used_r and \
-                ranges[nearest_used] <= p.all_stop_range_m:
-            i = nearest_used
-            self._stopped = True
-            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
-                f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
-                f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
-        n_used = len(used_r)
-        dka = avoidance_dkds(used_r, used_b, av) if n_used else 0.0
+        # the mines used: within sensor range and (closing: range below the previous one)
+        sensor = av.sensor_range_m
+        if av.closing_only:
+            n_prev = len(prev)
+            used = [i for i, r in enumerate(ranges)
+                    if r <= sensor and i < n_prev and r < prev[i]]
+        else:
+            used = [i for i, r in enumerate(ranges) if r <= sensor]
+        n_used = len(used)
+        dka = 0.0
+        if n_used:
+            i = min(used, key=ranges.__getitem__)  # the first nearest of them
+            if p.all_stop_range_m > 0.0 and ranges[i] <= p.all_stop_range_m:
+                self._stopped = True
+                return self._all_stop(mines, *_arrays(ranges, _bearings(dx, dy, ranges, th),
+                                                      _memory(prev, n)), nearest, (
+                    f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
+                    f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
+            a = np.arctan2(dy, dx).tolist()
+            dka = avoidance_dkds_finite([ranges[j] for j in used],
+                                        [(a[j] - th + math.pi) % _TWO_PI - math.pi
+                                         for j in used], av)
         # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
         # shared with the planned mode and its rollouts)
-        total, self._state = integrate(st, dkp + dka, status.speed_m_s, self._limits)
-        ref = reference(st, speed_m_s=status.speed_m_s, speed_rate_m_s2=status.speed_rate_m_s2,
-                        dkds_per_m2=total, dt_s=p.dt_s, mode=p.kinematics,
-                        previous=self._prev_ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
+        total, self._state = integrate(st, dkp + dka, speed, self._limits)
+        ref = reference(st, speed_m_s=speed, speed_rate_m_s2=speed_rate, dkds_per_m2=total,
+                        dt_s=p.dt_s, mode=p.kinematics, previous=self._prev_ref,
+                        dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
         self._prev_ref = ref
-        mode = GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING
-        if status.switched:
-            notes.append(f'waypoint {status.waypoints_reached} reached, leg {status.leg_index}')
-        return GuidanceOutput(ref, status.leg_index, status.waypoints_reached, False, mode,
-                              nearest, '; '.join(notes), d, dtheta, n_used)
+        if switched:
+            notes.append(f'waypoint {reached} reached, leg {leg_index}')
+        return GuidanceOutput.of(ref, leg_index, reached, False,
+                                 GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING,
+                                 nearest, '; '.join(notes), d, dtheta, n_used)
 
     def _step_planned(self, mines: FloatArray, ranges: FloatArray, bearings: FloatArray,
                       prev: FloatArray, nearest: float, notes: list[str],

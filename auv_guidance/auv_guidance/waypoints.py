@@ -99,6 +99,8 @@ class Track:
                                 f'got {self.speed_rate_max_m_s2}')
         object.__setattr__(self, '_legs', tuple(  # built once (not a field)
             Leg(a.x_m, a.y_m, b.x_m, b.y_m) for a, b in itertools.pairwise(wps)))
+        object.__setattr__(self, '_timed_after', tuple(  # per leg: a later waypoint has a time
+            any(w.time_s is not None for w in wps[i + 1:]) for i in range(len(wps) - 1)))
 
     @property
     def slow_speed_m_s(self) -> float:
@@ -120,7 +122,8 @@ class Track:
 
     def is_reached(self, index: int, x_m: float, y_m: float) -> bool:
         """Whether the end waypoint of leg ``index`` is reached from (x, y) (module doc)."""
-        leg = self.leg(index)
+        legs = self._legs  # type: ignore[attr-defined]
+        leg = legs[index] if 0 <= index < len(legs) else self.leg(index)  # (leg() raises)
         if math.hypot(x_m - leg.x1_m, y_m - leg.y1_m) <= self.reached_radius_m:
             return True
         return (self.criterion is ReachedCriterion.RADIUS_OR_PERPENDICULAR
@@ -128,6 +131,9 @@ class Track:
 
     def desired_speed(self, index: int, x_m: float, y_m: float, t_s: float) -> float:
         """Speed of advance on leg ``index`` at (x, y) and time t (module docstring), m/s."""
+        timed = self._timed_after  # type: ignore[attr-defined]
+        if 0 <= index < len(timed) and not timed[index]:
+            return self.speed_m_s  # no scheduled arrival ahead: the nominal speed
         leg = self.leg(index)
         dist = max(leg.length_m - along_track(x_m, y_m, leg), 0.0)
         for j in range(index + 1, len(self.waypoints)):
@@ -170,6 +176,11 @@ class TrackFollower:
 
     def update(self, x_m: float, y_m: float, t_s: float, dt_s: float) -> LegStatus:
         """Check the waypoint criterion at (x, y) and return the speed for this step."""
+        return LegStatus(*self.update_fields(x_m, y_m, t_s, dt_s))
+
+    def update_fields(self, x_m: float, y_m: float, t_s: float, dt_s: float
+                      ) -> tuple[int, int, bool, float, float, bool]:
+        """``update`` as the tuple of the ``LegStatus`` fields (the per-step call)."""
         tr = self.track
         switched = False
         while not self.finished and tr.is_reached(self.leg_index, x_m, y_m):
@@ -189,5 +200,4 @@ class TrackFollower:
                 speed = min(max(speed, tr.speed_min_m_s), tr.speed_max_m_s)
             rate = (speed - self._speed) / dt_s
         self._speed = speed
-        return LegStatus(self.leg_index, self.waypoints_reached, self.finished, speed, rate,
-                         switched)
+        return self.leg_index, self.waypoints_reached, self.finished, speed, rate, switched
