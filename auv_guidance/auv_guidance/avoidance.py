@@ -259,11 +259,11 @@ def avoidance_dkds_finite(ranges_m: list[float], bearings_rad: list[float],
         b0 = bearings_rad[0]
         bb = 0.0 + b0 * b0
         ab = 0.0 + rfbf[0] * abs(b0) * b0
-    else:
-        b = np.array(bearings_rad, dtype=np.float64)
-        bb = float(np.dot(b, b))
-        ab = float(np.dot(np.array([v * abs(bi) for v, bi in zip(rfbf, bearings_rad,
-                                                               strict=True)]), b))
+    else:  # (ndarray.dot: np.dot's BLAS call, with less overhead)
+        b = np.array(bearings_rad)
+        bb = float(b.dot(b))
+        ab = float(np.array([v * abs(bi) for v, bi in zip(rfbf, bearings_rad, strict=True)]
+                            ).dot(b))
     if bb == 0.0:  # all bearings 0: per-mine sign +1
         signed = [v * (1.0 if bi >= 0.0 else -1.0)
                   for v, bi in zip(rfbf, bearings_rad, strict=True)]

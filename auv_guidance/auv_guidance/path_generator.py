@@ -36,6 +36,7 @@ from enum import Enum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
@@ -51,6 +52,7 @@ from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFoll
 __all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
 _TWO_PI = 2.0 * math.pi
 
 
@@ -195,19 +197,53 @@ def _bearings(dx: FloatArray, dy: FloatArray, ranges: list[float], theta_rad: fl
             for a, r in zip(np.arctan2(dy, dx).tolist(), ranges, strict=True)]
 
 
-def _memory(prev: list[float], n: int) -> list[float]:
+def _memory(prev: FloatArray, n: int) -> list[float]:
     """The previous step's ranges for ``n`` mines (no memory: NaN, not closing)."""
-    return prev[:n] + [math.nan] * (n - len(prev))
+    return prev.tolist()[:n] + [math.nan] * (n - len(prev))
 
 
-def _arrays(ranges: list[float], bearings: list[float], prev: list[float]
+@jit
+def _scan(mx: FloatArray, my: FloatArray, x_m: float, y_m: float, prev: FloatArray,
+          sensor_m: float, closing_only: bool, ranges: FloatArray, dx: FloatArray,
+          dy: FloatArray, used: IntArray) -> tuple[float, int, int]:
+    """Per mine (x ``mx``, y ``my``) its offsets from (x, y) and range into ``dx``, ``dy`` and
+    ``ranges`` (``np.hypot``: libm's, in numpy and numba alike, which ``math.hypot`` of CPython
+    is not; inf for a non-finite row); the indices of the mines used into ``used``: within
+    ``sensor_m`` and, ``closing_only``, below their range ``prev`` of the previous step (none
+    without one, SENSOR_M.M). Returns the nearest range, the number used and the first nearest
+    of them (-1: none)."""
+    nearest = math.inf
+    n_used = 0
+    best = -1
+    n_prev = prev.shape[0]
+    for i in range(mx.shape[0]):
+        ox = mx[i] - x_m
+        oy = my[i] - y_m
+        r = np.hypot(ox, oy)
+        dx[i] = ox
+        dy[i] = oy
+        ranges[i] = r
+        if r < nearest:
+            nearest = r
+        if r <= sensor_m and (not closing_only or (i < n_prev and r < prev[i])):
+            used[n_used] = i
+            n_used += 1
+            if best < 0 or r < ranges[best]:
+                best = i
+    return nearest, n_used, best
+
+
+def _arrays(ranges: FloatArray, bearings: list[float], prev: list[float]
             ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The per-mine lists as float arrays (the planned and ALL_STOP cores take arrays)."""
-    return (np.array(ranges, dtype=np.float64), np.array(bearings, dtype=np.float64),
-            np.array(prev, dtype=np.float64))
+    """The ranges (an array of the step, not written to) and the per-mine lists as float
+    arrays (the planned and ALL_STOP cores take arrays)."""
+    ranges.setflags(write=False)  # (the next step's memory)
+    return ranges, np.array(bearings, dtype=np.float64), np.array(prev, dtype=np.float64)
 
 
 _F64 = np.dtype(np.float64)
+# the mines, non-finite rows, x and y columns, and the dx, dy, used buffers of ``_scan``
+_Mines = tuple[FloatArray, int, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
 
 
 class PathGenerator:
@@ -238,7 +274,7 @@ class PathGenerator:
                 slow_speed_m_s=track.slow_speed_m_s
                 if self.params.avoidance.plan_speed_lever else track.speed_m_s)
         self._follower = TrackFollower(track, start_speed_m_s=start_speed_m_s)
-        self._prev_ranges: list[float] = []
+        self._prev_ranges: FloatArray = np.zeros(0)
         self._prev_ref: Reference | None = None
         self._stopped = False
         self._stop_message = ''
@@ -247,7 +283,7 @@ class PathGenerator:
         self._steps = 0
         self._best_along = (-1, -math.inf, self._state.t_s)  # leg, progress (m), time (s)
         self._mines_key: tuple[tuple[int, ...], bytes] | None = None  # see _mines
-        self._mines_val: tuple[FloatArray, int, FloatArray, FloatArray] | None = None
+        self._mines_val: _Mines | None = None
 
     @property
     def state(self) -> PathState:
@@ -322,11 +358,11 @@ class PathGenerator:
                               GuidanceMode.ALL_STOP, nearest, self._stop_message, 0.0, 0.0,
                               n_used)
 
-    def _mines(self, mines_xy: ArrayLike | None
-               ) -> tuple[FloatArray, int, FloatArray, FloatArray]:
-        """``_mines_array`` of the input (read-only) and its two columns, contiguous. Kept while
-        a float64 input array holds the same bytes (the estimates change less often than the
-        steps: the engine and the node hand over the same array until they do)."""
+    def _mines(self, mines_xy: ArrayLike | None) -> _Mines:
+        """``_mines_array`` of the input (read-only), its columns (contiguous) and the buffers
+        of ``_scan``. Kept while a float64 input array holds the same bytes (the estimates
+        change less often than the steps: the engine and the node hand over the same array
+        until they do)."""
         key = None
         if type(mines_xy) is np.ndarray and mines_xy.dtype == _F64:
             key = (mines_xy.shape, mines_xy.tobytes())
@@ -335,8 +371,10 @@ class PathGenerator:
                 return self._mines_val
         mines, n_bad = _mines_array(mines_xy)
         mines.setflags(write=False)
+        n = len(mines)
         val = (mines, n_bad, np.ascontiguousarray(mines[:, 0]),
-               np.ascontiguousarray(mines[:, 1]))
+               np.ascontiguousarray(mines[:, 1]), np.empty(n), np.empty(n),
+               np.empty(n, dtype=np.int64))
         if key is not None:
             self._mines_key, self._mines_val = key, val
         return val
@@ -351,36 +389,37 @@ class PathGenerator:
         p, av, st = self.params, self.params.avoidance, self._state
         first = self._steps == 0
         self._steps += 1
-        mines, n_bad, mx, my = self._mines(mines_xy)
+        mines, n_bad, mx, my, dx, dy, used_buf = self._mines(mines_xy)
         x, y, th = st.x_m, st.y_m, st.theta_rad
         n = len(mx)
-        # ranges by np.hypot (libm's, which math.hypot of CPython is not; inf for a non-finite
-        # row); bearings (np.arctan2 of the same offsets) only where they are used
-        dx, dy = (mx - x, my - y) if n else (mx, my)
-        ranges: list[float] = np.hypot(dx, dy).tolist() if n else []
-        nearest = min(ranges) if n else math.inf
-        prev = self._prev_ranges  # the previous step's (SENSOR_M.M i > 1)
-        self._prev_ranges = ranges
+        # ranges, the mines used (within sensor range and closing) and the first nearest of
+        # them; bearings (np.arctan2 of the offsets) only where they are used
+        prev, range_arr = self._prev_ranges, np.empty(n)
+        nearest, n_used, i_near = _scan(mx, my, x, y, prev, av.sensor_range_m, av.closing_only,
+                                        range_arr, dx, dy, used_buf)
+        nearest = float(nearest)
+        ranges: list[float] = range_arr.tolist()
+        self._prev_ranges = range_arr
         notes = [f'{n_bad} non-finite mine rows ignored'] if n_bad else []
         if first and nearest < av.avoid_range_m:
             notes.append(f'start inside R_avoid: mine {ranges.index(nearest)} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
         if self._stopped:
-            return self._all_stop(mines, *_arrays(ranges, _bearings(dx, dy, ranges, th),
+            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
                                                   _memory(prev, n)), nearest)
         leg_index, reached, finished, speed, speed_rate, switched = \
             self._follower.update_fields(x, y, st.t_s, p.dt_s)
         if finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
         if self._planner is not None:
-            return self._step_planned(mines, *_arrays(ranges, _bearings(dx, dy, ranges, th),
+            return self._step_planned(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
                                                       _memory(prev, n)), nearest, notes,
                                       LegStatus(leg_index, reached, finished, speed,
                                                 speed_rate, switched))
         leg = self.track.leg(leg_index)
         if self._stalled(leg_index, along_track(x, y, leg), st.t_s):
             self._stopped = True
-            return self._all_stop(mines, *_arrays(ranges, _bearings(dx, dy, ranges, th),
+            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
                                                   _memory(prev, n)), nearest, (
                 f'ALL_STOP: no progress on leg {leg_index} for '
                 f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
@@ -393,25 +432,17 @@ class PathGenerator:
             dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
                                           cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
                                           approach_angle_max_rad=p.approach_angle_max_rad)
-        # the mines used: within sensor range and (closing: range below the previous one)
-        sensor = av.sensor_range_m
-        if av.closing_only:
-            n_prev = len(prev)
-            used = [i for i, r in enumerate(ranges)
-                    if r <= sensor and i < n_prev and r < prev[i]]
-        else:
-            used = [i for i, r in enumerate(ranges) if r <= sensor]
-        n_used = len(used)
         dka = 0.0
         if n_used:
-            i = min(used, key=ranges.__getitem__)  # the first nearest of them
+            i = int(i_near)
             if p.all_stop_range_m > 0.0 and ranges[i] <= p.all_stop_range_m:
                 self._stopped = True
-                return self._all_stop(mines, *_arrays(ranges, _bearings(dx, dy, ranges, th),
+                return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
                                                       _memory(prev, n)), nearest, (
                     f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
                     f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
             a = np.arctan2(dy, dx).tolist()
+            used = used_buf[:n_used].tolist()
             dka = avoidance_dkds_finite([ranges[j] for j in used],
                                         [(a[j] - th + math.pi) % _TWO_PI - math.pi
                                          for j in used], av)
