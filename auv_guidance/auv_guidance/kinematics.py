@@ -22,10 +22,14 @@ from enum import Enum
 import numpy as np
 from numpy.typing import NDArray
 
+from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import wrap_angle
 
-__all__ = ['KinematicsMode', 'PathState', 'Reference', 'advance', 'reference', 'with_terms']
+__all__ = ['KinematicsMode', 'PathState', 'Reference', 'advance', 'advance_floats', 'reference',
+           'with_terms']
+
+_wrap = jit(wrap_angle)  # the same function, for the compiled step below
 
 FloatArray = NDArray[np.float64]
 
@@ -49,6 +53,21 @@ class PathState:
     s_m: float = 0.0
     t_s: float = 0.0
 
+    @classmethod
+    def of(cls, x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+           t_s: float) -> PathState:
+        """The object the constructor makes (all fields, positional), without its per-field
+        ``object.__setattr__`` of a frozen dataclass (the per-step call)."""
+        out = object.__new__(cls)
+        d = out.__dict__
+        d['x_m'] = x_m
+        d['y_m'] = y_m
+        d['theta_rad'] = theta_rad
+        d['kappa_per_m'] = kappa_per_m
+        d['s_m'] = s_m
+        d['t_s'] = t_s
+        return out
+
 
 @dataclass(frozen=True)
 class Reference:
@@ -71,6 +90,34 @@ class Reference:
     dkds_path_per_m2: float = 0.0
     dkds_avoid_per_m2: float = 0.0
 
+    @classmethod
+    def of(cls, t_s: float, heading_rad: float, x_m: float, y_m: float,
+           heading_rate_rad_s: float, x_rate_m_s: float, y_rate_m_s: float,
+           heading_accel_rad_s2: float, x_accel_m_s2: float, y_accel_m_s2: float,
+           speed_m_s: float, curvature_per_m: float, dkds_per_m2: float, arc_length_m: float,
+           dkds_path_per_m2: float, dkds_avoid_per_m2: float) -> Reference:
+        """The object the constructor makes (all fields, positional), without its per-field
+        ``object.__setattr__`` of a frozen dataclass (the per-step call)."""
+        out = object.__new__(cls)
+        d = out.__dict__
+        d['t_s'] = t_s
+        d['heading_rad'] = heading_rad
+        d['x_m'] = x_m
+        d['y_m'] = y_m
+        d['heading_rate_rad_s'] = heading_rate_rad_s
+        d['x_rate_m_s'] = x_rate_m_s
+        d['y_rate_m_s'] = y_rate_m_s
+        d['heading_accel_rad_s2'] = heading_accel_rad_s2
+        d['x_accel_m_s2'] = x_accel_m_s2
+        d['y_accel_m_s2'] = y_accel_m_s2
+        d['speed_m_s'] = speed_m_s
+        d['curvature_per_m'] = curvature_per_m
+        d['dkds_per_m2'] = dkds_per_m2
+        d['arc_length_m'] = arc_length_m
+        d['dkds_path_per_m2'] = dkds_path_per_m2
+        d['dkds_avoid_per_m2'] = dkds_avoid_per_m2
+        return out
+
     def yd(self) -> FloatArray:
         """Yd = [psi_d, x_d, y_d]."""
         return np.array([self.heading_rad, self.x_m, self.y_m])
@@ -84,6 +131,7 @@ class Reference:
         return np.array([self.heading_accel_rad_s2, self.x_accel_m_s2, self.y_accel_m_s2])
 
 
+@jit
 def _sinc_half(dtheta: float) -> float:
     """sin(dtheta/2) / (dtheta/2), finite at zero (the thesis' 0/0 at K=0)."""
     h = 0.5 * dtheta
@@ -93,16 +141,23 @@ def _sinc_half(dtheta: float) -> float:
 def advance(state: PathState, *, speed_m_s: float, dkds_per_m2: float, dt_s: float,
             mode: KinematicsMode = KinematicsMode.EXACT) -> PathState:
     """Advance the path one step (IV-17 .. IV-19); curvature changes at the step's end."""
+    return PathState.of(*advance_floats(state.x_m, state.y_m, state.theta_rad, state.kappa_per_m,
+                                        state.s_m, state.t_s, speed_m_s, dkds_per_m2, dt_s,
+                                        mode is KinematicsMode.EXACT))
+
+
+@jit
+def advance_floats(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+                   t_s: float, speed_m_s: float, dkds_per_m2: float, dt_s: float, exact: bool
+                   ) -> tuple[float, float, float, float, float, float]:
+    """``advance`` on the state's floats (x, y, theta, kappa, s, t), positional (compiled in
+    the route rollout, ``planner.rollout``); ``exact``: ``KinematicsMode.EXACT``."""
     ds = speed_m_s * dt_s
-    dtheta = state.kappa_per_m * ds
-    chord = ds * _sinc_half(dtheta) if mode is KinematicsMode.EXACT else ds
-    mid = state.theta_rad + 0.5 * dtheta
-    return PathState(state.x_m + chord * math.cos(mid),  # x, y, theta, kappa, s, t
-                     state.y_m + chord * math.sin(mid),
-                     wrap_angle(state.theta_rad + dtheta),
-                     state.kappa_per_m + dkds_per_m2 * ds,
-                     state.s_m + ds,
-                     state.t_s + dt_s)
+    dtheta = kappa_per_m * ds
+    chord = ds * _sinc_half(dtheta) if exact else ds
+    mid = theta_rad + 0.5 * dtheta
+    return (x_m + chord * math.cos(mid), y_m + chord * math.sin(mid),
+            _wrap(theta_rad + dtheta), kappa_per_m + dkds_per_m2 * ds, s_m + ds, t_s + dt_s)
 
 
 def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
@@ -132,14 +187,15 @@ def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
         else:
             x_accel = (x_rate - previous.x_rate_m_s) / dt_s
             y_accel = (y_rate - previous.y_rate_m_s) / dt_s
-    return Reference(  # (positional: field order; cheaper than keywords per step)
+    return Reference.of(
         state.t_s, th, state.x_m, state.y_m, heading_rate, x_rate, y_rate, heading_accel,
         x_accel, y_accel, u, k, dkds_per_m2, state.s_m, dkds_path_per_m2, dkds_avoid_per_m2)
 
 
 def with_terms(ref: Reference, *, dkds_path_per_m2: float, dkds_avoid_per_m2: float) -> Reference:
     """Copy of ``ref`` carrying the path-keeping and avoidance parts of dk/ds (IV-22)."""
-    return Reference(ref.t_s, ref.heading_rad, ref.x_m, ref.y_m, ref.heading_rate_rad_s,
-                     ref.x_rate_m_s, ref.y_rate_m_s, ref.heading_accel_rad_s2, ref.x_accel_m_s2,
-                     ref.y_accel_m_s2, ref.speed_m_s, ref.curvature_per_m, ref.dkds_per_m2,
-                     ref.arc_length_m, dkds_path_per_m2, dkds_avoid_per_m2)  # (replace's cost)
+    return Reference.of(ref.t_s, ref.heading_rad, ref.x_m, ref.y_m, ref.heading_rate_rad_s,
+                        ref.x_rate_m_s, ref.y_rate_m_s, ref.heading_accel_rad_s2,
+                        ref.x_accel_m_s2, ref.y_accel_m_s2, ref.speed_m_s, ref.curvature_per_m,
+                        ref.dkds_per_m2, ref.arc_length_m, dkds_path_per_m2,
+                        dkds_avoid_per_m2)  # (replace's cost)
