@@ -16,7 +16,7 @@ from auv_dynamics.jit import JIT_AVAILABLE, enable_jit
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import (GuidanceMode, GuidanceOutput, PathGenerator,
-                                         PathGeneratorParams, _scan)
+                                         PathGeneratorParams, _gather, _scan)
 from auv_guidance.waypoints import Track, TrackFollower, Waypoint
 
 U = 0.6096
@@ -66,6 +66,29 @@ def test_scan_equals_vector_formula(compiled: bool) -> None:
     if compiled:
         fn(mx, my, 1.25, -3.5, np.zeros(0), 10.0, False, ranges, dx, dy, used)
         assert np.array_equal(ranges, np.hypot(mx - 1.25, my + 3.5))
+
+
+@pytest.mark.parametrize('compiled', [False, True])
+def test_gather_equals_float_formula(compiled: bool) -> None:
+    """Bearings of the used mines: (atan2 - theta + pi) % 2 pi - pi in Python floats."""
+    if compiled:
+        if not JIT_AVAILABLE:
+            pytest.skip('numba not importable (AUV_NO_JIT=1): the interpreted case covers it')
+        enable_jit()
+    fn = _gather if compiled else getattr(_gather, 'py_func', _gather)
+    rng = np.random.default_rng(5)
+    n = 20_000
+    angles = rng.uniform(-math.pi, math.pi, n)
+    angles[:4] = (math.pi, -math.pi, 0.0, -0.0)
+    ranges = rng.uniform(0.0, 30.0, n)
+    used = rng.permutation(n)[: n // 2].astype(np.int64)
+    for theta in (0.0, 0.7, -3.1, math.pi):
+        r_out, b_out = np.empty(n), np.empty(n)
+        fn(angles, ranges, used, used.size, theta, r_out, b_out)
+        want = [(a - theta + math.pi) % (2.0 * math.pi) - math.pi
+                for a in angles[used].tolist()]
+        assert b_out[:used.size].tolist() == want
+        assert r_out[:used.size].tolist() == ranges[used].tolist()
 
 
 def _outputs(gen: PathGenerator, mines_per_step: list[np.ndarray], same_array: bool

@@ -34,12 +34,13 @@ from enum import Enum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, ft
 from auv_guidance.errors import GuidanceError
 
 __all__ = ['AvoidanceMode', 'AvoidanceParams', 'avoidance_dkds', 'avoidance_dkds_finite',
-           'THESIS_K_SCALE_PER_FT2']
+           'improved_dkds', 'THESIS_K_SCALE_PER_FT2']
 
 FloatArray = NDArray[np.float64]
 
@@ -169,28 +170,89 @@ class AvoidanceParams:
             self.saturation_margin_m
 
 
-def _pairwise_sum(a: list[float], lo: int, n: int) -> float:
-    """numpy's pairwise summation of ``a[lo:lo + n]`` (its ``np.sum`` of a float64 array is
-    ``0.0 +`` this), so that scalar code sums in numpy's order and gives its floats."""
+@jit
+def _block_sum(a: FloatArray, lo: int, n: int) -> float:
+    """numpy's pairwise summation of ``a[lo:lo + n]`` for n <= 128 (one block: eight
+    accumulators)."""
     if n < 8:
         res = 0.0
         for k in range(lo, lo + n):
             res += a[k]
         return res
+    r = a[lo:lo + 8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += a[lo + i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    for k in range(lo + i, lo + n):
+        res += a[k]
+    return res
+
+
+@jit
+def _pairwise_sum(a: FloatArray, lo: int, n: int) -> float:
+    """numpy's pairwise summation of ``a[lo:lo + n]`` (its ``np.sum`` of a float64 array is
+    ``0.0 +`` this), so that scalar code sums in numpy's order and gives its floats: blocks of
+    at most 128, above that the sum of the two halves (``half`` a multiple of 8), evaluated
+    with explicit stacks (numba's cache does not take recursive functions)."""
     if n <= 128:
-        r = a[lo:lo + 8]
-        i = 8
-        while i < n - n % 8:
-            for j in range(8):
-                r[j] += a[lo + i + j]
-            i += 8
-        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-        for k in range(lo + i, lo + n):
-            res += a[k]
-        return res
-    half = n // 2
-    half -= half % 8
-    return _pairwise_sum(a, lo, half) + _pairwise_sum(a, lo + half, n - half)
+        return _block_sum(a, lo, n)
+    task_lo = np.empty(256, dtype=np.int64)  # pending (lo, n); n = -1: add the top two sums
+    task_n = np.empty(256, dtype=np.int64)
+    sums = np.empty(128)
+    task_lo[0], task_n[0] = lo, n
+    tasks, top = 1, 0
+    while tasks:
+        tasks -= 1
+        t_lo, t_n = task_lo[tasks], task_n[tasks]
+        if t_n < 0:
+            top -= 1
+            sums[top - 1] = sums[top - 1] + sums[top]
+        elif t_n <= 128:
+            sums[top] = _block_sum(a, t_lo, t_n)
+            top += 1
+        else:
+            half = t_n // 2
+            half -= half % 8
+            task_lo[tasks], task_n[tasks] = 0, -1  # then add: left + right
+            task_lo[tasks + 1], task_n[tasks + 1] = t_lo + half, t_n - half  # right second
+            task_lo[tasks + 2], task_n[tasks + 2] = t_lo, half  # left first
+            tasks += 3
+    return float(sums[0])
+
+
+@jit
+def improved_dkds(ranges_m: FloatArray, bearings_rad: FloatArray, n: int, avoid_m: float,
+                  sensor_m: float, margin_m: float, range_factor_max: float,
+                  k_scale_per_m2: float) -> float:
+    """IMPROVED delKa of the first ``n`` mines (finite ranges and bearings), per mine in float
+    math and summed in numpy's order (compiled in the offline engine; PLANNED's inner layer)."""
+    r_sat = avoid_m + margin_m
+    terms = np.empty(n)
+    for i in range(n):
+        ri, bi = ranges_m[i], bearings_rad[i]
+        rr = ri if ri > r_sat else r_sat
+        rf = (sensor_m - rr) / (rr - avoid_m)  # (R_s - R)/(R - R_a) in [0, range_factor_max]
+        rf = rf if rf > 0.0 else 0.0
+        terms[i] = ((rf if rf < range_factor_max else range_factor_max)
+                    * max(1.0 - abs(bi) / (0.5 * math.pi), 0.0) * (1.0 if bi >= 0.0 else -1.0))
+    return -k_scale_per_m2 * (0.0 + _pairwise_sum(terms, 0, n))
+
+
+@jit
+def _cottle_weights(ranges_m: FloatArray, bearings_rad: FloatArray, n: int, avoid_m: float,
+                    sensor_m: float, range_factor_max: float, w: FloatArray,
+                    wb: FloatArray) -> None:
+    """COTTLE1993 per mine i < n: w = delKr .* delKb and wb = w .* abs(BRG) (numpy's
+    element-wise operations, in its order); delKr at R == R_avoid: range_factor_max."""
+    for i in range(n):
+        ri, bi = ranges_m[i], bearings_rad[i]
+        den = ri - avoid_m
+        rf = range_factor_max if abs(den) < 1e-12 else abs((sensor_m - ri) / den)
+        w[i] = rf * (1.0 - abs(bi) * 2.0 / math.pi)
+        wb[i] = w[i] * abs(bi)
 
 
 def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
@@ -207,65 +269,41 @@ def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
     Returns:
         delKa; 0.0 for no mines. Always finite for finite inputs.
     """
-    if isinstance(ranges_m, list) and isinstance(bearings_rad, list) and \
-            all(type(v) is float for v in ranges_m + bearings_rad):
-        r_l, b_l = ranges_m, bearings_rad  # floats as they are (the path generator's)
-    else:
-        r = np.asarray(ranges_m, dtype=np.float64).reshape(-1)
-        b = np.asarray(bearings_rad, dtype=np.float64).reshape(-1)
-        r_l, b_l = r.tolist(), b.tolist()
-    if len(r_l) != len(b_l):
-        raise GuidanceError(f'avoidance_dkds: ranges_m ({len(r_l)},) and bearings_rad '
-                            f'({len(b_l)},) must have the same length')
-    keep = [i for i, (ri, bi) in enumerate(zip(r_l, b_l, strict=True))
-            if math.isfinite(ri) and math.isfinite(bi)]
-    if len(keep) < len(r_l):
-        r_l, b_l = [r_l[i] for i in keep], [b_l[i] for i in keep]
-    return avoidance_dkds_finite(r_l, b_l, params)
+    r = np.array(ranges_m, dtype=np.float64).reshape(-1)
+    b = np.array(bearings_rad, dtype=np.float64).reshape(-1)
+    if r.size != b.size:
+        raise GuidanceError(f'avoidance_dkds: ranges_m ({r.size},) and bearings_rad '
+                            f'({b.size},) must have the same length')
+    keep = np.isfinite(r) & np.isfinite(b)
+    if not keep.all():
+        r, b = r[keep], b[keep]
+    return avoidance_dkds_finite(r, b, r.size, params)
 
 
-def avoidance_dkds_finite(ranges_m: list[float], bearings_rad: list[float],
+def avoidance_dkds_finite(ranges_m: FloatArray, bearings_rad: FloatArray, n: int,
                           params: AvoidanceParams) -> float:
-    """``avoidance_dkds`` of finite float lists of equal length, unchecked (its body; the path
-    generator calls it per step with the floats of the mines it selected)."""
-    n = len(ranges_m)
+    """``avoidance_dkds`` of the first ``n`` entries of finite float64 arrays, unchecked (its
+    body; the path generator calls it per step with the mines it selected)."""
     if not n:
         return 0.0
-    avoid, sensor = params.avoid_range_m, params.sensor_range_m
-    rf_max = params.range_factor_max
-    if params.mode is not AvoidanceMode.COTTLE1993:  # IMPROVED (PLANNED's inner layer)
-        # per mine in float math (a handful of mines: cheaper than small arrays), summed in
-        # numpy's order. Range factor (R_s - R)/(R - R_a) clipped to [0, range_factor_max].
-        r_sat = avoid + params.saturation_margin_m
-        terms = []
-        for ri, bi in zip(ranges_m, bearings_rad, strict=True):
-            rr = ri if ri > r_sat else r_sat
-            rf = (sensor - rr) / (rr - avoid)
-            rf = rf if rf > 0.0 else 0.0
-            terms.append((rf if rf < rf_max else rf_max)
-                         * max(1.0 - abs(bi) / (0.5 * math.pi), 0.0)
-                         * (1.0 if bi >= 0.0 else -1.0))
-        return -params.k_scale_per_m2 * (0.0 + _pairwise_sum(terms, 0, n))
+    p = params
+    if p.mode is not AvoidanceMode.COTTLE1993:  # IMPROVED (PLANNED's inner layer)
+        return float(improved_dkds(ranges_m, bearings_rad, n, p.avoid_range_m, p.sensor_range_m,
+                                   p.saturation_margin_m, p.range_factor_max, p.k_scale_per_m2))
     # COTTLE1993: delKr = abs((Rs - R)./(R - Ra)); delKb = 1 - abs(BRG)*2/pi;
     # delKa = -sum(delKr.*delKb.*abs(BRG)/BRG)*Kscale  (MATLAB: (a*b')/(b*b'), a scalar).
-    # Per mine in float math (numpy's element-wise operations, in its order); the two dot
-    # products by numpy (its BLAS sums in its own order) except for one mine (one product).
-    rfbf = []
-    for ri, bi in zip(ranges_m, bearings_rad, strict=True):
-        den = ri - avoid
-        rf = rf_max if abs(den) < 1e-12 else abs((sensor - ri) / den)
-        rfbf.append(rf * (1.0 - abs(bi) * 2.0 / math.pi))
+    # The two dot products by numpy (its BLAS sums in its own order), one mine: one product.
+    w, wb = np.empty(n), np.empty(n)
+    _cottle_weights(ranges_m, bearings_rad, n, p.avoid_range_m, p.sensor_range_m,
+                    p.range_factor_max, w, wb)
+    b = bearings_rad[:n]
     if n == 1:
-        b0 = bearings_rad[0]
+        b0 = float(b[0])
         bb = 0.0 + b0 * b0
-        ab = 0.0 + rfbf[0] * abs(b0) * b0
+        ab = 0.0 + float(wb[0]) * b0
     else:  # (ndarray.dot: np.dot's BLAS call, with less overhead)
-        b = np.array(bearings_rad)
         bb = float(b.dot(b))
-        ab = float(np.array([v * abs(bi) for v, bi in zip(rfbf, bearings_rad, strict=True)]
-                            ).dot(b))
+        ab = float(wb.dot(b))
     if bb == 0.0:  # all bearings 0: per-mine sign +1
-        signed = [v * (1.0 if bi >= 0.0 else -1.0)
-                  for v, bi in zip(rfbf, bearings_rad, strict=True)]
-        return float(-params.k_scale_per_m2 * np.sum(np.array(signed)))
-    return -params.k_scale_per_m2 * ab / bb
+        return float(-p.k_scale_per_m2 * np.sum(w * np.where(b >= 0.0, 1.0, -1.0)))
+    return -p.k_scale_per_m2 * ab / bb

@@ -233,6 +233,17 @@ def _scan(mx: FloatArray, my: FloatArray, x_m: float, y_m: float, prev: FloatArr
     return nearest, n_used, best
 
 
+@jit
+def _gather(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
+            theta_rad: float, r_out: FloatArray, b_out: FloatArray) -> None:
+    """The ranges and the bearings relative to ``theta_rad`` (wrapped to [-pi, pi), from the
+    ``np.arctan2`` angles) of the mines ``used[:n_used]`` into ``r_out``, ``b_out``."""
+    for k in range(n_used):
+        j = used[k]
+        r_out[k] = ranges[j]
+        b_out[k] = (angles[j] - theta_rad + math.pi) % _TWO_PI - math.pi
+
+
 def _arrays(ranges: FloatArray, bearings: list[float], prev: list[float]
             ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The ranges (an array of the step, not written to) and the per-mine lists as float
@@ -242,8 +253,10 @@ def _arrays(ranges: FloatArray, bearings: list[float], prev: list[float]
 
 
 _F64 = np.dtype(np.float64)
-# the mines, non-finite rows, x and y columns, and the dx, dy, used buffers of ``_scan``
-_Mines = tuple[FloatArray, int, FloatArray, FloatArray, FloatArray, FloatArray, IntArray]
+# the mines, non-finite rows, x and y columns, the dx, dy, used buffers of ``_scan`` and
+# the range and bearing buffers of ``_gather``
+_Mines = tuple[FloatArray, int, FloatArray, FloatArray, FloatArray, FloatArray, IntArray,
+               FloatArray, FloatArray]
 
 
 class PathGenerator:
@@ -360,9 +373,9 @@ class PathGenerator:
 
     def _mines(self, mines_xy: ArrayLike | None) -> _Mines:
         """``_mines_array`` of the input (read-only), its columns (contiguous) and the buffers
-        of ``_scan``. Kept while a float64 input array holds the same bytes (the estimates
-        change less often than the steps: the engine and the node hand over the same array
-        until they do)."""
+        of ``_scan`` and ``_gather``. Kept while a float64 input array holds the same bytes
+        (the estimates change less often than the steps: the engine and the node hand over the
+        same array until they do)."""
         key = None
         if type(mines_xy) is np.ndarray and mines_xy.dtype == _F64:
             key = (mines_xy.shape, mines_xy.tobytes())
@@ -374,7 +387,7 @@ class PathGenerator:
         n = len(mines)
         val = (mines, n_bad, np.ascontiguousarray(mines[:, 0]),
                np.ascontiguousarray(mines[:, 1]), np.empty(n), np.empty(n),
-               np.empty(n, dtype=np.int64))
+               np.empty(n, dtype=np.int64), np.empty(n), np.empty(n))
         if key is not None:
             self._mines_key, self._mines_val = key, val
         return val
@@ -389,7 +402,7 @@ class PathGenerator:
         p, av, st = self.params, self.params.avoidance, self._state
         first = self._steps == 0
         self._steps += 1
-        mines, n_bad, mx, my, dx, dy, used_buf = self._mines(mines_xy)
+        mines, n_bad, mx, my, dx, dy, used_buf, r_used, b_used = self._mines(mines_xy)
         x, y, th = st.x_m, st.y_m, st.theta_rad
         n = len(mx)
         # ranges, the mines used (within sensor range and closing) and the first nearest of
@@ -441,11 +454,8 @@ class PathGenerator:
                                                       _memory(prev, n)), nearest, (
                     f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
                     f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
-            a = np.arctan2(dy, dx).tolist()
-            used = used_buf[:n_used].tolist()
-            dka = avoidance_dkds_finite([ranges[j] for j in used],
-                                        [(a[j] - th + math.pi) % _TWO_PI - math.pi
-                                         for j in used], av)
+            _gather(np.arctan2(dy, dx), range_arr, used_buf, n_used, th, r_used, b_used)
+            dka = avoidance_dkds_finite(r_used, b_used, n_used, av)
         # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
         # shared with the planned mode and its rollouts)
         total, self._state = integrate(st, dkp + dka, speed, self._limits)
