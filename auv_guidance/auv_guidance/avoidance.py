@@ -185,10 +185,10 @@ def _block_sum(a: FloatArray, lo: int, n: int) -> float:
         for j in range(8):
             r[j] += a[lo + i + j]
         i += 8
-    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    acc: float = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
     for k in range(lo + i, lo + n):
-        res += a[k]
-    return res
+        acc += a[k]
+    return acc
 
 
 @jit

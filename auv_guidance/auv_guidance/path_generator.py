@@ -44,15 +44,17 @@ from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkd
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference, reference
 from auv_guidance.planned_step import PlannerCore
-from auv_guidance.planner import FollowLimits, Route, integrate
-from auv_guidance.steering import (SteeringMode, along_track, signed_cross_track, steering_dkds,
-                                   steering_dkds_saturated)
+from auv_guidance.planner import FollowLimits, Route, integrate, integrate_floats
+from auv_guidance.steering import (SteeringMode, along_track, cross_xy, saturated_law,
+                                   signed_cross_track, steering_dkds)
 from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFollower
 
 __all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+
+_wrap = jit(wrap_angle)  # the same function, for the compiled step below
 _TWO_PI = 2.0 * math.pi
 
 
@@ -199,7 +201,8 @@ def _bearings(dx: FloatArray, dy: FloatArray, ranges: list[float], theta_rad: fl
 
 def _memory(prev: FloatArray, n: int) -> list[float]:
     """The previous step's ranges for ``n`` mines (no memory: NaN, not closing)."""
-    return prev.tolist()[:n] + [math.nan] * (n - len(prev))
+    head: list[float] = prev.tolist()[:n]
+    return head + [math.nan] * (n - len(prev))
 
 
 @jit
@@ -242,6 +245,24 @@ def _gather(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
         j = used[k]
         r_out[k] = ranges[j]
         b_out[k] = (angles[j] - theta_rad + math.pi) % _TWO_PI - math.pi
+
+
+@jit
+def _track_step(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+                t_s: float, x0_m: float, y0_m: float, ux: float, uy: float, heading_rad: float,
+                dkds_avoid: float, speed_m_s: float, k: float, amax: float, kappa_max: float,
+                dkds_max: float, speed_nominal: float, dt_s: float, exact: bool
+                ) -> tuple[float, float, float, float, float, float, float, float, float, float]:
+    """One SATURATED step along a leg (start (x0, y0), unit direction (ux, uy), heading) from
+    the path state's floats: D, dtheta, delKp (``saturated_law``) and ``integrate`` of delKp +
+    ``dkds_avoid``. Returns (D, dtheta, delKp, dkappa/ds applied, x, y, theta, kappa, s, t)."""
+    d = cross_xy(x_m, y_m, x0_m, y0_m, ux, uy)
+    dtheta = _wrap(theta_rad - heading_rad)
+    dkp = saturated_law(kappa_per_m, 0.0, dtheta, d, k, amax, kappa_max)
+    total, x, y, th, kap, s, t = integrate_floats(x_m, y_m, theta_rad, kappa_per_m, s_m, t_s,
+                                                  dkp + dkds_avoid, speed_m_s, kappa_max,
+                                                  dkds_max, speed_nominal, dt_s, exact)
+    return d, dtheta, dkp, total, x, y, th, kap, s, t
 
 
 def _arrays(ranges: FloatArray, bearings: list[float], prev: list[float]
@@ -436,15 +457,6 @@ class PathGenerator:
                                                   _memory(prev, n)), nearest, (
                 f'ALL_STOP: no progress on leg {leg_index} for '
                 f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
-        d = signed_cross_track(x, y, leg)
-        dtheta = wrap_angle(th - leg.heading_rad)
-        if p.steering is SteeringMode.LINEAR:
-            dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
-                                cross_track=d, k=p.k_per_m)
-        else:
-            dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
-                                          cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
-                                          approach_angle_max_rad=p.approach_angle_max_rad)
         dka = 0.0
         if n_used:
             i = int(i_near)
@@ -456,9 +468,23 @@ class PathGenerator:
                     f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
             _gather(np.arctan2(dy, dx), range_arr, used_buf, n_used, th, r_used, b_used)
             dka = avoidance_dkds_finite(r_used, b_used, n_used, av)
-        # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
-        # shared with the planned mode and its rollouts)
-        total, self._state = integrate(st, dkp + dka, speed, self._limits)
+        # delKp; dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one
+        # law, shared with the planned mode and its rollouts)
+        lim = self._limits
+        if p.steering is SteeringMode.LINEAR:
+            d = signed_cross_track(x, y, leg)
+            dtheta = wrap_angle(th - leg.heading_rad)
+            dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
+                                cross_track=d, k=p.k_per_m)
+            total, self._state = integrate(st, dkp + dka, speed, lim)
+        else:  # the same in one compiled call
+            ux, uy = leg.unit
+            d, dtheta, dkp, total, *new = _track_step(
+                x, y, th, st.kappa_per_m, st.s_m, st.t_s, leg.x0_m, leg.y0_m, ux, uy,
+                leg.heading_rad, dka, speed, p.k_per_m, p.approach_angle_max_rad,
+                p.kappa_max_per_m, lim.dkds_max_per_m2, lim.speed_nominal_m_s, p.dt_s,
+                p.kinematics is KinematicsMode.EXACT)
+            self._state = PathState.of(*new)
         ref = reference(st, speed_m_s=speed, speed_rate_m_s2=speed_rate, dkds_per_m2=total,
                         dt_s=p.dt_s, mode=p.kinematics, previous=self._prev_ref,
                         dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)

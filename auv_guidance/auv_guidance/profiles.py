@@ -138,7 +138,7 @@ class ProfileReferenceGenerator:
         k_next = self.profile.kappa(s_rel + ds)
         nxt = advance(st, speed_m_s=self.speed_m_s, dkds_per_m2=(k_next - st.kappa_per_m) / ds,
                       dt_s=self.dt_s, mode=self.mode)
-        self._state = replace(nxt, kappa_per_m=k_next)
+        self._state = PathState.of(nxt.x_m, nxt.y_m, nxt.theta_rad, k_next, nxt.s_m, nxt.t_s)
         self._previous = ref
         return ref
 
