@@ -248,24 +248,34 @@ def point_clearance(x_m: float, y_m: float, mines_xy: FloatArray) -> float:
 
 
 @lru_cache(maxsize=8)
-def _hold_sides(spec: SearchSpec) -> list[list[FloatArray]]:
+def _expansion_tables(spec: SearchSpec) -> tuple[list[list[FloatArray]], list[list[list[int]]],
+                                                 list[list[float]]]:
     """Per heading bin and level: the unit vectors (T, 2) to starboard of each primitive's end
-    heading (a holding circle's centre direction), numpy's cos and sin as the search used."""
-    th_s = _primitives(spec)[2]
-    return [[np.stack([np.cos(hd[:, -1] + 0.5 * math.pi), np.sin(hd[:, -1] + 0.5 * math.pi)],
-                      axis=-1) for hd in per_bin] for per_bin in th_s]
+    heading (a holding circle's centre direction; numpy's cos and sin, as the search used) and
+    the end bins (as ints); per level and transition: the cost of the primitive without a
+    clearance cost (the search's expression, in Python floats: numpy's floats)."""
+    _, end_bin, th_s, _ = _primitives(spec)
+    sides = [[np.stack([np.cos(hd[:, -1] + 0.5 * math.pi), np.sin(hd[:, -1] + 0.5 * math.pi)],
+                       axis=-1) for hd in per_bin] for per_bin in th_s]
+    ends = [[e.tolist() for e in per_bin] for per_bin in end_bin]
+    fr, step = list(spec.curvature_fractions), spec.step_m
+    cost = [[step * (1.0 + spec.turn_cost * abs(fr[j]) + spec.switch_cost * abs(fr[j] - fr[lv])
+                     + 0.0) for j in spec.transitions(lv)] for lv in range(len(fr))]
+    return sides, ends, cost
 
 
 @jit
 def _clearances(px: FloatArray, py: FloatArray, mines_xy: FloatArray) -> FloatArray:
     """``min_clearance`` of the points (px, py) (P,) to finite (N >= 1, 2) mines, the same
-    floats (per mine over all points: few array operations when interpreted)."""
-    best = np.full(len(px), np.inf)
-    for j in range(len(mines_xy)):
-        dx = px - mines_xy[j, 0]
-        dy = py - mines_xy[j, 1]
-        best = np.minimum(best, dx * dx + dy * dy)
-    return np.sqrt(best)
+    floats (few array operations when interpreted)."""
+    dx = px[:, None] - mines_xy[:, 0][None, :]  # (P, N)
+    dy = py[:, None] - mines_xy[:, 1][None, :]
+    d2 = dx * dx + dy * dy
+    best = d2[:, 0].copy()
+    for j in range(1, len(mines_xy)):  # the least over the mines (numba has no min(axis=))
+        best = np.minimum(best, d2[:, j])
+    out: FloatArray = np.sqrt(best)
+    return out
 
 
 @jit
@@ -291,11 +301,11 @@ def _expand(off: FloatArray, x_m: float, y_m: float, mines_xy: FloatArray, floor
         px = np.concatenate((px, ends[:, 0] + sx, ends[:, 0] - sx))
         py = np.concatenate((py, ends[:, 1] + sy, ends[:, 1] - sy))
     clr = _clearances(px, py, mines_xy) if len(mines_xy) else np.full(len(px), np.inf)
-    ok = np.empty(t_n, dtype=np.bool_)
-    for t in range(t_n):
-        ok[t] = np.all(clr[t * s_n:(t + 1) * s_n] >= floor_m)
+    n = t_n * s_n
+    ok = clr[0:n:s_n] >= floor_m  # every sample of each primitive: sample i of all,
+    for i in range(1, s_n):  # for i < S
+        ok &= clr[i:n:s_n] >= floor_m
     if hold and ok.any():
-        n = t_n * s_n
         hold_ok = (clr[n:n + t_n] >= hold_clear_m) | (clr[n + t_n:] >= hold_clear_m)
         if not start_holds:
             hold_ok |= np.hypot(ends[:, 0] - x0_m, ends[:, 1] - y0_m) < 2.0 * hold_radius_m
@@ -303,7 +313,7 @@ def _expand(off: FloatArray, x_m: float, y_m: float, mines_xy: FloatArray, floor
     if len(box):
         ok &= ((ends[:, 0] >= box[0]) & (ends[:, 0] <= box[1])
                & (ends[:, 1] >= box[2]) & (ends[:, 1] <= box[3]))
-    return ends, clr[s_n - 1::s_n].copy(), ok
+    return ends, clr[s_n - 1:n:s_n].copy(), ok
 
 
 def search_box(mines: FloatArray, points: FloatArray, pad_m: float
@@ -342,7 +352,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
     """
     mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
     mines = mines[np.all(np.isfinite(mines), axis=1)]
-    off, end_bin, _, kap = _primitives(replace(spec, max_expansions=1))  # cache key
+    off, _, _, kap = _primitives(replace(spec, max_expansions=1))  # cache key
     nb, cell, step = spec.heading_bins, spec.cell_m, spec.step_m
     fr = np.array(spec.curvature_fractions)
     lv0 = int(np.argmin(np.abs(fr * spec.kappa_max_per_m - start_kappa_per_m))) \
@@ -370,7 +380,7 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
         cc0 = np.array([[x0, y0]]) + np.stack([side0, -side0]) * hold_radius_m
         start_holds = bool(np.any(min_clearance(cc0, mines) >= clearance_m + hold_radius_m))
     trs = [spec.transitions(lv) for lv in range(len(fr))]
-    sides = _hold_sides(replace(spec, max_expansions=1))
+    sides, end_bins, costs = _expansion_tables(replace(spec, max_expansions=1))
     hold_clear = clearance_m + hold_radius_m
     box = np.array(bounds if bounds is not None else (), dtype=np.float64)
     soft = spec.soft_clearance_m
@@ -405,18 +415,19 @@ def search_route(mines_xy_m: FloatArray, *, start_xy_m: tuple[float, float],
             1.0 - min_clearance(off[b][lv] + (x, y), mines) / soft, 0.0, None), axis=1) \
             if soft_cost else None
         ends_l, clr_l = ends_a.tolist(), clr_end.tolist()
+        bins_l, cost_l, g0 = end_bins[b][lv], costs[lv], g_cost[nid]
         for t, good in enumerate(ok.tolist()):
             if not good:
                 continue
             j = tr[t]
             nx, ny = ends_l[t]
-            nbin = int(end_bin[b][lv][t])
+            nbin = bins_l[t]
             k2 = (math.floor(nx / cell), math.floor(ny / cell), nbin, j if spec.clothoid else 0)
             if k2 in closed:
                 continue
-            g = g_cost[nid] + step * (1.0 + spec.turn_cost * abs(fr[j])
-                                      + spec.switch_cost * abs(fr[j] - f_prev)
-                                      + (0.0 if short is None else float(short[t])))
+            g = g0 + (cost_l[t] if short is None else step * (
+                1.0 + spec.turn_cost * abs(fr[j]) + spec.switch_cost * abs(fr[j] - f_prev)
+                + float(short[t])))
             if g >= best.get(k2, math.inf):
                 continue
             best[k2] = g
