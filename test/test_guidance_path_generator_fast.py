@@ -8,6 +8,7 @@ written in the thesis module docstring).
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -33,13 +34,19 @@ def _scan_numpy(mx: np.ndarray, my: np.ndarray, x: float, y: float, prev: np.nda
     return ranges, used
 
 
+def _kernel(fn: Any, compiled: bool) -> Any:
+    """The compiled function (skip without numba) or its plain Python version."""
+    if not compiled:
+        return getattr(fn, 'py_func', fn)
+    if not JIT_AVAILABLE:
+        pytest.skip('numba not importable (AUV_NO_JIT=1): the interpreted case covers it')
+    enable_jit()
+    return fn
+
+
 @pytest.mark.parametrize('compiled', [False, True])
 def test_scan_equals_vector_formula(compiled: bool) -> None:
-    if compiled:
-        if not JIT_AVAILABLE:
-            pytest.skip('numba not importable (AUV_NO_JIT=1): the interpreted case covers it')
-        enable_jit()
-    fn = _scan if compiled else getattr(_scan, 'py_func', _scan)
+    fn = _kernel(_scan, compiled)
     rng = np.random.default_rng(7)
     for trial in range(300):
         n = int(rng.integers(0, 25))
@@ -71,11 +78,7 @@ def test_scan_equals_vector_formula(compiled: bool) -> None:
 @pytest.mark.parametrize('compiled', [False, True])
 def test_gather_equals_float_formula(compiled: bool) -> None:
     """Bearings of the used mines: (atan2 - theta + pi) % 2 pi - pi in Python floats."""
-    if compiled:
-        if not JIT_AVAILABLE:
-            pytest.skip('numba not importable (AUV_NO_JIT=1): the interpreted case covers it')
-        enable_jit()
-    fn = _gather if compiled else getattr(_gather, 'py_func', _gather)
+    fn = _kernel(_gather, compiled)
     rng = np.random.default_rng(5)
     n = 20_000
     angles = rng.uniform(-math.pi, math.pi, n)
