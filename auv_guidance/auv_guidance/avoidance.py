@@ -40,7 +40,7 @@ from auv_dynamics.units import FT_TO_M, ft
 from auv_guidance.errors import GuidanceError
 
 __all__ = ['AvoidanceMode', 'AvoidanceParams', 'avoidance_dkds', 'avoidance_dkds_finite',
-           'improved_dkds', 'THESIS_K_SCALE_PER_FT2']
+           'cottle_dkds', 'cottle_weights', 'improved_dkds', 'THESIS_K_SCALE_PER_FT2']
 
 FloatArray = NDArray[np.float64]
 
@@ -242,7 +242,7 @@ def improved_dkds(ranges_m: FloatArray, bearings_rad: FloatArray, n: int, avoid_
 
 
 @jit
-def _cottle_weights(ranges_m: FloatArray, bearings_rad: FloatArray, n: int, avoid_m: float,
+def cottle_weights(ranges_m: FloatArray, bearings_rad: FloatArray, n: int, avoid_m: float,
                     sensor_m: float, range_factor_max: float, w: FloatArray,
                     wb: FloatArray) -> None:
     """COTTLE1993 per mine i < n: w = delKr .* delKb and wb = w .* abs(BRG) (numpy's
@@ -292,11 +292,17 @@ def avoidance_dkds_finite(ranges_m: FloatArray, bearings_rad: FloatArray, n: int
                                    p.saturation_margin_m, p.range_factor_max, p.k_scale_per_m2))
     # COTTLE1993: delKr = abs((Rs - R)./(R - Ra)); delKb = 1 - abs(BRG)*2/pi;
     # delKa = -sum(delKr.*delKb.*abs(BRG)/BRG)*Kscale  (MATLAB: (a*b')/(b*b'), a scalar).
-    # The two dot products by numpy (its BLAS sums in its own order), one mine: one product.
     w, wb = np.empty(n), np.empty(n)
-    _cottle_weights(ranges_m, bearings_rad, n, p.avoid_range_m, p.sensor_range_m,
-                    p.range_factor_max, w, wb)
-    b = bearings_rad[:n]
+    cottle_weights(ranges_m, bearings_rad, n, p.avoid_range_m, p.sensor_range_m,
+                   p.range_factor_max, w, wb)
+    return cottle_dkds(w, wb, bearings_rad, n, p.k_scale_per_m2)
+
+
+def cottle_dkds(w: FloatArray, wb: FloatArray, bearings_rad: FloatArray, n: int,
+                k_scale_per_m2: float) -> float:
+    """COTTLE1993 delKa of the first ``n`` mines from their ``cottle_weights``: the two dot
+    products by numpy (its BLAS sums in its own order), one mine: one product."""
+    b, w, wb = bearings_rad[:n], w[:n], wb[:n]
     if n == 1:
         b0 = float(b[0])
         bb = 0.0 + b0 * b0
@@ -305,5 +311,5 @@ def avoidance_dkds_finite(ranges_m: FloatArray, bearings_rad: FloatArray, n: int
         bb = float(b.dot(b))
         ab = float(wb.dot(b))
     if bb == 0.0:  # all bearings 0: per-mine sign +1
-        return float(-p.k_scale_per_m2 * np.sum(w * np.where(b >= 0.0, 1.0, -1.0)))
-    return -p.k_scale_per_m2 * ab / bb
+        return float(-k_scale_per_m2 * np.sum(w * np.where(b >= 0.0, 1.0, -1.0)))
+    return -k_scale_per_m2 * ab / bb

@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from enum import Enum
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,12 +41,13 @@ from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
-from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds_finite
+from auv_guidance.avoidance import (AvoidanceMode, AvoidanceParams, cottle_dkds, cottle_weights,
+                                    improved_dkds)
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference, reference
 from auv_guidance.planned_step import PlannerCore
 from auv_guidance.planner import FollowLimits, Route, integrate, integrate_floats
-from auv_guidance.steering import (SteeringMode, along_track, cross_xy, saturated_law,
+from auv_guidance.steering import (SteeringMode, along_track, along_xy, cross_xy, saturated_law,
                                    signed_cross_track, steering_dkds)
 from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFollower
 
@@ -248,21 +250,40 @@ def _gather(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
 
 
 @jit
+def _avoid(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
+           theta_rad: float, improved: bool, avoid_m: float, sensor_m: float, margin_m: float,
+           range_factor_max: float, k_scale_per_m2: float, r_out: FloatArray, b_out: FloatArray,
+           w: FloatArray, wb: FloatArray) -> float:
+    """``_gather`` of the used mines, then IMPROVED: delKa (``improved_dkds``); COTTLE1993: their
+    ``cottle_weights`` into ``w``, ``wb`` and NaN (``cottle_dkds``, numpy's dot products,
+    follows)."""
+    _gather(angles, ranges, used, n_used, theta_rad, r_out, b_out)
+    if improved:
+        return improved_dkds(r_out, b_out, n_used, avoid_m, sensor_m, margin_m,
+                             range_factor_max, k_scale_per_m2)
+    cottle_weights(r_out, b_out, n_used, avoid_m, sensor_m, range_factor_max, w, wb)
+    return math.nan
+
+
+@jit
 def _track_step(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
                 t_s: float, x0_m: float, y0_m: float, ux: float, uy: float, heading_rad: float,
                 dkds_avoid: float, speed_m_s: float, k: float, amax: float, kappa_max: float,
                 dkds_max: float, speed_nominal: float, dt_s: float, exact: bool
-                ) -> tuple[float, float, float, float, float, float, float, float, float, float]:
+                ) -> tuple[float, float, float, float, float, float, float, float, float, float,
+                           float]:
     """One SATURATED step along a leg (start (x0, y0), unit direction (ux, uy), heading) from
-    the path state's floats: D, dtheta, delKp (``saturated_law``) and ``integrate`` of delKp +
-    ``dkds_avoid``. Returns (D, dtheta, delKp, dkappa/ds applied, x, y, theta, kappa, s, t)."""
+    the path state's floats: the along-track progress, D, dtheta, delKp (``saturated_law``) and
+    ``integrate`` of delKp + ``dkds_avoid``. Returns (progress, D, dtheta, delKp, dkappa/ds
+    applied, x, y, theta, kappa, s, t)."""
+    along = along_xy(x_m, y_m, x0_m, y0_m, ux, uy)
     d = cross_xy(x_m, y_m, x0_m, y0_m, ux, uy)
     dtheta = _wrap(theta_rad - heading_rad)
     dkp = saturated_law(kappa_per_m, 0.0, dtheta, d, k, amax, kappa_max)
     total, x, y, th, kap, s, t = integrate_floats(x_m, y_m, theta_rad, kappa_per_m, s_m, t_s,
                                                   dkp + dkds_avoid, speed_m_s, kappa_max,
                                                   dkds_max, speed_nominal, dt_s, exact)
-    return d, dtheta, dkp, total, x, y, th, kap, s, t
+    return along, d, dtheta, dkp, total, x, y, th, kap, s, t
 
 
 def _arrays(ranges: FloatArray, bearings: list[float], prev: list[float]
@@ -274,10 +295,20 @@ def _arrays(ranges: FloatArray, bearings: list[float], prev: list[float]
 
 
 _F64 = np.dtype(np.float64)
-# the mines, non-finite rows, x and y columns, the dx, dy, used buffers of ``_scan`` and
-# the range and bearing buffers of ``_gather``
-_Mines = tuple[FloatArray, int, FloatArray, FloatArray, FloatArray, FloatArray, IntArray,
-               FloatArray, FloatArray]
+class _Mines(NamedTuple):
+    """The mines of a step (read-only) and the per-mine buffers of the compiled calls."""
+
+    mines: FloatArray  # (N, 2), non-finite rows as +inf
+    n_bad: int  # non-finite rows
+    x: FloatArray  # the columns, contiguous
+    y: FloatArray
+    dx: FloatArray  # _scan: offsets from the path point
+    dy: FloatArray
+    used: IntArray  # _scan: indices of the mines used
+    r_used: FloatArray  # _avoid: their ranges, bearings and COTTLE1993 weights
+    b_used: FloatArray
+    w: FloatArray
+    wb: FloatArray
 
 
 class PathGenerator:
@@ -394,7 +425,7 @@ class PathGenerator:
 
     def _mines(self, mines_xy: ArrayLike | None) -> _Mines:
         """``_mines_array`` of the input (read-only), its columns (contiguous) and the buffers
-        of ``_scan`` and ``_gather``. Kept while a float64 input array holds the same bytes
+        of the compiled calls. Kept while a float64 input array holds the same bytes
         (the estimates change less often than the steps: the engine and the node hand over the
         same array until they do)."""
         key = None
@@ -406,9 +437,10 @@ class PathGenerator:
         mines, n_bad = _mines_array(mines_xy)
         mines.setflags(write=False)
         n = len(mines)
-        val = (mines, n_bad, np.ascontiguousarray(mines[:, 0]),
-               np.ascontiguousarray(mines[:, 1]), np.empty(n), np.empty(n),
-               np.empty(n, dtype=np.int64), np.empty(n), np.empty(n))
+        val = _Mines(mines, n_bad, np.ascontiguousarray(mines[:, 0]),
+                     np.ascontiguousarray(mines[:, 1]), np.empty(n), np.empty(n),
+                     np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n),
+                     np.empty(n))
         if key is not None:
             self._mines_key, self._mines_val = key, val
         return val
@@ -423,18 +455,19 @@ class PathGenerator:
         p, av, st = self.params, self.params.avoidance, self._state
         first = self._steps == 0
         self._steps += 1
-        mines, n_bad, mx, my, dx, dy, used_buf, r_used, b_used = self._mines(mines_xy)
+        m = self._mines(mines_xy)
+        mines, dx, dy = m.mines, m.dx, m.dy
         x, y, th = st.x_m, st.y_m, st.theta_rad
-        n = len(mx)
+        n = len(mines)
         # ranges, the mines used (within sensor range and closing) and the first nearest of
         # them; bearings (np.arctan2 of the offsets) only where they are used
         prev, range_arr = self._prev_ranges, np.empty(n)
-        nearest, n_used, i_near = _scan(mx, my, x, y, prev, av.sensor_range_m, av.closing_only,
-                                        range_arr, dx, dy, used_buf)
+        nearest, n_used, i_near = _scan(m.x, m.y, x, y, prev, av.sensor_range_m,
+                                        av.closing_only, range_arr, dx, dy, m.used)
         nearest = float(nearest)
         ranges: list[float] = range_arr.tolist()
         self._prev_ranges = range_arr
-        notes = [f'{n_bad} non-finite mine rows ignored'] if n_bad else []
+        notes = [f'{m.n_bad} non-finite mine rows ignored'] if m.n_bad else []
         if first and nearest < av.avoid_range_m:
             notes.append(f'start inside R_avoid: mine {ranges.index(nearest)} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
@@ -451,39 +484,47 @@ class PathGenerator:
                                       LegStatus(leg_index, reached, finished, speed,
                                                 speed_rate, switched))
         leg = self.track.leg(leg_index)
-        if self._stalled(leg_index, along_track(x, y, leg), st.t_s):
+        # delKa (IV-24) of the mines used, delKp, the dkappa/ds clip, the dk/ds that the kappa
+        # clip leaves in effect, the advance (one law, shared with the planned mode and its
+        # rollouts): computed first, kept only if neither ALL_STOP test below latches
+        dka = 0.0
+        if n_used:
+            improved = av.mode is not AvoidanceMode.COTTLE1993
+            dka = _avoid(np.arctan2(dy, dx), range_arr, m.used, n_used, th, improved,
+                         av.avoid_range_m, av.sensor_range_m, av.saturation_margin_m,
+                         av.range_factor_max, av.k_scale_per_m2, m.r_used, m.b_used, m.w, m.wb)
+            dka = float(dka) if improved else cottle_dkds(m.w, m.wb, m.b_used, n_used,
+                                                          av.k_scale_per_m2)
+        lim = self._limits
+        if p.steering is SteeringMode.LINEAR:
+            along = along_track(x, y, leg)
+        else:  # the SATURATED step in one compiled call
+            ux, uy = leg.unit
+            along, d, dtheta, dkp, total, *new = _track_step(
+                x, y, th, st.kappa_per_m, st.s_m, st.t_s, leg.x0_m, leg.y0_m, ux, uy,
+                leg.heading_rad, dka, speed, p.k_per_m, p.approach_angle_max_rad,
+                p.kappa_max_per_m, lim.dkds_max_per_m2, lim.speed_nominal_m_s, p.dt_s,
+                p.kinematics is KinematicsMode.EXACT)
+        if self._stalled(leg_index, along, st.t_s):
             self._stopped = True
             return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
                                                   _memory(prev, n)), nearest, (
                 f'ALL_STOP: no progress on leg {leg_index} for '
                 f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
-        dka = 0.0
-        if n_used:
+        if n_used and p.all_stop_range_m > 0.0 and ranges[i_near] <= p.all_stop_range_m:
             i = int(i_near)
-            if p.all_stop_range_m > 0.0 and ranges[i] <= p.all_stop_range_m:
-                self._stopped = True
-                return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
-                                                      _memory(prev, n)), nearest, (
-                    f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
-                    f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
-            _gather(np.arctan2(dy, dx), range_arr, used_buf, n_used, th, r_used, b_used)
-            dka = avoidance_dkds_finite(r_used, b_used, n_used, av)
-        # delKp; dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one
-        # law, shared with the planned mode and its rollouts)
-        lim = self._limits
+            self._stopped = True
+            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
+                                                  _memory(prev, n)), nearest, (
+                f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
+                f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
         if p.steering is SteeringMode.LINEAR:
             d = signed_cross_track(x, y, leg)
             dtheta = wrap_angle(th - leg.heading_rad)
             dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
                                 cross_track=d, k=p.k_per_m)
             total, self._state = integrate(st, dkp + dka, speed, lim)
-        else:  # the same in one compiled call
-            ux, uy = leg.unit
-            d, dtheta, dkp, total, *new = _track_step(
-                x, y, th, st.kappa_per_m, st.s_m, st.t_s, leg.x0_m, leg.y0_m, ux, uy,
-                leg.heading_rad, dka, speed, p.k_per_m, p.approach_angle_max_rad,
-                p.kappa_max_per_m, lim.dkds_max_per_m2, lim.speed_nominal_m_s, p.dt_s,
-                p.kinematics is KinematicsMode.EXACT)
+        else:
             self._state = PathState.of(*new)
         ref = reference(st, speed_m_s=speed, speed_rate_m_s2=speed_rate, dkds_per_m2=total,
                         dt_s=p.dt_s, mode=p.kinematics, previous=self._prev_ref,
