@@ -32,25 +32,31 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from enum import Enum
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
-from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
+from auv_guidance.avoidance import (AvoidanceMode, AvoidanceParams, cottle_dkds, cottle_weights,
+                                    improved_dkds)
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference, reference
 from auv_guidance.planned_step import PlannerCore
-from auv_guidance.planner import FollowLimits, Route, integrate
-from auv_guidance.steering import (SteeringMode, along_track, signed_cross_track, steering_dkds,
-                                   steering_dkds_saturated)
+from auv_guidance.planner import FollowLimits, Route, integrate, integrate_floats
+from auv_guidance.steering import (SteeringMode, along_track, along_xy, cross_xy, saturated_law,
+                                   signed_cross_track, steering_dkds)
 from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFollower
 
 __all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+_wrap = jit(wrap_angle)  # the same function, for the compiled step below
 _TWO_PI = 2.0 * math.pi
 
 
@@ -149,6 +155,26 @@ class GuidanceOutput:
     heading_error_rad: float = 0.0
     mines_considered: int = 0
 
+    @classmethod
+    def of(cls, reference: Reference, leg_index: int, waypoints_reached: int, finished: bool,
+           mode: GuidanceMode, nearest_mine_range_m: float, message: str, cross_track_m: float,
+           heading_error_rad: float, mines_considered: int) -> GuidanceOutput:
+        """The object the constructor makes (all fields, positional), without its per-field
+        ``object.__setattr__`` of a frozen dataclass (a fifth of the cost; the per-step call)."""
+        out = object.__new__(cls)
+        d = out.__dict__
+        d['reference'] = reference
+        d['leg_index'] = leg_index
+        d['waypoints_reached'] = waypoints_reached
+        d['finished'] = finished
+        d['mode'] = mode
+        d['nearest_mine_range_m'] = nearest_mine_range_m
+        d['message'] = message
+        d['cross_track_m'] = cross_track_m
+        d['heading_error_rad'] = heading_error_rad
+        d['mines_considered'] = mines_considered
+        return out
+
 
 def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
     """(N, 2) float copy of the mines with non-finite rows replaced by +inf, and their count."""
@@ -166,26 +192,123 @@ def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
     return m, int(np.count_nonzero(bad))
 
 
-def _ranges_bearings(mines: FloatArray, x_m: float, y_m: float, theta_rad: float
-                     ) -> tuple[list[float], list[float]]:
-    """Range from (x, y) and bearing relative to ``theta_rad`` (wrapped to [-pi, pi)) of each
-    mine row; inf and 0 for a non-finite row. ``np.hypot`` and ``np.arctan2`` (numpy's, whose
-    last bits differ from ``math``'s), the rest in float math."""
-    if not len(mines):
-        return [], []
-    dx, dy = mines[:, 0] - x_m, mines[:, 1] - y_m
-    ranges = [h if math.isfinite(d) else math.inf
-              for h, d in zip(np.hypot(dx, dy).tolist(), dx.tolist(), strict=True)]
-    bearings = [(a - theta_rad + math.pi) % _TWO_PI - math.pi if math.isfinite(r) else 0.0
-                for a, r in zip(np.arctan2(dy, dx).tolist(), ranges, strict=True)]
-    return ranges, bearings
+def _bearings(dx: FloatArray, dy: FloatArray, ranges: list[float], theta_rad: float
+              ) -> list[float]:
+    """Bearing of each mine from its offsets ``dx``, ``dy`` relative to ``theta_rad`` (wrapped
+    to [-pi, pi)); 0 where the range is not finite. ``np.arctan2`` on the whole arrays
+    (numpy's, whose last bits differ from ``math``'s and numba's), the rest in float math."""
+    return [(a - theta_rad + math.pi) % _TWO_PI - math.pi if math.isfinite(r) else 0.0
+            for a, r in zip(np.arctan2(dy, dx).tolist(), ranges, strict=True)]
 
 
-def _arrays(ranges: list[float], bearings: list[float], prev: list[float]
+def _memory(prev: FloatArray, n: int) -> list[float]:
+    """The previous step's ranges for ``n`` mines (no memory: NaN, not closing)."""
+    head: list[float] = prev.tolist()[:n]
+    return head + [math.nan] * (n - len(prev))
+
+
+@jit
+def _scan(mx: FloatArray, my: FloatArray, x_m: float, y_m: float, prev: FloatArray,
+          sensor_m: float, closing_only: bool, ranges: FloatArray, dx: FloatArray,
+          dy: FloatArray, used: IntArray) -> tuple[float, int, int]:
+    """Per mine (x ``mx``, y ``my``) its offsets from (x, y) and range into ``dx``, ``dy`` and
+    ``ranges`` (``np.hypot``: libm's, in numpy and numba alike, which ``math.hypot`` of CPython
+    is not; inf for a non-finite row); the indices of the mines used into ``used``: within
+    ``sensor_m`` and, ``closing_only``, below their range ``prev`` of the previous step (none
+    without one, SENSOR_M.M). Returns the nearest range, the number used and the first nearest
+    of them (-1: none)."""
+    nearest = math.inf
+    n_used = 0
+    best = -1
+    n_prev = prev.shape[0]
+    for i in range(mx.shape[0]):
+        ox = mx[i] - x_m
+        oy = my[i] - y_m
+        r = np.hypot(ox, oy)
+        dx[i] = ox
+        dy[i] = oy
+        ranges[i] = r
+        if r < nearest:
+            nearest = r
+        if r <= sensor_m and (not closing_only or (i < n_prev and r < prev[i])):
+            used[n_used] = i
+            n_used += 1
+            if best < 0 or r < ranges[best]:
+                best = i
+    return nearest, n_used, best
+
+
+@jit
+def _gather(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
+            theta_rad: float, r_out: FloatArray, b_out: FloatArray) -> None:
+    """The ranges and the bearings relative to ``theta_rad`` (wrapped to [-pi, pi), from the
+    ``np.arctan2`` angles) of the mines ``used[:n_used]`` into ``r_out``, ``b_out``."""
+    for k in range(n_used):
+        j = used[k]
+        r_out[k] = ranges[j]
+        b_out[k] = (angles[j] - theta_rad + math.pi) % _TWO_PI - math.pi
+
+
+@jit
+def _avoid(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
+           theta_rad: float, improved: bool, avoid_m: float, sensor_m: float, margin_m: float,
+           range_factor_max: float, k_scale_per_m2: float, r_out: FloatArray, b_out: FloatArray,
+           w: FloatArray, wb: FloatArray) -> float:
+    """``_gather`` of the used mines, then IMPROVED: delKa (``improved_dkds``); COTTLE1993: their
+    ``cottle_weights`` into ``w``, ``wb`` and NaN (``cottle_dkds``, numpy's dot products,
+    follows)."""
+    _gather(angles, ranges, used, n_used, theta_rad, r_out, b_out)
+    if improved:
+        return improved_dkds(r_out, b_out, n_used, avoid_m, sensor_m, margin_m,
+                             range_factor_max, k_scale_per_m2)
+    cottle_weights(r_out, b_out, n_used, avoid_m, sensor_m, range_factor_max, w, wb)
+    return math.nan
+
+
+@jit
+def _track_step(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
+                t_s: float, x0_m: float, y0_m: float, ux: float, uy: float, heading_rad: float,
+                dkds_avoid: float, speed_m_s: float, k: float, amax: float, kappa_max: float,
+                dkds_max: float, speed_nominal: float, dt_s: float, exact: bool
+                ) -> tuple[float, float, float, float, float, float, float, float, float, float,
+                           float]:
+    """One SATURATED step along a leg (start (x0, y0), unit direction (ux, uy), heading) from
+    the path state's floats: the along-track progress, D, dtheta, delKp (``saturated_law``) and
+    ``integrate`` of delKp + ``dkds_avoid``. Returns (progress, D, dtheta, delKp, dkappa/ds
+    applied, x, y, theta, kappa, s, t)."""
+    along = along_xy(x_m, y_m, x0_m, y0_m, ux, uy)
+    d = cross_xy(x_m, y_m, x0_m, y0_m, ux, uy)
+    dtheta = _wrap(theta_rad - heading_rad)
+    dkp = saturated_law(kappa_per_m, 0.0, dtheta, d, k, amax, kappa_max)
+    total, x, y, th, kap, s, t = integrate_floats(x_m, y_m, theta_rad, kappa_per_m, s_m, t_s,
+                                                  dkp + dkds_avoid, speed_m_s, kappa_max,
+                                                  dkds_max, speed_nominal, dt_s, exact)
+    return along, d, dtheta, dkp, total, x, y, th, kap, s, t
+
+
+def _arrays(ranges: FloatArray, bearings: list[float], prev: list[float]
             ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The per-mine lists as float arrays (the planned and ALL_STOP cores take arrays)."""
-    return (np.array(ranges, dtype=np.float64), np.array(bearings, dtype=np.float64),
-            np.array(prev, dtype=np.float64))
+    """The ranges (an array of the step, not written to) and the per-mine lists as float
+    arrays (the planned and ALL_STOP cores take arrays)."""
+    ranges.setflags(write=False)  # (the next step's memory)
+    return ranges, np.array(bearings, dtype=np.float64), np.array(prev, dtype=np.float64)
+
+
+_F64 = np.dtype(np.float64)
+class _Mines(NamedTuple):
+    """The mines of a step (read-only) and the per-mine buffers of the compiled calls."""
+
+    mines: FloatArray  # (N, 2), non-finite rows as +inf
+    n_bad: int  # non-finite rows
+    x: FloatArray  # the columns, contiguous
+    y: FloatArray
+    dx: FloatArray  # _scan: offsets from the path point
+    dy: FloatArray
+    used: IntArray  # _scan: indices of the mines used
+    r_used: FloatArray  # _avoid: their ranges, bearings and COTTLE1993 weights
+    b_used: FloatArray
+    w: FloatArray
+    wb: FloatArray
 
 
 class PathGenerator:
@@ -216,7 +339,7 @@ class PathGenerator:
                 slow_speed_m_s=track.slow_speed_m_s
                 if self.params.avoidance.plan_speed_lever else track.speed_m_s)
         self._follower = TrackFollower(track, start_speed_m_s=start_speed_m_s)
-        self._prev_ranges: list[float] = []
+        self._prev_ranges: FloatArray = np.zeros(0)
         self._prev_ref: Reference | None = None
         self._stopped = False
         self._stop_message = ''
@@ -224,6 +347,8 @@ class PathGenerator:
         self._hold_core: AllStopHold | None = None
         self._steps = 0
         self._best_along = (-1, -math.inf, self._state.t_s)  # leg, progress (m), time (s)
+        self._mines_key: tuple[tuple[int, ...], bytes] | None = None  # see _mines
+        self._mines_val: _Mines | None = None
 
     @property
     def state(self) -> PathState:
@@ -298,6 +423,28 @@ class PathGenerator:
                               GuidanceMode.ALL_STOP, nearest, self._stop_message, 0.0, 0.0,
                               n_used)
 
+    def _mines(self, mines_xy: ArrayLike | None) -> _Mines:
+        """``_mines_array`` of the input (read-only), its columns (contiguous) and the buffers
+        of the compiled calls. Kept while a float64 input array holds the same bytes
+        (the estimates change less often than the steps: the engine and the node hand over the
+        same array until they do)."""
+        key = None
+        if type(mines_xy) is np.ndarray and mines_xy.dtype == _F64:
+            key = (mines_xy.shape, mines_xy.tobytes())
+            if key == self._mines_key:
+                assert self._mines_val is not None
+                return self._mines_val
+        mines, n_bad = _mines_array(mines_xy)
+        mines.setflags(write=False)
+        n = len(mines)
+        val = _Mines(mines, n_bad, np.ascontiguousarray(mines[:, 0]),
+                     np.ascontiguousarray(mines[:, 1]), np.empty(n), np.empty(n),
+                     np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n),
+                     np.empty(n))
+        if key is not None:
+            self._mines_key, self._mines_val = key, val
+        return val
+
     def step(self, mines_xy: ArrayLike | None = None) -> GuidanceOutput:
         """Generate one reference (module docstring).
 
@@ -308,69 +455,86 @@ class PathGenerator:
         p, av, st = self.params, self.params.avoidance, self._state
         first = self._steps == 0
         self._steps += 1
-        mines, n_bad = _mines_array(mines_xy)
-        ranges, bearings = _ranges_bearings(mines, st.x_m, st.y_m, st.theta_rad)
-        nearest = min(ranges) if ranges else math.inf
-        prev = self._prev_ranges[:len(ranges)]  # no memory: NaN, not closing (SENSOR_M.M i > 1)
-        prev += [math.nan] * (len(ranges) - len(prev))
-        self._prev_ranges = ranges
-        notes = [f'{n_bad} non-finite mine rows ignored'] if n_bad else []
+        m = self._mines(mines_xy)
+        mines, dx, dy = m.mines, m.dx, m.dy
+        x, y, th = st.x_m, st.y_m, st.theta_rad
+        n = len(mines)
+        # ranges, the mines used (within sensor range and closing) and the first nearest of
+        # them; bearings (np.arctan2 of the offsets) only where they are used
+        prev, range_arr = self._prev_ranges, np.empty(n)
+        nearest, n_used, i_near = _scan(m.x, m.y, x, y, prev, av.sensor_range_m,
+                                        av.closing_only, range_arr, dx, dy, m.used)
+        nearest = float(nearest)
+        ranges: list[float] = range_arr.tolist()
+        self._prev_ranges = range_arr
+        notes = [f'{m.n_bad} non-finite mine rows ignored'] if m.n_bad else []
         if first and nearest < av.avoid_range_m:
             notes.append(f'start inside R_avoid: mine {ranges.index(nearest)} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
         if self._stopped:
-            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest)
-        status = self._follower.update(st.x_m, st.y_m, st.t_s, p.dt_s)
-        if status.finished:
+            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
+                                                  _memory(prev, n)), nearest)
+        leg_index, reached, finished, speed, speed_rate, switched = \
+            self._follower.update_fields(x, y, st.t_s, p.dt_s)
+        if finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
         if self._planner is not None:
-            return self._step_planned(mines, *_arrays(ranges, bearings, prev), nearest, notes,
-                                      status)
-        leg = self.track.leg(status.leg_index)
-        if self._stalled(status.leg_index, along_track(st.x_m, st.y_m, leg), st.t_s):
-            self._stopped = True
-            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
-                f'ALL_STOP: no progress on leg {status.leg_index} for '
-                f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
-        d = signed_cross_track(st.x_m, st.y_m, leg)
-        dtheta = wrap_angle(st.theta_rad - leg.heading_rad)
+            return self._step_planned(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
+                                                      _memory(prev, n)), nearest, notes,
+                                      LegStatus(leg_index, reached, finished, speed,
+                                                speed_rate, switched))
+        leg = self.track.leg(leg_index)
+        # delKa (IV-24) of the mines used, delKp, the dkappa/ds clip, the dk/ds that the kappa
+        # clip leaves in effect, the advance (one law, shared with the planned mode and its
+        # rollouts): computed first, kept only if neither ALL_STOP test below latches
+        dka = 0.0
+        if n_used:
+            improved = av.mode is not AvoidanceMode.COTTLE1993
+            dka = _avoid(np.arctan2(dy, dx), range_arr, m.used, n_used, th, improved,
+                         av.avoid_range_m, av.sensor_range_m, av.saturation_margin_m,
+                         av.range_factor_max, av.k_scale_per_m2, m.r_used, m.b_used, m.w, m.wb)
+            dka = float(dka) if improved else cottle_dkds(m.w, m.wb, m.b_used, n_used,
+                                                          av.k_scale_per_m2)
+        lim = self._limits
         if p.steering is SteeringMode.LINEAR:
-            dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
-                                cross_track=d, k=p.k_per_m)
-        else:
-            dkp = steering_dkds_saturated(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
-                                          cross_track=d, k=p.k_per_m, kappa_max=p.kappa_max_per_m,
-                                          approach_angle_max_rad=p.approach_angle_max_rad)
-        used_r: list[float] = []  # the mines used: within sensor range (and closing)
-        used_b: list[float] = []
-        nearest_used = -1  # the first nearest of them
-        for i, (r, q) in enumerate(zip(ranges, prev, strict=True)):
-            if r <= av.sensor_range_m and (not av.closing_only or r < q):
-                if nearest_used < 0 or r < ranges[nearest_used]:
-                    nearest_used = i
-                used_r.append(r)
-                used_b.append(bearings[i])
-        if p.all_stop_range_m > 0.0 and used_r and \
-                ranges[nearest_used] <= p.all_stop_range_m:
-            i = nearest_used
+            along = along_track(x, y, leg)
+        else:  # the SATURATED step in one compiled call
+            ux, uy = leg.unit
+            along, d, dtheta, dkp, total, *new = _track_step(
+                x, y, th, st.kappa_per_m, st.s_m, st.t_s, leg.x0_m, leg.y0_m, ux, uy,
+                leg.heading_rad, dka, speed, p.k_per_m, p.approach_angle_max_rad,
+                p.kappa_max_per_m, lim.dkds_max_per_m2, lim.speed_nominal_m_s, p.dt_s,
+                p.kinematics is KinematicsMode.EXACT)
+        if self._stalled(leg_index, along, st.t_s):
             self._stopped = True
-            return self._all_stop(mines, *_arrays(ranges, bearings, prev), nearest, (
+            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
+                                                  _memory(prev, n)), nearest, (
+                f'ALL_STOP: no progress on leg {leg_index} for '
+                f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
+        if n_used and p.all_stop_range_m > 0.0 and ranges[i_near] <= p.all_stop_range_m:
+            i = int(i_near)
+            self._stopped = True
+            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
+                                                  _memory(prev, n)), nearest, (
                 f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
                 f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
-        n_used = len(used_r)
-        dka = avoidance_dkds(used_r, used_b, av) if n_used else 0.0
-        # dkappa/ds clip, the dk/ds that the kappa clip leaves in effect, advance (one law,
-        # shared with the planned mode and its rollouts)
-        total, self._state = integrate(st, dkp + dka, status.speed_m_s, self._limits)
-        ref = reference(st, speed_m_s=status.speed_m_s, speed_rate_m_s2=status.speed_rate_m_s2,
-                        dkds_per_m2=total, dt_s=p.dt_s, mode=p.kinematics,
-                        previous=self._prev_ref, dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
+        if p.steering is SteeringMode.LINEAR:
+            d = signed_cross_track(x, y, leg)
+            dtheta = wrap_angle(th - leg.heading_rad)
+            dkp = steering_dkds(kappa=st.kappa_per_m, kappa_track=0.0, dtheta=dtheta,
+                                cross_track=d, k=p.k_per_m)
+            total, self._state = integrate(st, dkp + dka, speed, lim)
+        else:
+            self._state = PathState.of(*new)
+        ref = reference(st, speed_m_s=speed, speed_rate_m_s2=speed_rate, dkds_per_m2=total,
+                        dt_s=p.dt_s, mode=p.kinematics, previous=self._prev_ref,
+                        dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
         self._prev_ref = ref
-        mode = GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING
-        if status.switched:
-            notes.append(f'waypoint {status.waypoints_reached} reached, leg {status.leg_index}')
-        return GuidanceOutput(ref, status.leg_index, status.waypoints_reached, False, mode,
-                              nearest, '; '.join(notes), d, dtheta, n_used)
+        if switched:
+            notes.append(f'waypoint {reached} reached, leg {leg_index}')
+        return GuidanceOutput.of(ref, leg_index, reached, False,
+                                 GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING,
+                                 nearest, '; '.join(notes), d, dtheta, n_used)
 
     def _step_planned(self, mines: FloatArray, ranges: FloatArray, bearings: FloatArray,
                       prev: FloatArray, nearest: float, notes: list[str],
