@@ -93,7 +93,8 @@ def breakdown(sc: Scenario, repeats: int = 5) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument('--runs', type=int, default=40, help='runs of each throughput figure')
+    ap.add_argument('--runs', type=int, default=200,
+                    help='runs of each throughput figure (enough that start-up is a small part)')
     ap.add_argument('--workers', type=int, default=None, help='default: all cores')
     ap.add_argument('--breakdown', action='store_true',
                     help='also the CPU per step of each core call of the one mission')
@@ -130,6 +131,9 @@ def main() -> None:
         breakdown(sc)
     if args.mission_only:
         return
+    planned = next((k for k in c.cases if k.family == FAMILY and k.variant == 'planned'), None)
+    if planned is not None:  # compile (or load) the planned mode's kernels before timing
+        run_offline(planned.build())
     for variants, label in ((('cottle1993', 'improved'), 'reflexive modes'),
                             (('planned',), 'planned mode')):
         if not set(variants) <= set(c.variants):
