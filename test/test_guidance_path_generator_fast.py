@@ -35,12 +35,11 @@ def _scan_numpy(mx: np.ndarray, my: np.ndarray, x: float, y: float, prev: np.nda
 
 
 def _kernel(fn: Any, compiled: bool) -> Any:
-    """The compiled function (skip without numba) or its plain Python version."""
+    """The compiled function or its plain Python version."""
     if not compiled:
         return getattr(fn, 'py_func', fn)
-    if not JIT_AVAILABLE:
-        pytest.skip('numba not importable (AUV_NO_JIT=1): the interpreted case covers it')
-    enable_jit()
+    assert JIT_AVAILABLE, 'numba is pinned in requirements.txt'
+    assert enable_jit()
     return fn
 
 
