@@ -39,8 +39,8 @@ from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, ft
 from auv_guidance.errors import GuidanceError
 
-__all__ = ['AvoidanceMode', 'AvoidanceParams', 'avoidance_dkds', 'avoidance_dkds_finite',
-           'cottle_dkds', 'cottle_weights', 'improved_dkds', 'THESIS_K_SCALE_PER_FT2']
+__all__ = ['AvoidanceMode', 'AvoidanceParams', 'avoidance_dkds', 'cottle_dkds', 'cottle_weights',
+           'improved_dkds', 'THESIS_K_SCALE_PER_FT2']
 
 FloatArray = NDArray[np.float64]
 
@@ -277,25 +277,17 @@ def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
     keep = np.isfinite(r) & np.isfinite(b)
     if not keep.all():
         r, b = r[keep], b[keep]
-    return avoidance_dkds_finite(r, b, r.size, params)
-
-
-def avoidance_dkds_finite(ranges_m: FloatArray, bearings_rad: FloatArray, n: int,
-                          params: AvoidanceParams) -> float:
-    """``avoidance_dkds`` of the first ``n`` entries of finite float64 arrays, unchecked (its
-    body; the path generator calls it per step with the mines it selected)."""
+    n, p = r.size, params
     if not n:
         return 0.0
-    p = params
     if p.mode is not AvoidanceMode.COTTLE1993:  # IMPROVED (PLANNED's inner layer)
-        return float(improved_dkds(ranges_m, bearings_rad, n, p.avoid_range_m, p.sensor_range_m,
+        return float(improved_dkds(r, b, n, p.avoid_range_m, p.sensor_range_m,
                                    p.saturation_margin_m, p.range_factor_max, p.k_scale_per_m2))
     # COTTLE1993: delKr = abs((Rs - R)./(R - Ra)); delKb = 1 - abs(BRG)*2/pi;
     # delKa = -sum(delKr.*delKb.*abs(BRG)/BRG)*Kscale  (MATLAB: (a*b')/(b*b'), a scalar).
     w, wb = np.empty(n), np.empty(n)
-    cottle_weights(ranges_m, bearings_rad, n, p.avoid_range_m, p.sensor_range_m,
-                   p.range_factor_max, w, wb)
-    return cottle_dkds(w, wb, bearings_rad, n, p.k_scale_per_m2)
+    cottle_weights(r, b, n, p.avoid_range_m, p.sensor_range_m, p.range_factor_max, w, wb)
+    return cottle_dkds(w, wb, b, n, p.k_scale_per_m2)
 
 
 def cottle_dkds(w: FloatArray, wb: FloatArray, bearings_rad: FloatArray, n: int,

@@ -286,15 +286,20 @@ def _track_step(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_
     return along, d, dtheta, dkp, total, x, y, th, kap, s, t
 
 
-def _arrays(ranges: FloatArray, bearings: list[float], prev: list[float]
-            ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The ranges (an array of the step, not written to) and the per-mine lists as float
-    arrays (the planned and ALL_STOP cores take arrays)."""
-    ranges.setflags(write=False)  # (the next step's memory)
-    return ranges, np.array(bearings, dtype=np.float64), np.array(prev, dtype=np.float64)
+def _arrays(ranges: FloatArray, dx: FloatArray, dy: FloatArray, theta_rad: float,
+            prev: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Per mine: the ranges (the step's array, not written to: the next step's memory), the
+    bearings (``_bearings``) and the previous ranges (``_memory``), as float arrays (the
+    planned and ALL_STOP cores take arrays)."""
+    ranges.setflags(write=False)
+    bearings = _bearings(dx, dy, ranges.tolist(), theta_rad)
+    return (ranges, np.array(bearings, dtype=np.float64),
+            np.array(_memory(prev, len(ranges)), dtype=np.float64))
 
 
 _F64 = np.dtype(np.float64)
+
+
 class _Mines(NamedTuple):
     """The mines of a step (read-only) and the per-mine buffers of the compiled calls."""
 
@@ -458,10 +463,9 @@ class PathGenerator:
         m = self._mines(mines_xy)
         mines, dx, dy = m.mines, m.dx, m.dy
         x, y, th = st.x_m, st.y_m, st.theta_rad
-        n = len(mines)
         # ranges, the mines used (within sensor range and closing) and the first nearest of
         # them; bearings (np.arctan2 of the offsets) only where they are used
-        prev, range_arr = self._prev_ranges, np.empty(n)
+        prev, range_arr = self._prev_ranges, np.empty(len(mines))
         nearest, n_used, i_near = _scan(m.x, m.y, x, y, prev, av.sensor_range_m,
                                         av.closing_only, range_arr, dx, dy, m.used)
         nearest = float(nearest)
@@ -472,17 +476,15 @@ class PathGenerator:
             notes.append(f'start inside R_avoid: mine {ranges.index(nearest)} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
         if self._stopped:
-            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
-                                                  _memory(prev, n)), nearest)
+            return self._all_stop(mines, *_arrays(range_arr, dx, dy, th, prev), nearest)
         leg_index, reached, finished, speed, speed_rate, switched = \
             self._follower.update_fields(x, y, st.t_s, p.dt_s)
         if finished:
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
         if self._planner is not None:
-            return self._step_planned(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
-                                                      _memory(prev, n)), nearest, notes,
-                                      LegStatus(leg_index, reached, finished, speed,
-                                                speed_rate, switched))
+            return self._step_planned(mines, *_arrays(range_arr, dx, dy, th, prev), nearest,
+                                      notes, LegStatus(leg_index, reached, finished, speed,
+                                                       speed_rate, switched))
         leg = self.track.leg(leg_index)
         # delKa (IV-24) of the mines used, delKp, the dkappa/ds clip, the dk/ds that the kappa
         # clip leaves in effect, the advance (one law, shared with the planned mode and its
@@ -507,15 +509,13 @@ class PathGenerator:
                 p.kinematics is KinematicsMode.EXACT)
         if self._stalled(leg_index, along, st.t_s):
             self._stopped = True
-            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
-                                                  _memory(prev, n)), nearest, (
+            return self._all_stop(mines, *_arrays(range_arr, dx, dy, th, prev), nearest, (
                 f'ALL_STOP: no progress on leg {leg_index} for '
                 f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
         if n_used and p.all_stop_range_m > 0.0 and ranges[i_near] <= p.all_stop_range_m:
             i = int(i_near)
             self._stopped = True
-            return self._all_stop(mines, *_arrays(range_arr, _bearings(dx, dy, ranges, th),
-                                                  _memory(prev, n)), nearest, (
+            return self._all_stop(mines, *_arrays(range_arr, dx, dy, th, prev), nearest, (
                 f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
                 f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
         if p.steering is SteeringMode.LINEAR:
