@@ -26,8 +26,7 @@ from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import wrap_angle
 
-__all__ = ['KinematicsMode', 'PathState', 'Reference', 'advance', 'advance_floats', 'reference',
-           'with_terms']
+__all__ = ['KinematicsMode', 'PathState', 'Reference', 'advance', 'advance_floats', 'reference']
 
 _wrap = jit(wrap_angle)  # the same function, for the compiled step below
 
@@ -169,7 +168,8 @@ def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
 
     ``previous`` is the reference of the step before; only COTTLE1993 uses it (backward
     differences), and its first step has zero x/y acceleration. ``dkds_path_per_m2`` and
-    ``dkds_avoid_per_m2`` are carried as they are (the parts of dk/ds, as ``with_terms``).
+    ``dkds_avoid_per_m2`` are carried as they are (the path-keeping and avoidance parts
+    of dk/ds, IV-22).
     """
     u, k, th = speed_m_s, state.kappa_per_m, state.theta_rad
     heading_rate = u * k
@@ -191,11 +191,3 @@ def reference(state: PathState, *, speed_m_s: float, speed_rate_m_s2: float,
         state.t_s, th, state.x_m, state.y_m, heading_rate, x_rate, y_rate, heading_accel,
         x_accel, y_accel, u, k, dkds_per_m2, state.s_m, dkds_path_per_m2, dkds_avoid_per_m2)
 
-
-def with_terms(ref: Reference, *, dkds_path_per_m2: float, dkds_avoid_per_m2: float) -> Reference:
-    """Copy of ``ref`` carrying the path-keeping and avoidance parts of dk/ds (IV-22)."""
-    return Reference.of(ref.t_s, ref.heading_rad, ref.x_m, ref.y_m, ref.heading_rate_rad_s,
-                        ref.x_rate_m_s, ref.y_rate_m_s, ref.heading_accel_rad_s2,
-                        ref.x_accel_m_s2, ref.y_accel_m_s2, ref.speed_m_s, ref.curvature_per_m,
-                        ref.dkds_per_m2, ref.arc_length_m, dkds_path_per_m2,
-                        dkds_avoid_per_m2)  # (replace's cost)
