@@ -25,7 +25,7 @@ from auv_bringup.campaign_spec import Campaign, load_campaign
 from auv_bringup.metrics import compute_metrics
 from auv_bringup.offline import run_offline
 from auv_bringup.scenario import Scenario
-from auv_dynamics.jit import JIT_AVAILABLE
+from auv_common.jit import JIT_AVAILABLE
 
 ROOT = Path(__file__).resolve().parents[1]
 CAMPAIGN = ROOT / 'campaigns' / 'thesis_montecarlo.yaml'

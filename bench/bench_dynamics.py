@@ -12,7 +12,7 @@ from auv_autopilot.closed_loop import run_closed_loop
 from auv_autopilot.sliding_mode import SlidingModeController
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
-from auv_dynamics.units import ft
+from auv_common.units import ft
 from auv_guidance.kinematics import PathState
 from auv_guidance.profiles import CurvatureProfile, ProfileKind, generate_references
 

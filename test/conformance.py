@@ -32,9 +32,11 @@ from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from auv_dynamics.frames import quaternion_to_heading
-from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, TOPICS, ns_to_stamp,
-                                     stamp_to_ns)
+from auv_common.frames import quaternion_to_heading
+from auv_common.frames import FRAME_BODY, FRAME_MAP
+from auv_common.ros.qos import QOS_STREAM
+from auv_common.topics import TOPICS
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
 
 __all__ = ['ConformanceError', 'VehicleEndpoint', 'Tolerances', 'Probe', 'OdomSample',
            'LockstepRecord', 'RealtimeRecord', 'run_lockstep_checks', 'run_realtime_checks',

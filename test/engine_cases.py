@@ -9,7 +9,8 @@ import numpy as np
 from auv_autopilot.gains import APPENDIX_A_GAINS
 from auv_autopilot.sliding_mode import SlidingModeController
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 
 P = VehicleParams.from_thesis()

@@ -20,7 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from auv_dynamics.ros_common import QOS_STREAM
+from auv_common.ros.qos import QOS_STREAM
 
 __all__ = ['Graph', 'NodeHarness', 'closing_factory', 'recording', 'rejected_fields',
            'status_value', 'topic_overrides', 'unique_topics']

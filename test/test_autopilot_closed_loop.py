@@ -11,7 +11,7 @@ from auv_autopilot.errors import AutopilotError
 from auv_autopilot.sliding_mode import SlidingModeController
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
-from auv_dynamics.units import ft
+from auv_common.units import ft
 from auv_guidance.kinematics import PathState
 from auv_guidance.profiles import CurvatureProfile, ProfileKind, generate_references
 

@@ -14,8 +14,9 @@ from auv_autopilot.sliding_mode import (InverseMode, SlidingModeController,
                                         transformation_matrix)
 from auv_dynamics.integrator import rk4_step
 from auv_dynamics.model import derivatives
-from auv_dynamics.params import ActuatorLimits, VehicleParams
-from auv_dynamics.units import ft
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import VehicleParams
+from auv_common.units import ft
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 P = VehicleParams.from_thesis()

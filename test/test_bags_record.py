@@ -33,7 +33,9 @@ from auv_bringup.bag_io import DEFAULT_TOPICS, read_mission
 from auv_bringup.errors import BagError
 from auv_bringup.bag_viz import VIZ_TOPICS
 from auv_bringup.record import Recorder, contract_topics
-from auv_dynamics.ros_common import QOS_LATCHED, QOS_STREAM, TOPICS, ns_to_stamp
+from auv_common.ros.qos import QOS_LATCHED, QOS_STREAM
+from auv_common.topics import TOPICS
+from auv_common.ros.stamps import ns_to_stamp
 
 DOMAIN_ID = 100 + os.getpid() % 100
 # Topics under a namespace unique to each test (set by the autouse fixture): neither another

@@ -36,8 +36,10 @@ from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage  # noq
 from auv_bridge.security import Receiver, Sender  # noqa: E402
 from auv_dynamics.params import VehicleParams  # noqa: E402
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState  # noqa: E402
-from auv_dynamics.ros_common import (QOS_STREAM, TOPICS, ns_to_stamp,  # noqa: E402
-                                     odometry_from_state, stamp_to_ns)
+from auv_common.ros.qos import QOS_STREAM  # noqa: E402
+from auv_common.topics import TOPICS  # noqa: E402
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns  # noqa: E402
+from auv_dynamics.odometry import odometry_from_state  # noqa: E402
 
 KEY = b'fedcba9876543210fedcba9876543210'
 STEP_NS = 10**8

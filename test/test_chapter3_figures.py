@@ -22,7 +22,7 @@ from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
 from auv_autopilot.sliding_mode import SlidingModeController
 from auv_dynamics.params import Current, VehicleParams
 from auv_dynamics.plant import Plant, VehicleState
-from auv_dynamics.units import ft, knots, to_ft
+from auv_common.units import ft, knots, to_ft
 from auv_guidance.kinematics import PathState
 from auv_guidance.profiles import CurvatureProfile, ProfileKind, generate_references
 

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from auv_dynamics.units import ft, to_ft
+from auv_common.units import ft, to_ft
 from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator
 from auv_guidance.waypoints import Track, Waypoint

@@ -1,7 +1,7 @@
 """Rejected-input diagnostics are throttled per field (``diagnostics.throttle_s``, 0.5 s).
 
 A flood of bad messages must not become a flood of diagnostics: the ``sonar`` node (the
-shared :class:`auv_dynamics.ros_input.InputGuard`) receives about 500 bad odometry messages
+shared :class:`auv_common.ros.input_guard.InputGuard`) receives about 500 bad odometry messages
 in about 1 s over DDS; it publishes a handful of diagnostics, the last one carrying the count
 of every rejection that arrived, and the first rejection of another field at once. The same
 reject path serves the plant and the autopilot (called directly here).
@@ -15,7 +15,8 @@ import pytest
 from rclpy.parameter import Parameter
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import odometry_from_state, seconds_to_ns
+from auv_dynamics.odometry import odometry_from_state
+from auv_common.units import seconds_to_ns
 from auv_sonar_sim.sonar_node import SonarNode
 from nav_msgs.msg import Odometry
 from node_test_util import rejected_fields, status_value

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 import yaml
 
-from auv_dynamics import units
+from auv_common import units
 from auv_dynamics.errors import ParameterError
 from auv_dynamics.feet_model import derivatives_ft, simulate_ft
 from auv_dynamics.model import (ScalarModel, derivatives, forcing, input_matrix, jacobian,
                                 mass_matrix)
-from auv_dynamics.params import (ActuatorLimits, Current, VehicleParams,
-                                 thesis_feet_coefficients)
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current, VehicleParams, thesis_feet_coefficients
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]

@@ -8,9 +8,10 @@ import pytest
 
 from auv_dynamics.errors import CommandError, ParameterError, StateError
 from auv_dynamics.integrator import IntegratorMode, euler_step, rk4_step
-from auv_dynamics.params import ActuatorLimits, Current, VehicleParams, thesis_feet_coefficients
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current, VehicleParams, thesis_feet_coefficients
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState, validate_command
-from auv_dynamics.units import ft, to_ft
+from auv_common.units import ft, to_ft
 
 P = VehicleParams.from_thesis()
 U0 = ft(2.0)

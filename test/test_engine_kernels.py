@@ -26,15 +26,16 @@ from auv_autopilot.gains import APPENDIX_A_GAINS
 from auv_autopilot.sliding_mode import SlidingModeController
 from auv_dynamics.errors import CommandError, ParameterError
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.jit import JIT_AVAILABLE, enable_jit, jit_active
-from auv_dynamics.params import ActuatorLimits, VehicleParams
+from auv_common.jit import JIT_AVAILABLE, enable_jit, jit_active
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 
 P = VehicleParams.from_thesis()
 N_LAW, N_PLANT = 4000, 400
 
 def _interpreted(fn: str, n: int) -> list[list[object]]:
-    code = ('import json, sys\nimport auv_dynamics.jit as j, engine_cases as c\n'
+    code = ('import json, sys\nimport auv_common.jit as j, engine_cases as c\n'
             f'assert not j.JIT_AVAILABLE\njson.dump(c.{fn}({n}), sys.stdout)\n')
     env = {**os.environ, 'AUV_NO_JIT': '1', 'PYTHONPATH': str(Path(__file__).resolve().parent)}
     res = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,

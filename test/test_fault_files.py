@@ -19,13 +19,8 @@ from hypothesis import strategies as st
 from auv_bringup.errors import ScenarioError
 from auv_bringup.overrides import load_scenario_with
 from auv_bringup.scenario import MAX_STEPS, MAX_WAYPOINTS, load_scenario, scenario_from_dict
-from auv_dynamics.safe_yaml import (
-    MAX_ALIASES,
-    MAX_DEPTH,
-    MAX_FILE_BYTES,
-    YamlLimitError,
-    load_yaml_text,
-)
+from auv_common.safe_yaml import (MAX_ALIASES, MAX_DEPTH, MAX_FILE_BYTES, YamlLimitError,
+                                  load_yaml_text)
 from auv_sonar_sim.errors import MinefieldError
 from auv_sonar_sim.minefield import MAX_MINES, Minefield, load_minefield
 

@@ -37,14 +37,11 @@ from auv_bringup.mission import run_mission
 from auv_bringup.offline import mission_rows, run_offline
 from auv_bringup.scenario import scenario_from_dict
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (
-    FRAME_BODY,
-    QOS_STREAM,
-    TOPICS,
-    ns_to_stamp,
-    odometry_from_state,
-    stamp_to_ns,
-)
+from auv_common.frames import FRAME_BODY
+from auv_common.ros.qos import QOS_STREAM
+from auv_common.topics import TOPICS
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
+from auv_dynamics.odometry import odometry_from_state
 from auv_guidance.path_generator_node import PathGeneratorNode
 from auv_msgs.msg import ActuatorCommand as CommandMsg
 from auv_msgs.msg import GuidanceReference, MineEstimates, SonarDetections

@@ -108,7 +108,9 @@ def test_a_rogue_command_stamp_does_not_end_the_run(tmp_path: Path, ros_env,  # 
                                                      rclpy_context) -> None:
     import rclpy
 
-    from auv_dynamics.ros_common import QOS_STREAM, TOPICS, ns_to_stamp
+    from auv_common.ros.qos import QOS_STREAM
+    from auv_common.topics import TOPICS
+    from auv_common.ros.stamps import ns_to_stamp
     from auv_msgs.msg import ActuatorCommand
     proc, out = _start(tmp_path, ros_env)  # 200 s, about 5 s of wall time
     node = rclpy.create_node('rogue_commander')

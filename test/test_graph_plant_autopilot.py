@@ -16,11 +16,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from auv_autopilot.sliding_mode import SlidingModeController
-from auv_dynamics.frames import heading_through_quaternion
+from auv_common.frames import heading_through_quaternion
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import Plant, VehicleState
-from auv_dynamics.ros_common import QOS_STREAM, TOPICS, ns_to_stamp, stamp_to_ns
-from auv_dynamics.units import ft
+from auv_common.ros.qos import QOS_STREAM
+from auv_common.topics import TOPICS
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
+from auv_common.units import ft
 from auv_guidance.kinematics import PathState
 from auv_guidance.profiles import CurvatureProfile, ProfileKind, generate_references
 from graph_util import ros2_run_path, ros_args, spin_until

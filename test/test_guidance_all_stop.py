@@ -23,7 +23,7 @@ import pytest
 from auv_bringup.offline import run_offline
 from auv_bringup.record_types import ReferenceMode
 from auv_bringup.scenario import scenario_from_dict
-from auv_dynamics.units import ft
+from auv_common.units import ft
 
 R_AVOID = ft(20.0)
 CLEAR = R_AVOID + ft(3.0)  # R_avoid + plan_margin (defaults)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from auv_dynamics.units import FT_TO_M, ft
+from auv_common.units import FT_TO_M, ft
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.errors import GuidanceError
 

@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from auv_dynamics.units import ft
+from auv_common.units import ft
 from auv_guidance.feasibility import check_feasibility, check_safe_hold
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.planner import FollowLimits, Route, rollout

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from auv_dynamics.jit import JIT_AVAILABLE, enable_jit
-from auv_dynamics.units import wrap_angle
+from auv_common.jit import JIT_AVAILABLE, enable_jit
+from auv_common.units import wrap_angle
 
 HERE = Path(__file__).resolve().parent
 
@@ -92,7 +92,7 @@ def _results(no_jit: bool) -> dict[str, Any]:
         env['AUV_NO_JIT'] = '1'
     else:
         env.pop('AUV_NO_JIT', None)
-    code = ('import auv_dynamics.jit as j\n'
+    code = ('import auv_common.jit as j\n'
             + ('assert not j.JIT_AVAILABLE\n' if no_jit else 'assert j.enable_jit()\n')
             + _CASES)
     res = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from auv_dynamics.jit import JIT_AVAILABLE, enable_jit
+from auv_common.jit import JIT_AVAILABLE, enable_jit
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import (GuidanceMode, GuidanceOutput, PathGenerator,

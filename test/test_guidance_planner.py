@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from auv_dynamics.units import ft
+from auv_common.units import ft
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
 from auv_guidance.feasibility import check_feasibility
 from auv_guidance.kinematics import PathState

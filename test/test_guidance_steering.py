@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from auv_dynamics.units import FT_TO_M
+from auv_common.units import FT_TO_M
 from auv_guidance.kinematics import KinematicsMode, PathState, advance
 from auv_guidance.path_generator import PathGenerator, PathGeneratorParams
 from auv_guidance.steering import (Leg, SteeringMode, along_track, signed_cross_track,

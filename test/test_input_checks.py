@@ -1,12 +1,13 @@
-"""The pure input checks shared by every node (``auv_dynamics.ros_input``): each problem names
+"""The pure input checks shared by every node (``auv_common.ros.input_guard``): each problem names
 the message field and says what is wrong; the plant (slack 1e-12) and the bridge (exact, with
 ``limits.allow_reverse``) share one command check."""
 from __future__ import annotations
 
 import math
 
-from auv_dynamics.params import ActuatorLimits
-from auv_dynamics.ros_input import actuator_problems, command_problems, reference_problems
+from auv_common.limits import ActuatorLimits
+from auv_common.message_rules import actuator_problems
+from auv_common.ros.input_guard import command_problems, reference_problems
 from auv_msgs.msg import ActuatorCommand, GuidanceReference
 
 LIMITS = ActuatorLimits()  # 500 rpm, 25 deg

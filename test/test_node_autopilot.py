@@ -24,12 +24,15 @@ from rclpy.parameter import Parameter
 
 from auv_autopilot.autopilot_node import AutopilotNode
 from auv_autopilot.sliding_mode import SlidingModeController
-from auv_dynamics.frames import heading_through_quaternion, heading_to_quaternion
-from auv_dynamics.params import ActuatorLimits, VehicleParams
+from auv_common.frames import heading_through_quaternion, heading_to_quaternion
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.plant_node import PlantNode
-from auv_dynamics.ros_common import (QOS_STREAM, ns_to_stamp, odometry_from_state,
-                                     seconds_to_ns, stamp_to_ns)
+from auv_common.ros.qos import QOS_STREAM
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
+from auv_dynamics.odometry import odometry_from_state
+from auv_common.units import seconds_to_ns
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from auv_msgs.msg import GuidanceReference, SlidingModeStatus
 from builtin_interfaces.msg import Time

@@ -36,8 +36,9 @@ from test_node_plant import CRUISE, command_msg, make_plant  # noqa: F401
 
 from auv_dynamics.plant import ActuatorCommand, VehicleState
 from auv_dynamics.plant_node import PlantNode
-from auv_dynamics.ros_common import QOS_SENSOR, QOS_STREAM, odometry_from_state
-from auv_dynamics.ros_input import MAX_CONTACTS
+from auv_common.ros.qos import QOS_SENSOR, QOS_STREAM
+from auv_dynamics.odometry import odometry_from_state
+from auv_common.message_rules import MAX_CONTACTS
 from auv_msgs.msg import SonarDetection, SonarDetections
 from auv_sonar_sim.localization_node import LocalizationNode
 from auv_sonar_sim.sonar_node import SonarNode

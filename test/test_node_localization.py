@@ -14,8 +14,9 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (odometry_from_state, seconds_to_ns, stamp_to_ns,
-                                     state_from_odometry)
+from auv_dynamics.odometry import odometry_from_state, state_from_odometry
+from auv_common.units import seconds_to_ns
+from auv_common.ros.stamps import stamp_to_ns
 from auv_msgs.msg import MineEstimates, SonarDetection, SonarDetections
 from auv_sonar_sim.localization import GateMode, LocalizationParams, MineLocalizer
 from auv_sonar_sim.localization_node import (LocalizationNode, detections_from_msg,

@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import ns_to_stamp, odometry_from_state, stamp_to_ns
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
+from auv_dynamics.odometry import odometry_from_state
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams

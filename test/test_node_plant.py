@@ -21,10 +21,13 @@ from hypothesis import strategies as st
 from rclpy.parameter import Parameter
 
 from auv_dynamics.errors import ParameterError
-from auv_dynamics.params import ActuatorLimits, VehicleParams
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.plant_node import COMMAND_FIELDS, WATCHDOG_PERIOD_S, PlantNode
-from auv_dynamics.ros_common import QOS_STREAM, ns_to_stamp, seconds_to_ns, stamp_to_ns
+from auv_common.ros.qos import QOS_STREAM
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
+from auv_common.units import seconds_to_ns
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus

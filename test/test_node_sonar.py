@@ -18,8 +18,9 @@ import pytest
 from rclpy.parameter import Parameter
 
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.ros_common import (odometry_from_state, seconds_to_ns, stamp_to_ns,
-                                     state_from_odometry)
+from auv_dynamics.odometry import odometry_from_state, state_from_odometry
+from auv_common.units import seconds_to_ns
+from auv_common.ros.stamps import stamp_to_ns
 from auv_msgs.msg import SonarDetections
 from auv_sonar_sim.minefield import Minefield, load_minefield
 from auv_sonar_sim.sonar import Sonar, SonarParams

@@ -1,7 +1,7 @@
 """The compiled engine flies the missions recorded before it (test/data/offline_reference*).
 
 The reference was recorded by test/make_offline_reference.py with the interpreted cores,
-before the numba kernels (auv_dynamics.jit). Without fastmath the compiled float math is the
+before the numba kernels (auv_common.jit). Without fastmath the compiled float math is the
 interpreted one, so trajectories and metrics must be equal bit for bit; the test also runs
 with AUV_NO_JIT=1 (the interpreted path) in a subprocess.
 """
@@ -32,7 +32,7 @@ def test_engine_equals_reference(name: str) -> None:
 
 def test_interpreted_path_equals_reference() -> None:
     code = ('import numpy as np, make_offline_reference as m\n'
-            'import auv_dynamics.jit as j; assert not j.JIT_AVAILABLE\n'
+            'import auv_common.jit as j; assert not j.JIT_AVAILABLE\n'
             'ref = np.load(m.DATA / "offline_reference.npz")\n'
             'cols, _ = m.record("V-5")\n'
             'for c in m.COLUMNS: np.testing.assert_array_equal(cols[c], ref["V-5/" + c])\n')
@@ -45,7 +45,7 @@ def test_interpreted_path_equals_reference() -> None:
 
 def test_offline_engine_runs_compiled() -> None:
     import auv_dynamics.plant as plant_mod
-    from auv_dynamics.jit import JIT_AVAILABLE, jit_active
+    from auv_common.jit import JIT_AVAILABLE, jit_active
     record('III-6')
     assert JIT_AVAILABLE
     assert jit_active()

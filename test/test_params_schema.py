@@ -32,12 +32,13 @@ from auv_bringup.graph_params import (BRIDGE_SKIPS, bridge_parameters, emulator_
                                       node_parameters)
 from auv_bringup.param_tables import DOCS, blocks, tables
 from auv_bringup.scenario import scenario_from_dict
-from auv_dynamics.flat_params import to_flat
-from auv_dynamics.param_schema import ParamSpec, from_flat, param_specs
-from auv_dynamics.params import ActuatorLimits, Current
+from auv_common.flat_params import to_flat
+from auv_common.param_schema import ParamSpec, from_flat, param_specs
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current
 from auv_dynamics.plant_node import PlantNode
 from auv_dynamics.plant_node_params import PlantNodeParams
-from auv_dynamics.ros_common import unknown_parameters
+from auv_common.ros.params import unknown_parameters
 from auv_guidance.avoidance import AvoidanceParams
 from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import PathGeneratorParams
@@ -244,7 +245,7 @@ def test_every_scenario_key_reaches_its_node(tmp_path: Path, bridge_overrides: d
     nodes = {name: _build(name, values) for name, values in params.items()}
     try:
         for name, node in nodes.items():
-            assert unknown_parameters(node) == [], name
+            assert unknown_parameters(node, given=params[name]) == [], name
             for key, value in params[name].items():
                 declared = node.get_parameter(key)
                 assert declared.type_ == Parameter(key, value=value).type_, (name, key)
@@ -297,7 +298,7 @@ def test_profile_scenario_reaches_the_path_generator(tmp_path: Path, rclpy_conte
     params = node_parameters(sc, minefield_file=tmp_path / 'mines.yaml')['path_generator']
     node = _build('path_generator', params)
     try:
-        assert unknown_parameters(node) == []
+        assert unknown_parameters(node, given=params) == []
         got = {k: node.get_parameter(k).value for k in (
             'profile.amplitude_per_m', 'profile.wavelength_m', 'profile.phase_rad',
             'profile.speed_m_s', 'mode')}

@@ -13,7 +13,7 @@ import pytest
 from auv_bringup.errors import BringupError
 from auv_bringup.plots import FIGURES, write_figures
 from auv_bringup.record_types import MissionRecord
-from auv_dynamics.units import M_TO_FT
+from auv_common.units import M_TO_FT
 
 ROOT = Path(__file__).resolve().parents[1]
 

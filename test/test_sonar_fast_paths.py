@@ -169,7 +169,7 @@ def _numpy_scan(son: Sonar, prev: list[float], first: bool, x: float, y: float, 
 def test_scan_is_the_numpy_scan(compiled: bool) -> None:
     """Random fields, fields of view, noise, detection probability, clutter, closing or not:
     the same contacts bit for bit and the same random stream, compiled and interpreted."""
-    from auv_dynamics.jit import JIT_AVAILABLE, enable_jit
+    from auv_common.jit import JIT_AVAILABLE, enable_jit
     if compiled:
         assert JIT_AVAILABLE and enable_jit()
     rng = np.random.default_rng(13)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
-from auv_dynamics.units import FT_TO_M
+from auv_common.units import FT_TO_M
 from auv_sonar_sim.errors import MinefieldError
 from auv_sonar_sim.minefield import Minefield, load_minefield, minefield_from_dict
 

@@ -12,7 +12,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
 
-from auv_dynamics.ros_common import QOS_STREAM
+from auv_common.ros.qos import QOS_STREAM
 from graph_util import spin_until
 
 
@@ -43,7 +43,7 @@ def test_custom_message_between_processes(procs) -> None:  # type: ignore[no-unt
         import rclpy, time
         from rclpy.node import Node
         from auv_msgs.msg import ActuatorCommand
-        from auv_dynamics.ros_common import QOS_STREAM
+        from auv_common.ros.qos import QOS_STREAM
         rclpy.init()
         node = Node('talker')
         pub = node.create_publisher(ActuatorCommand, '/test/cmd', QOS_STREAM)

@@ -5,7 +5,7 @@ sliding-mode status and diagnostics.
 
 - lockstep (default): answers step k only from odometry k and reference k (joined by stamp);
   a repeated input stamp re-publishes the cached answer. An invalid input at step k (see
-  :func:`auv_dynamics.ros_input.reference_problems`) or a law overflow is answered with the
+  :func:`auv_common.ros.input_guard.reference_problems`) or a law overflow is answered with the
   safe command (state SAFE) so the loop goes on and the bag shows it. A joined pair stamped
   negative, before the last step answered, or more than ``input.max_future_s`` after it is
   rejected and not answered.
@@ -18,7 +18,7 @@ sliding-mode status and diagnostics.
   rejected and does not refresh the reference age.
 
 The safe output is rudders 0 and ``safe.rpm``. Every rejected input goes through
-:meth:`auv_dynamics.ros_input.InputGuard.reject`: a WARN diagnostic whose value ``field``
+:meth:`auv_common.ros.input_guard.InputGuard.reject`: a WARN diagnostic whose value ``field``
 names the bad fields, throttled per field (``diagnostics.throttle_s``); every change of state
 publishes one (OK on entering ACTIVE, WARN on entering HOLD or SAFE).
 """
@@ -37,12 +37,16 @@ from auv_autopilot.node_params import AutopilotNodeParams
 from auv_autopilot.sliding_mode import SlidingModeController, SlidingModeOutput
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand
-from auv_dynamics.ros_common import (
-    QOS_STREAM, TOPICS, StampCache, declare, declare_dataclass, declare_frames,
-    diagnostic, ns_to_stamp, odometry_qos, run_node, seconds_to_ns, stamp_to_ns,
-    state_from_odometry)
-from auv_dynamics.ros_input import (InputGuard, Problem, odometry_problems, reference_arrays,
-                                    reference_problems, stamp_normalized_problems)
+from auv_common.ros.qos import QOS_STREAM, odometry_qos
+from auv_common.topics import TOPICS
+from auv_common.ros.stamps import StampCache, ns_to_stamp, stamp_to_ns
+from auv_common.ros.params import declare, declare_dataclass, declare_frames
+from auv_common.ros.node import diagnostic, run_node
+from auv_common.units import seconds_to_ns
+from auv_dynamics.odometry import state_from_odometry
+from auv_common.ros.input_guard import (InputGuard, odometry_problems, reference_arrays,
+                                        reference_problems, stamp_normalized_problems)
+from auv_common.message_rules import Problem
 
 __all__ = ['AutopilotNode', 'main', 'reference_arrays', 'STATE_NAMES']
 
@@ -54,7 +58,7 @@ _TOPICS = (('odometry', 'in'), ('reference', 'in'), ('command', 'out'), ('status
 
 def _odometry_problems(msg: Odometry, frame_map: str) -> list[Problem]:
     """The odometry problems of the law's input, fields prefixed ``odometry.``: a normalized
-    stamp and every problem of :func:`auv_dynamics.ros_input.odometry_problems`."""
+    stamp and every problem of :func:`auv_common.ros.input_guard.odometry_problems`."""
     return stamp_normalized_problems('odometry', msg) + [
         (f'odometry.{field}', detail) for field, detail in odometry_problems(msg, frame_map)]
 

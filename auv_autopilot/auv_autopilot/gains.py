@@ -3,7 +3,7 @@
 Channel order is [heading, x, y] everywhere (Y = [psi, x, y], III-21).
 Units: lambda in s; eta in (rad/s, m/s, m/s); phi in (rad, m, m).
 The thesis gives eta and phi of the x, y channels in feet (10 ft/s, 10 ft); here they are
-converted once through :mod:`auv_dynamics.units` (10 ft = 3.048 m). Only tanh(sigma/phi) and
+converted once through :mod:`auv_common.units` (10 ft = 3.048 m). Only tanh(sigma/phi) and
 eta/phi matter in the linear region, so the behaviour equals the thesis'.
 """
 from __future__ import annotations
@@ -14,8 +14,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from auv_autopilot.errors import GainError
-from auv_dynamics.param_schema import meta
-from auv_dynamics.units import ft
+from auv_common.param_schema import meta
+from auv_common.units import ft
 
 __all__ = ['SlidingModeGains', 'TEXT_GAINS', 'APPENDIX_A_GAINS']
 

@@ -1,7 +1,7 @@
 """Parameters of the ``autopilot`` node as a frozen dataclass (pure: no ROS import).
 
-Declared by the node with ``auv_dynamics.ros_common.declare_dataclass`` and written by the
-mission runner with :func:`auv_dynamics.flat_params.to_flat` (see docs/parameters.md). Topic
+Declared by the node with ``auv_common.ros.params.declare_dataclass`` and written by the
+mission runner with :func:`auv_common.flat_params.to_flat` (see docs/parameters.md). Topic
 names (``topic.*``) are declared by the node itself.
 """
 from __future__ import annotations
@@ -11,8 +11,8 @@ from enum import Enum
 
 from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
 from auv_dynamics.errors import ParameterError
-from auv_dynamics.param_schema import meta, validate_fields
-from auv_dynamics.params import ActuatorLimits
+from auv_common.param_schema import meta, validate_fields
+from auv_common.limits import ActuatorLimits
 
 __all__ = ['AutopilotNodeParams', 'GainSet', 'GainOverride', 'OpenLoopCommand', 'SafeOutput',
            'StaleInputs', 'InputTiming']

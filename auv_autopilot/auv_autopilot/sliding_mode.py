@@ -11,7 +11,7 @@ H M^-1 G = 0, so H X_dot = H M^-1 F and sigma has no control term (Appendix A). 
 error is wrapped to [-pi, pi); tanh is element-wise (errata). The controller knows no current
 (as the thesis), which gives the steady offset of figure III-6.
 
-The law is :func:`sliding_mode_law` on floats (compiled by ``auv_dynamics.jit`` in the offline
+The law is :func:`sliding_mode_law` on floats (compiled by ``auv_common.jit`` in the offline
 engine, plain Python in the node: the same floats); :meth:`SlidingModeController.compute`
 checks and converts its inputs, calls it and wraps its floats in a :class:`SlidingModeOutput`.
 
@@ -31,10 +31,11 @@ from numpy.typing import NDArray
 
 from auv_autopilot.errors import AutopilotInputError, GainError
 from auv_autopilot.gains import TEXT_GAINS, SlidingModeGains
-from auv_dynamics.jit import jit, jit_active
+from auv_common.jit import jit, jit_active
 from auv_dynamics.model import (ScalarModel, free_accelerations, input_matrix, jacobian,
                                 mass_matrix)
-from auv_dynamics.params import ActuatorLimits, VehicleParams
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand
 
 __all__ = ['InverseMode', 'LawFloats', 'SlidingModeOutput', 'SlidingModeController',

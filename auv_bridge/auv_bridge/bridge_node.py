@@ -40,14 +40,18 @@ from auv_bridge.link import LinkSocket
 from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage, parse_endpoint
 from auv_bridge.security import Receiver, RejectReason, Sender, load_key
 from auv_bridge.watchdog import CommandWatchdog
-from auv_dynamics.params import ActuatorLimits
+from auv_common.limits import ActuatorLimits
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.plant_node_params import LockstepTiming
-from auv_dynamics.ros_input import InputGuard, Problem, actuator_problems, command_problems
-from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass,
-                                     declare_frames, graph_stamp, ns_to_stamp, odometry_from_state,
-                                     quiet_teardown, seconds_to_ns, stamp_to_ns,
-                                     unknown_parameters)
+from auv_common.ros.input_guard import InputGuard, command_problems
+from auv_common.message_rules import Problem, actuator_problems
+from auv_common.ros.qos import QOS_CLOCK, QOS_STREAM
+from auv_common.topics import TOPICS
+from auv_common.ros.params import declare, declare_dataclass, declare_frames, unknown_parameters
+from auv_common.ros.stamps import graph_stamp, ns_to_stamp, stamp_to_ns
+from auv_dynamics.odometry import odometry_from_state
+from auv_common.ros.node import quiet_teardown
+from auv_common.units import seconds_to_ns
 
 __all__ = ['VehicleBridge', 'main']
 

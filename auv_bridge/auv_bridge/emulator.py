@@ -39,8 +39,9 @@ from auv_bridge.security import Receiver, RejectReason, Sender, load_key
 from auv_bridge.watchdog import CommandWatchdog
 from auv_dynamics.errors import DynamicsError
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.param_schema import from_flat, param_specs
-from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
+from auv_common.param_schema import from_flat, param_specs
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.plant_node_params import PlantNodeParams
 

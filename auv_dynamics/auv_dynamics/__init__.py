@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from auv_dynamics.errors import CommandError, DynamicsError, ParameterError, StateError
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current, VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState, validate_command
 
 __all__ = ['ActuatorCommand', 'ActuatorLimits', 'CommandError', 'Current', 'DynamicsError',

@@ -1,15 +1,16 @@
-"""Exceptions of the auv_dynamics pure core."""
+"""Exceptions of the auv_dynamics pure core.
+
+:class:`ParameterError` is the contract's (:mod:`auv_common.errors`), so that one class names
+an out-of-range parameter everywhere; :data:`DynamicsError` is the contract's base class of
+value errors, so that every error listed here is a DynamicsError.
+"""
 from __future__ import annotations
+
+from auv_common.errors import AuvError, ParameterError
 
 __all__ = ['DynamicsError', 'ParameterError', 'CommandError', 'StateError']
 
-
-class DynamicsError(ValueError):
-    """Base class of every error raised by auv_dynamics."""
-
-
-class ParameterError(DynamicsError):
-    """A parameter (vehicle, actuator, current, integrator option) is out of its range."""
+DynamicsError = AuvError
 
 
 class CommandError(DynamicsError):

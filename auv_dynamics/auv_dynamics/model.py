@@ -11,7 +11,7 @@ Two equivalent implementations:
   :func:`jacobian`, :func:`derivatives`) in the thesis' notation, for tests and clarity;
 - :class:`ScalarModel`, the same equations in plain float math (a numpy call costs ~1 us), used
   by the plant's integrator and the autopilot's hot path. A test checks they agree to 1e-12.
-  Its equations are :func:`scalar_derivatives`, compiled by ``auv_dynamics.jit`` (numba)
+  Its equations are :func:`scalar_derivatives`, compiled by ``auv_common.jit`` (numba)
   so that the plant's RK4 loop (``plant.rk4_hold``) runs compiled.
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_dynamics.jit import jit
+from auv_common.jit import jit
 from auv_dynamics.params import Current, VehicleParams
 
 __all__ = [

@@ -16,11 +16,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from auv_dynamics import units
+from auv_common import units
 from auv_dynamics.errors import ParameterError
-from auv_dynamics.param_schema import meta, validate_fields
+from auv_common.param_schema import meta, validate_fields
+from auv_common.limits import RPM_MAX, UMAX_FT_S
 
-__all__ = ['VehicleParams', 'ActuatorLimits', 'Current', 'THESIS_FEET']
+__all__ = ['VehicleParams', 'Current', 'THESIS_FEET']
 
 #: Appendix A constants in the thesis' feet / slug / lbf units (the only place they appear).
 THESIS_FEET: dict[str, float] = {
@@ -30,8 +31,8 @@ THESIS_FEET: dict[str, float] = {
     'izz_slug_ft2': 45.0,
     'rho_slug_ft3': 1.94,
     'cdo': 0.015,
-    'umax_ft_s': 2.3,
-    'rpm_max': 500.0,
+    'umax_ft_s': UMAX_FT_S,
+    'rpm_max': RPM_MAX,
 }
 
 
@@ -143,31 +144,6 @@ class VehicleParams:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any]) -> VehicleParams:
         """Build from a mapping of field names (e.g. ``ros__parameters``); others ignored."""
-        return _from_mapping(cls, data)  # type: ignore[no-any-return]
-
-
-@dataclass(frozen=True)
-class ActuatorLimits:
-    """Actuator limits (Appendix A: 25 deg rudders, 500 rpm) and optional first-order lags.
-
-    A time constant of 0 means no lag (the thesis has none).
-    """
-
-    rudder_limit_rad: float = field(default=math.radians(25.0), metadata=meta(
-        'rudder limit, both rudders', 'rad', gt=0.0, le=0.5 * math.pi))
-    rpm_max: float = field(default=500.0, metadata=meta(
-        'propeller rpm limit', 'rev/min', gt=0.0))
-    rudder_time_constant_s: float = field(default=0.0, metadata=meta(
-        'rudder first-order lag; 0 = none', 's', ge=0.0))
-    rpm_time_constant_s: float = field(default=0.0, metadata=meta(
-        'propeller first-order lag; 0 = none', 's', ge=0.0))
-
-    def __post_init__(self) -> None:
-        validate_fields(self, ParameterError)
-
-    @classmethod
-    def from_mapping(cls, data: Mapping[str, Any]) -> ActuatorLimits:
-        """Build from a mapping of field names; other keys are ignored."""
         return _from_mapping(cls, data)  # type: ignore[no-any-return]
 
 

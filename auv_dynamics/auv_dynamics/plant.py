@@ -26,9 +26,10 @@ from numpy.typing import NDArray
 
 from auv_dynamics.errors import CommandError, ParameterError, StateError
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.jit import jit, jit_active
+from auv_common.jit import jit, jit_active
 from auv_dynamics.model import Coefficients, ScalarModel, scalar_derivatives
-from auv_dynamics.params import ActuatorLimits, Current, VehicleParams
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current, VehicleParams
 
 __all__ = ['ActuatorCommand', 'Plant', 'VehicleState', 'validate_command']
 
@@ -353,7 +354,7 @@ def rk4_hold(k: Coefficients, u: float, v: float, r: float, psi: float, x: float
     """``n`` RK4 substeps of ``h`` under a held command ``c_*`` from actuator positions
     ``a_*`` (first-order lag factors ``e*``; 0 without lag): the state and the actuators.
 
-    The body of :meth:`Plant.step` in RK4 mode (compiled by ``auv_dynamics.jit``).
+    The body of :meth:`Plant.step` in RK4 mode (compiled by ``auv_common.jit``).
     """
     hh, h6 = 0.5 * h, h / 6.0
     f = scalar_derivatives

@@ -40,10 +40,15 @@ from auv_dynamics.errors import DynamicsError
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.plant_node_params import PlantNodeParams
-from auv_dynamics.ros_common import (
-    QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass, declare_frames, diagnostic,
-    ns_to_stamp, odometry_from_state, run_node, seconds_to_ns, stamp_to_ns)
-from auv_dynamics.ros_input import COMMAND_FIELDS, InputGuard, Problem, command_problems
+from auv_common.ros.qos import QOS_CLOCK, QOS_STREAM
+from auv_common.topics import TOPICS
+from auv_common.ros.params import declare, declare_dataclass, declare_frames
+from auv_common.ros.node import diagnostic, run_node
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
+from auv_dynamics.odometry import odometry_from_state
+from auv_common.units import seconds_to_ns
+from auv_common.message_rules import COMMAND_FIELDS, Problem
+from auv_common.ros.input_guard import InputGuard, command_problems
 
 __all__ = ['PlantNode', 'main', 'COMMAND_FIELDS', 'WATCHDOG_PERIOD_S']
 

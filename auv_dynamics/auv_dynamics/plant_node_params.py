@@ -1,7 +1,7 @@
 """Parameters of the ``plant`` node as a frozen dataclass (pure: no ROS import).
 
-The node declares them with ``auv_dynamics.ros_common.declare_dataclass`` and the mission
-runner writes them with :func:`auv_dynamics.flat_params.to_flat`, so both use these names,
+The node declares them with ``auv_common.ros.params.declare_dataclass`` and the mission
+runner writes them with :func:`auv_common.flat_params.to_flat`, so both use these names,
 types and defaults (see docs/parameters.md). Topic names (``topic.*``) are declared by the
 node itself.
 """
@@ -11,8 +11,9 @@ from dataclasses import dataclass, field
 
 from auv_dynamics.errors import ParameterError
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.param_schema import meta, validate_fields
-from auv_dynamics.params import ActuatorLimits, Current
+from auv_common.param_schema import meta, validate_fields
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current
 
 __all__ = ['PlantNodeParams', 'InitialState', 'CommandWatchdog', 'LockstepTiming']
 

@@ -34,9 +34,9 @@ from enum import Enum
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from auv_dynamics.jit import jit
-from auv_dynamics.param_schema import meta
-from auv_dynamics.units import FT_TO_M, ft
+from auv_common.jit import jit
+from auv_common.param_schema import meta
+from auv_common.units import FT_TO_M, ft
 from auv_guidance.errors import GuidanceError
 
 __all__ = ['AvoidanceMode', 'AvoidanceParams', 'avoidance_dkds', 'cottle_dkds', 'cottle_weights',

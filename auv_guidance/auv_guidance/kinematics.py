@@ -22,9 +22,9 @@ from enum import Enum
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_dynamics.jit import jit
-from auv_dynamics.param_schema import meta
-from auv_dynamics.units import wrap_angle
+from auv_common.jit import jit
+from auv_common.param_schema import meta
+from auv_common.units import wrap_angle
 
 __all__ = ['KinematicsMode', 'PathState', 'Reference', 'advance', 'advance_floats', 'reference']
 

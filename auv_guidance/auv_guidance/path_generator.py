@@ -31,15 +31,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from enum import Enum
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from auv_dynamics.jit import jit
-from auv_dynamics.param_schema import meta
-from auv_dynamics.units import FT_TO_M, wrap_angle
+from auv_common.jit import jit
+from auv_common.modes import GuidanceMode
+from auv_common.param_schema import meta
+from auv_common.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
 from auv_guidance.avoidance import (AvoidanceMode, AvoidanceParams, cottle_dkds, cottle_weights,
                                     improved_dkds)
@@ -58,16 +58,6 @@ IntArray = NDArray[np.int64]
 
 _wrap = jit(wrap_angle)  # the same function, for the compiled step below
 _TWO_PI = 2.0 * math.pi
-
-
-class GuidanceMode(Enum):
-    """What the generator is doing this step."""
-
-    TRACKING = 'tracking'
-    AVOIDING = 'avoiding'
-    FINISHED = 'finished'
-    ALL_STOP = 'all_stop'
-    BLOCKED = 'blocked'  # planned mode: no safe route with what is known; holding clear
 
 
 @dataclass(frozen=True)

@@ -24,13 +24,17 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 
-from auv_dynamics.ros_common import (FRAME_MAP, QOS_LATCHED, QOS_STREAM, TOPICS, declare,
-                                     declare_dataclass, declare_frames, ns_to_stamp,
-                                     odometry_qos, run_node, stamp_to_ns)
-from auv_dynamics.ros_input import (MAX_MINES, MAX_POSITION_M, InputGuard, Problem,
-                                    declare_float_array, declare_input_parameters,
-                                    first_unbounded, odometry_problem)
-from auv_dynamics.units import ft
+from auv_common.frames import FRAME_MAP
+from auv_common.ros.qos import QOS_LATCHED, QOS_STREAM, odometry_qos
+from auv_common.topics import TOPICS
+from auv_common.ros.params import declare, declare_dataclass, declare_frames
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
+from auv_common.ros.node import run_node
+from auv_common.message_rules import MAX_MINES, MAX_POSITION_M, Problem, first_unbounded
+from auv_common.modes import MODE_CODES
+from auv_common.ros.input_guard import InputGuard, odometry_problem
+from auv_common.ros.params import declare_float_array, declare_input_parameters
+from auv_common.units import ft
 from auv_guidance.kinematics import PathState, Reference
 from auv_guidance.path_generator import (GuidanceMode, GuidanceOutput, PathGenerator,
                                          PathGeneratorParams)
@@ -77,13 +81,6 @@ def _estimates_problem(msg: MineEstimates, frame_map: str = FRAME_MAP) -> Proble
     return None
 
 
-_MODE = {GuidanceMode.TRACKING: GuidanceReference.MODE_TRACKING,
-         GuidanceMode.AVOIDING: GuidanceReference.MODE_AVOIDING,
-         GuidanceMode.FINISHED: GuidanceReference.MODE_FINISHED,
-         GuidanceMode.ALL_STOP: GuidanceReference.MODE_ALL_STOP,
-         GuidanceMode.BLOCKED: GuidanceReference.MODE_BLOCKED}
-
-
 _REF_FIELDS = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s', 'y_rate_m_s',
                'heading_accel_rad_s2', 'x_accel_m_s2', 'y_accel_m_s2', 'speed_m_s',
                'curvature_per_m', 'dkds_per_m2', 'dkds_path_per_m2', 'dkds_avoid_per_m2',
@@ -102,7 +99,7 @@ def reference_to_msg(ref: Reference, stamp_ns: int, *, mode: GuidanceMode, leg_i
     msg.nearest_mine_range_m = float(nearest_mine_range_m)
     msg.leg_index = int(leg_index)
     msg.waypoints_reached = int(waypoints_reached)
-    msg.mode = _MODE[mode]
+    msg.mode = int(MODE_CODES[mode])
     return msg
 
 
@@ -166,7 +163,7 @@ class PathGeneratorNode(Node):
         self._note = ''
         self._pub = self.create_publisher(GuidanceReference, self._topics['reference'],
                                           QOS_STREAM)
-        self._route_topic = str(declare(self, 'topic.route', 'auv/guidance/route',
+        self._route_topic = str(declare(self, 'topic.route', TOPICS['route'],
                                         'planned route (nav_msgs/Path, map_ned, latched)'))
         self._route_pub = self.create_publisher(Path, self._route_topic, QOS_LATCHED)
         self._route_version = 0

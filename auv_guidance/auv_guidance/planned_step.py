@@ -32,7 +32,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_dynamics.jit import jit
+from auv_common.jit import jit
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.kinematics import PathState, Reference, reference
 from auv_guidance.planner import (FollowLimits, Route, approach_speed, closest_safe_point,

@@ -26,8 +26,8 @@ from typing import cast
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_dynamics.jit import jit, jit_active
-from auv_dynamics.units import wrap_angle
+from auv_common.jit import jit, jit_active
+from auv_common.units import wrap_angle
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, advance_floats
 from auv_guidance.route_search import (SearchSpec, min_clearance, path_clearance,

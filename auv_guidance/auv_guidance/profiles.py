@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass, field, replace
 from enum import Enum
 
-from auv_dynamics.param_schema import meta
+from auv_common.param_schema import meta
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference, advance, reference
 
 __all__ = ['ProfileKind', 'CurvatureProfile', 'ProfileReferenceGenerator',

@@ -29,7 +29,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_dynamics.jit import jit
+from auv_common.jit import jit
 from auv_guidance.errors import GuidanceError
 
 __all__ = ['SearchResult', 'SearchSpec', 'clothoid_resolution', 'min_clearance',

@@ -18,8 +18,8 @@ import math
 from dataclasses import dataclass
 from enum import Enum
 
-from auv_dynamics.jit import jit
-from auv_dynamics.units import wrap_angle
+from auv_common.jit import jit
+from auv_common.units import wrap_angle
 from auv_guidance.errors import GuidanceError
 
 __all__ = ['Leg', 'SteeringMode', 'along_track', 'along_xy', 'cross_xy', 'leg_geometry',

@@ -23,8 +23,8 @@ from collections.abc import Sequence
 from dataclasses import KW_ONLY, dataclass, field
 from enum import Enum
 
-from auv_dynamics.param_schema import meta
-from auv_dynamics.units import ft
+from auv_common.param_schema import meta
+from auv_common.units import ft
 from auv_guidance.errors import GuidanceError
 from auv_guidance.steering import Leg, along_track
 

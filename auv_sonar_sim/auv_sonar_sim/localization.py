@@ -23,8 +23,8 @@ from enum import Enum
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_dynamics.param_schema import meta, validate_fields
-from auv_dynamics.units import ft
+from auv_common.param_schema import meta, validate_fields
+from auv_common.units import ft
 from auv_sonar_sim.errors import SonarSimError
 from auv_sonar_sim.kalman2 import _inv  # noqa: F401 - numpy's inverse, used by kalman2 (tests)
 from auv_sonar_sim.kalman2 import Mat2, kalman_update, matmul2, matmul2_t

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from auv_dynamics.units import FT_TO_M
+from auv_common.units import FT_TO_M
 from auv_sonar_sim.errors import MinefieldError
 
 __all__ = ['MAX_KEEP_CLEAR', 'MAX_MINES', 'Minefield', 'load_minefield', 'minefield_from_dict']
@@ -273,7 +273,7 @@ def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
 
 def load_minefield(path: str | Path) -> Minefield:
     """Load a minefield YAML file (module docstring); errors name the file and field."""
-    from auv_dynamics.safe_yaml import YamlLimitError, read_yaml_file
+    from auv_common.safe_yaml import YamlLimitError, read_yaml_file
 
     try:
         data = read_yaml_file(Path(path))

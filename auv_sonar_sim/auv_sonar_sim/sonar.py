@@ -21,9 +21,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from auv_dynamics.jit import jit
-from auv_dynamics.param_schema import meta, validate_fields
-from auv_dynamics.units import ft
+from auv_common.jit import jit
+from auv_common.param_schema import meta, validate_fields
+from auv_common.units import ft
 from auv_sonar_sim.errors import SonarSimError
 from auv_sonar_sim.minefield import Minefield
 

@@ -7,7 +7,7 @@ the bow, positive to starboard). Lockstep and real time behave the same (one sca
 stamp); a repeated stamp republishes the cached scan and never rescans (the core is stateful:
 closing-only memory, random generator). Bad input is rejected with a throttled warning and a
 ``diagnostic_msgs/DiagnosticArray`` (see docs/nodes_guidance_sonar.md); the checks and the
-reporting are :mod:`auv_dynamics.ros_input`'s.
+reporting are :mod:`auv_common.ros.input_guard`'s.
 """
 from __future__ import annotations
 
@@ -16,11 +16,16 @@ from collections.abc import Sequence
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
-from auv_dynamics.ros_common import (FRAME_BODY, QOS_STREAM, TOPICS, declare, declare_dataclass,
-                                     declare_frames, ns_to_stamp, odometry_qos, run_node,
-                                     stamp_to_ns, state_from_odometry)
-from auv_dynamics.ros_input import (InputGuard, declare_float_array, declare_input_parameters,
-                                    first_nonfinite, odometry_problem)
+from auv_common.frames import FRAME_BODY
+from auv_common.ros.qos import QOS_STREAM, odometry_qos
+from auv_common.topics import TOPICS
+from auv_common.ros.params import declare, declare_dataclass, declare_frames
+from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
+from auv_common.ros.node import run_node
+from auv_dynamics.odometry import state_from_odometry
+from auv_common.ros.input_guard import InputGuard, odometry_problem
+from auv_common.ros.params import declare_float_array, declare_input_parameters
+from auv_common.message_rules import first_nonfinite
 from auv_msgs.msg import SonarDetection, SonarDetections
 from auv_sonar_sim.minefield import Minefield, load_minefield
 from auv_sonar_sim.sonar import Detection, Sonar, SonarParams

@@ -30,28 +30,18 @@ import yaml
 from rosbags.highlevel import AnyReader
 
 from auv_bringup.bag_repair import repair_mcap, repair_sqlite
-from auv_bringup.bag_viz import ROUTE_TOPIC
 from auv_bringup.errors import BagError
 from auv_bringup.record_types import MissionMeta, MissionRecord
+from auv_common.frames import FRAME_MAP
+from auv_common.topics import ROOT_TOPICS, TOPIC_TYPES
 
 __all__ = ['DEFAULT_TOPICS', 'TOPIC_TYPES', 'META_KEY', 'META_FILE', 'auv_msg_dir',
            'NED_FRAMES', 'WALL_SPAN_KEY', 'auv_typestore', 'open_bag', 'read_bag_meta',
            'read_custom_data', 'read_mission']
 
-#: Contract topic names (the defaults of auv_dynamics.ros_common.TOPICS, without its rclpy).
-DEFAULT_TOPICS: dict[str, str] = {
-    'odometry': '/auv/odometry', 'command': '/auv/actuator_command',
-    'reference': '/auv/guidance/reference', 'detections': '/auv/sonar/detections',
-    'estimates': '/auv/mines/estimates', 'status': '/auv/autopilot/status',
-    'truth': '/sim/mines_truth', 'diagnostics': '/diagnostics', 'clock': '/clock',
-}
-TOPIC_TYPES: dict[str, str] = {
-    'odometry': 'nav_msgs/msg/Odometry', 'command': 'auv_msgs/msg/ActuatorCommand',
-    'reference': 'auv_msgs/msg/GuidanceReference', 'detections': 'auv_msgs/msg/SonarDetections',
-    'estimates': 'auv_msgs/msg/MineEstimates', 'status': 'auv_msgs/msg/SlidingModeStatus',
-    'truth': 'auv_msgs/msg/MineEstimates', 'diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-    'clock': 'rosgraph_msgs/msg/Clock',
-}
+#: Contract topic names in the root namespace (auv_common.topics.ROOT_TOPICS; their types:
+#: TOPIC_TYPES). ``route`` is recorded only when a planner publishes it.
+DEFAULT_TOPICS = ROOT_TOPICS
 META_KEY = 'auv_bringup.meta'  # metadata.yaml custom_data key (JSON of MissionMeta.to_dict)
 META_FILE = 'auv_meta.json'  # the same JSON, written when the bag is opened (survives a crash)
 WALL_SPAN_KEY = 'auv_bringup.receive_wall_span_s'  # custom_data: first..last receive time [s]
@@ -160,7 +150,7 @@ _ODOM_FIELDS = ('x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s')
 _REF_NAMES = ('ref_heading_rad', 'ref_x_m', 'ref_y_m', 'ref_speed_m_s', *_REF_FIELDS[4:])
 _CMD_NAMES = ('rpm', 'bow_rudder_rad', 'stern_rudder_rad')
 #: Odometry frames read as map_ned unless the caller names others (``frames=``).
-NED_FRAMES = ('map_ned',)
+NED_FRAMES = (FRAME_MAP,)
 Join = Literal['auto', 'stamp', 'latest']
 
 
@@ -269,7 +259,7 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
     invalid = dict.fromkeys(('odometry', 'reference', 'command'), 0)
     last_raw: dict[str, tuple[bytes, str]] = {}
     sensor_range: float | None = None
-    route_topic = ns + ROUTE_TOPIC
+    route_topic = names['route']
     routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per route change
     with open_bag(bag_path) as (reader, note):
         conns = [c for c in reader.connections if c.topic in by_topic or c.topic == route_topic]

@@ -25,14 +25,16 @@ from typing import Any
 
 import numpy as np
 
+from auv_common.frames import FRAME_BODY, FRAME_MAP
+from auv_common.topics import ROOT_TOPICS
+
 __all__ = ['FRAME_ENU', 'ROUTE_TOPIC', 'VIZ_TOPICS', 'VizDeriver', 'ellipse_points',
            'make_message']
 
 FRAME_ENU = 'map'
 #: The planned route (nav_msgs/Path in map_ned), recorded when a planner publishes it.
-ROUTE_TOPIC = '/auv/guidance/route'
-FRAME_NED = 'map_ned'
-FRAME_BODY = 'base_link_frd'
+ROUTE_TOPIC = ROOT_TOPICS['route']
+FRAME_NED = FRAME_MAP
 #: Derived topic -> message type.
 VIZ_TOPICS: dict[str, str] = {
     '/tf_static': 'tf2_msgs/msg/TFMessage', '/tf': 'tf2_msgs/msg/TFMessage',

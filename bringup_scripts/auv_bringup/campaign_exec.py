@@ -19,7 +19,7 @@ import numpy as np
 from auv_bringup.metrics import compute_metrics
 from auv_bringup.offline import run_offline
 from auv_bringup.scenario import Scenario, scenario_from_dict
-from auv_dynamics.jit import enable_jit
+from auv_common.jit import enable_jit
 
 __all__ = [
     'FEASIBILITY_AVAILABLE',

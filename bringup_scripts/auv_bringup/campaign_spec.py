@@ -31,7 +31,7 @@ from typing import Any
 from auv_bringup.errors import ScenarioError
 from auv_bringup.overrides import apply_overrides, read_scenario_dict, set_minefield_seed
 from auv_bringup.scenario import Scenario, read_yaml_mapping, scenario_from_dict
-from auv_dynamics.units import FT_TO_M
+from auv_common.units import FT_TO_M
 
 __all__ = [
     'Campaign',

@@ -11,7 +11,7 @@ from typing import Any
 import yaml
 
 from auv_autopilot.node_params import AutopilotNodeParams, GainOverride, OpenLoopCommand
-from auv_dynamics.flat_params import to_flat
+from auv_common.flat_params import to_flat
 from auv_dynamics.plant_node_params import InitialState, PlantNodeParams
 
 from auv_bringup.scenario import GuidanceKind, Scenario

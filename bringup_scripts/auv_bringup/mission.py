@@ -307,7 +307,9 @@ class _Run:
         """Start the recorder, then the nodes; wait until the graph is discovered."""
         from auv_msgs.msg import MineEstimate, MineEstimates
 
-        from auv_dynamics.ros_common import FRAME_MAP, QOS_LATCHED, TOPICS
+        from auv_common.frames import FRAME_MAP
+        from auv_common.ros.qos import QOS_LATCHED
+        from auv_common.topics import TOPICS
         truth = MineEstimates()
         truth.header.frame_id = FRAME_MAP
         truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
@@ -367,7 +369,9 @@ class _Run:
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import Odometry
 
-        from auv_dynamics.ros_common import QOS_STREAM, TOPICS, stamp_to_ns
+        from auv_common.ros.qos import QOS_STREAM
+        from auv_common.topics import TOPICS
+        from auv_common.ros.stamps import stamp_to_ns
         dt_ns = round(self.sc.dt_s * 1e9)
 
         def on_odometry(msg: Odometry) -> None:

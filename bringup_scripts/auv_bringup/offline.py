@@ -20,28 +20,25 @@ from typing import NamedTuple
 import numpy as np
 
 from auv_autopilot.sliding_mode import LawFloats, SlidingModeController
-from auv_dynamics.frames import heading_through_quaternion
-from auv_dynamics.jit import enable_jit
+from auv_common.frames import heading_through_quaternion
+from auv_common.jit import enable_jit
+from auv_common.modes import MODE_CODES, ReferenceMode
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import Plant, VehicleState
 from auv_guidance.kinematics import Reference
-from auv_guidance.path_generator import GuidanceMode, PathGenerator
+from auv_guidance.path_generator import PathGenerator
 from auv_guidance.profiles import ProfileReferenceGenerator
 from auv_sonar_sim.localization import MineLocalizer, estimates_xy
 from auv_sonar_sim.sonar import Sonar
 
-from auv_bringup.record_types import MissionMeta, MissionRecord, ReferenceMode
+from auv_bringup.record_types import MissionMeta, MissionRecord
 from auv_bringup.scenario import GuidanceKind, Scenario
 
 __all__ = ['GuidanceStep', 'build_plant', 'build_controller', 'build_guidance', 'run_offline',
            'mission_meta', 'mission_rows']
 
-MODE_CODES = {GuidanceMode.TRACKING: ReferenceMode.TRACKING,
-              GuidanceMode.AVOIDING: ReferenceMode.AVOIDING,
-              GuidanceMode.FINISHED: ReferenceMode.FINISHED,
-              GuidanceMode.ALL_STOP: ReferenceMode.ALL_STOP,
-              GuidanceMode.BLOCKED: ReferenceMode.BLOCKED}
-# the same by the members' values (an Enum member's hash is a Python call, its _value_ is not)
+# auv_common.modes.MODE_CODES by the members' values (an Enum member's hash is a Python
+# call, its _value_ is not)
 _MODE_OF_VALUE = {g._value_: code for g, code in MODE_CODES.items()}
 
 

@@ -14,8 +14,8 @@ import re
 from pathlib import Path
 
 from auv_autopilot.node_params import AutopilotNodeParams
-from auv_dynamics.param_schema import ParamSpec, param_specs
-from auv_dynamics.params import ActuatorLimits
+from auv_common.param_schema import ParamSpec, param_specs
+from auv_common.limits import ActuatorLimits
 from auv_dynamics.plant_node_params import PlantNodeParams
 from auv_guidance.path_generator import PathGeneratorParams
 from auv_guidance.path_generator_node import NODE_DEFAULTS as GUIDANCE_DEFAULTS

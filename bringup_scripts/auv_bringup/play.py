@@ -26,6 +26,7 @@ from rosbags.interfaces import QosDurability, QosReliability
 from auv_bringup.bag_io import open_bag
 from auv_bringup.errors import BagError, BringupError
 from auv_bringup.record import message_class
+from auv_common.qos import LATCHED_DEPTH
 
 __all__ = ['Player', 'main']
 
@@ -34,7 +35,7 @@ def _qos(offered: Sequence[Any], depth: int) -> QoSProfile:
     latched = any(q.durability == QosDurability.TRANSIENT_LOCAL for q in offered)
     best_effort = bool(offered) and all(q.reliability == QosReliability.BEST_EFFORT
                                         for q in offered)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1 if latched else depth,
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=LATCHED_DEPTH if latched else depth,
                       reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
                       else ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched

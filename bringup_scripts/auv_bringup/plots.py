@@ -25,7 +25,7 @@ import numpy as np
 from auv_bringup.errors import BringupError
 from auv_bringup.metrics import point_polyline_distance
 from auv_bringup.record_types import MissionRecord, ReferenceMode
-from auv_dynamics.units import M_TO_FT
+from auv_common.units import M_TO_FT
 
 __all__ = ['FIGURES', 'write_figures']
 

@@ -51,9 +51,10 @@ from rosbags.rosbag2 import (CompressionFormat, CompressionMode, StoragePlugin, 
 from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
                                 WALL_SPAN_KEY, auv_typestore)
 from auv_bringup.bag_clock import GraphClock, cdr_stamp_ns
-from auv_bringup.bag_viz import ROUTE_TOPIC, VIZ_TOPICS, VizDeriver
+from auv_bringup.bag_viz import VIZ_TOPICS, VizDeriver
 from auv_bringup.errors import BringupError
 from auv_bringup.record_types import MissionMeta
+from auv_common.ros.qos import QOS_LATCHED, QOS_STREAM
 
 __all__ = ['Recorder', 'contract_topics', 'message_class', 'main']
 
@@ -64,17 +65,15 @@ def contract_topics(names: Mapping[str, str] | None = None, *,
                     namespace: str = '') -> dict[str, str]:
     """Topic name -> message type of every contract topic.
 
-    The planned route (``/auv/guidance/route``, ``nav_msgs/Path``) is included: it is
-    recorded when a planner publishes it.
+    The planned route (key ``route``, ``nav_msgs/Path``) is included: it is recorded when a
+    planner publishes it.
 
     Args:
         names: Topic names by contract key, overriding the defaults.
         namespace: Prefix of every name (e.g. '/auv2' for a second vehicle), '' for none.
     """
     merged = {**DEFAULT_TOPICS, **dict(names or {})}
-    out = {namespace.rstrip('/') + merged[k]: TOPIC_TYPES[k] for k in DEFAULT_TOPICS}
-    out[namespace.rstrip('/') + ROUTE_TOPIC] = 'nav_msgs/msg/Path'  # recorded when published
-    return out
+    return {namespace.rstrip('/') + merged[k]: TOPIC_TYPES[k] for k in DEFAULT_TOPICS}
 
 
 def message_class(type_name: str) -> Any:
@@ -118,11 +117,7 @@ def _live_publishers(node: Node, topics: Mapping[str, str], prefix: str) -> dict
             continue  # e.g. tf2_msgs is not in the PyPI install
         latched = topic == '/tf_static'
         name = prefix + topic if topic.startswith('/viz/') else topic
-        out[topic] = node.create_publisher(cls, name, QoSProfile(
-            history=HistoryPolicy.KEEP_LAST, depth=1 if latched else 100,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
-            else DurabilityPolicy.VOLATILE))
+        out[topic] = node.create_publisher(cls, name, QOS_LATCHED if latched else QOS_STREAM)
     return out
 
 
@@ -198,7 +193,8 @@ class Recorder:
         self._lock = threading.Lock()
         self._conns: dict[str, Any] = {}
         # messages per topic (the optional route only once it has been received)
-        self.counts: dict[str, int] = {t: 0 for t in self.topics if not t.endswith(ROUTE_TOPIC)}
+        self.counts: dict[str, int] = {t: 0 for t in self.topics
+                                       if self._keys.get(t) != 'route'}
         self.derived_counts: dict[str, int] = {}
         self.hash_mismatches: dict[str, list[str]] = {}
         self.clock = GraphClock()

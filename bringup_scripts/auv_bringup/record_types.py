@@ -15,14 +15,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import KW_ONLY, dataclass, field, fields, replace
-from enum import IntEnum
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from auv_bringup.errors import RecordError
-from auv_dynamics.units import FT_TO_M
+from auv_common.limits import SPEED_PER_RPM_M_S
+from auv_common.modes import ReferenceMode
 
 __all__ = ['FloatArray', 'ReferenceMode', 'MissionMeta', 'MissionRecord', 'STATUS_CHANNELS']
 
@@ -33,20 +33,6 @@ BoolArray = NDArray[np.bool_]
 #: Channel order of ``sigma`` and of the command arrays (auv_msgs/SlidingModeStatus).
 STATUS_CHANNELS = {'sigma': ('heading_rad', 'x_m', 'y_m'),
                    'command': ('rpm', 'bow_rudder_rad', 'stern_rudder_rad')}
-
-#: Appendix A: Umax = 2.3 ft/s is the speed reached at RPMmax = 500 rpm.
-_SPEED_PER_RPM_M_S = 2.3 * FT_TO_M / 500.0
-
-
-class ReferenceMode(IntEnum):
-    """auv_msgs/GuidanceReference ``mode`` constants."""
-
-    TRACKING = 0
-    AVOIDING = 1
-    FINISHED = 2
-    ALL_STOP = 3
-    BLOCKED = 4
-
 
 def _opt_positive(name: str, value: float | None) -> float | None:
     if value is None:
@@ -80,7 +66,7 @@ class MissionMeta:
     sensor_range_m: float | None = None
     rudder_limit_rad: float | None = None
     rpm_max: float | None = None
-    speed_per_rpm_m_s: float = _SPEED_PER_RPM_M_S
+    speed_per_rpm_m_s: float = SPEED_PER_RPM_M_S
     waypoints_xy_m: FloatArray | None = None
     goal_radius_m: float | None = None
     wall_time_s: float | None = None

@@ -18,8 +18,9 @@ from typing import Any
 
 from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
 from auv_dynamics.integrator import IntegratorMode
-from auv_dynamics.params import ActuatorLimits, Current
-from auv_dynamics.safe_yaml import YamlLimitError, read_yaml_file
+from auv_common.limits import ActuatorLimits
+from auv_dynamics.params import Current
+from auv_common.safe_yaml import YamlLimitError, read_yaml_file
 from auv_guidance.avoidance import AvoidanceParams
 from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import PathGeneratorParams
@@ -395,7 +396,7 @@ def _scenario_from_dict(d: Any, *, source_name: str = '') -> Scenario:
 def read_yaml_mapping(path: str | Path, kind: str = 'scenario',
                       error: type[ScenarioError] = ScenarioError) -> dict[str, Any]:
     """The parsed (not yet validated) mapping of a YAML file, read within the file limits of
-    ``auv_dynamics.safe_yaml`` (docs/reliability.md); ``error`` names the file."""
+    ``auv_common.safe_yaml`` (docs/reliability.md); ``error`` names the file."""
     p = Path(path)
     try:
         data = read_yaml_file(p)

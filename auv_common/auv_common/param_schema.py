@@ -7,8 +7,8 @@ limit', 'rev/min', gt=0.0))``. From it:
 - :func:`validate_fields` (called by the dataclass' ``__post_init__``) checks the bounds and
   finiteness, with an error naming the field and the allowed range;
 - :func:`param_specs` yields one :class:`ParamSpec` per ROS parameter (``prefix.field``, the
-  names of :func:`auv_dynamics.flat_params.to_flat`; nested dataclasses get a nested prefix);
-  ``auv_dynamics.ros_common.declare_dataclass`` declares them with a descriptor (description
+  names of :func:`auv_common.flat_params.to_flat`; nested dataclasses get a nested prefix);
+  ``auv_common.ros.params.declare_dataclass`` declares them with a descriptor (description
   with the unit and range, ``FloatingPointRange`` / ``IntegerRange``, read-only);
 - :func:`from_flat` builds the dataclass back from the declared values.
 

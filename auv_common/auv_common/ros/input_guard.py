@@ -1,15 +1,14 @@
-"""The one input-check idiom of every node (ROS glue, not a pure core).
+"""The one input-check idiom of every node: checks on messages and the one reject path.
 
-Every node package depends on auv_dynamics, so every node (plant, autopilot, sonar,
-localization, path generator) checks its inputs the same way: small pure check functions
-return problems (:func:`odometry_problems`, :func:`command_problems`,
-:func:`reference_problems`, :func:`first_unbounded`, ...), and one reject path,
-:meth:`InputGuard.reject`, counts the rejection, logs a throttled warning and publishes a
-``diagnostic_msgs/DiagnosticArray`` naming the field, throttled per field to one per
-``diagnostics.throttle_s`` (the first rejection of a field is published at once, the later ones
-carry the running counts). A problem is a pair ``(field, what is wrong with it)``; the field is
-the message field path, e.g. ``'pose.pose.position.x'``. Odometry pose is in ``map_ned``,
-twist in ``base_link_frd``.
+Every node (plant, autopilot, sonar, localization, path generator, bridge) checks its inputs
+the same way: small check functions return problems (:func:`odometry_problems`,
+:func:`command_problems`, :func:`reference_problems`, and the pure rules of
+:mod:`auv_common.message_rules`), and one reject path, :meth:`InputGuard.reject`, counts the
+rejection, logs a throttled warning and publishes a ``diagnostic_msgs/DiagnosticArray``
+naming the field, throttled per field to one per ``diagnostics.throttle_s`` (the first
+rejection of a field is published at once, the later ones carry the running counts). A
+problem is a pair ``(field, what is wrong with it)``; the field is the message field path,
+e.g. ``'pose.pose.position.x'``. Odometry pose is in ``map_ned``, twist in ``base_link_frd``.
 """
 from __future__ import annotations
 
@@ -19,117 +18,33 @@ from collections import OrderedDict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import reduce
+from typing import Any
 
 import numpy as np
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from auv_msgs.msg import GuidanceReference
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.exceptions import ParameterUninitializedException
 from numpy.typing import NDArray
-from rclpy.clock import Clock, ClockType
+from rclpy.clock import Clock
+from rclpy.clock_type import ClockType
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 
-from auv_dynamics.params import ActuatorLimits
-from auv_dynamics.ros_common import (FRAME_BODY, FRAME_MAP, QOS_STREAM, declare, graph_stamp,
-                                     seconds_to_ns)
+from auv_common.frames import FRAME_BODY, FRAME_MAP
+from auv_common.limits import ActuatorLimits
+from auv_common.message_rules import (COMMAND_FIELDS, DIAGNOSTICS_THROTTLE_S, LIMIT_TOL,
+                                      ODOMETRY_BOUNDS, ODOMETRY_FIELDS, QUATERNION_TOL,
+                                      REFERENCE_BOUNDS, REFERENCE_FIELDS, Problem,
+                                      actuator_problems, first_unbounded)
+from auv_common.ros.params import declare
+from auv_common.ros.qos import QOS_STREAM
+from auv_common.ros.stamps import graph_stamp, graph_time_ns, set_graph_time_ns
+from auv_common.ros.typed import node_logger
+from auv_common.units import seconds_to_ns
 
-__all__ = ['Problem', 'ODOMETRY_FIELDS', 'ODOMETRY_BOUNDS', 'MAX_CONTACTS', 'MAX_MINES',
-           'MAX_POSITION_M', 'COMMAND_FIELDS', 'REFERENCE_FIELDS', 'REFERENCE_BOUNDS',
-           'DIAGNOSTICS_THROTTLE_S', 'InputGuard', 'declare_float_array',
-           'declare_input_parameters', 'first_nonfinite', 'first_unbounded', 'odometry_problem',
-           'odometry_problems', 'actuator_problems', 'command_problems', 'reference_problems',
-           'reference_arrays', 'stamp_normalized_problems']
-
-Problem = tuple[str, str]  # (field, what is wrong with it)
-
-#: The odometry fields :func:`auv_dynamics.ros_common.state_from_odometry` reads, in order.
-ODOMETRY_FIELDS = ('pose.pose.position.x', 'pose.pose.position.y', 'pose.pose.orientation.x',
-                   'pose.pose.orientation.y', 'pose.pose.orientation.z',
-                   'pose.pose.orientation.w', 'twist.twist.linear.x', 'twist.twist.linear.y',
-                   'twist.twist.angular.z')
-_QUATERNION_TOL = 1e-3  # |norm - 1|, as auv_dynamics.ros_common.state_from_odometry
-
-#: Largest plausible |coordinate| of a pose or mine [m] (1000 km): a finite 1e300 is refused.
-MAX_POSITION_M = 1e6
-#: Magnitude bounds of the odometry fields (the quaternion is bounded by its norm check):
-#: positions MAX_POSITION_M, body speeds 100 m/s, yaw rate 100 rad/s.
-ODOMETRY_BOUNDS = {'pose.pose.position.x': MAX_POSITION_M, 'pose.pose.position.y': MAX_POSITION_M,
-                   'twist.twist.linear.x': 100.0, 'twist.twist.linear.y': 100.0,
-                   'twist.twist.angular.z': 100.0}
-#: Cap on the contacts of one SonarDetections message (a larger message is rejected whole).
-MAX_CONTACTS = 256
-#: Cap on the mines of one MineEstimates message.
-MAX_MINES = 4096
-#: Default of ``diagnostics.throttle_s``: per field at most one rejected-input diagnostic per
-#: this wall-clock period [s] (the first rejection of a field is published at once).
-DIAGNOSTICS_THROTTLE_S = 0.5
-#: ActuatorCommand fields that must be finite (in the order diagnostics name them).
-COMMAND_FIELDS = ('propeller_rpm', 'bow_rudder_rad', 'stern_rudder_rad')
-_LIMIT_TOL = 1e-12  # relative slack of the limit checks (a law saturated exactly at the limit)
-#: Yd = [psi, x, y], then its first and second time derivatives (map_ned, SI).
-REFERENCE_FIELDS = ('heading_rad', 'x_m', 'y_m', 'heading_rate_rad_s', 'x_rate_m_s',
-                    'y_rate_m_s', 'heading_accel_rad_s2', 'x_accel_m_s2', 'y_accel_m_s2')
-#: Magnitude bounds of the reference fields (a finite 1e300 is refused): heading 1e4 rad
-#: (an unwrapped path heading of ~1600 turns), positions 1e6 m, rates 100 rad/s and m/s,
-#: accelerations 1000 rad/s^2 and m/s^2.
-REFERENCE_BOUNDS = dict(zip(REFERENCE_FIELDS, (1e4, MAX_POSITION_M, MAX_POSITION_M, 100.0,
-                                               100.0, 100.0, 1000.0, 1000.0, 1000.0),
-                            strict=True))
-
-
-def declare_float_array(node: Node, name: str, description: str, *,
-                        default: list[float] | None = None) -> list[float]:
-    """Declare a double-array parameter and return its value as floats.
-
-    ``ros_common.declare`` cannot take ``[]`` (rclpy types it as a byte array, and a YAML
-    double array then fails the type check), so without a non-empty ``default`` the
-    parameter is declared by type and an unset value reads as ``[]``.
-    """
-    if default:
-        return [float(v) for v in declare(node, name, default, description)]  # type: ignore[attr-defined]
-    node.declare_parameter(name, Parameter.Type.DOUBLE_ARRAY,
-                           ParameterDescriptor(description=description, read_only=True))
-    try:
-        value = node.get_parameter(name).value
-    except ParameterUninitializedException:
-        return []
-    return [float(v) for v in value] if value is not None else []
-
-
-def declare_input_parameters(node: Node) -> tuple[float, float]:
-    """Declare ``input.max_future_s`` and ``diagnostics.warn_throttle_s``; return both [s].
-
-    They are the ``max_future_s`` and ``warn_throttle_s`` of :class:`InputGuard`, which
-    validates them.
-    """
-    max_future_s = float(declare(node, 'input.max_future_s', 1.0,
-                                 'reject stamps more than this ahead [s] (lockstep: of the '
-                                 'last processed stamp; real time: of the clock)'))
-    throttle_s = float(declare(node, 'diagnostics.warn_throttle_s', 2.0,
-                               'minimum period of rejected-input warnings in the log [s]'))
-    return max_future_s, throttle_s
-
-
-def first_nonfinite(fields: Iterable[tuple[str, float]]) -> Problem | None:
-    """The first ``(field, reason)`` whose value is NaN or inf, or None."""
-    for name, value in fields:
-        if not math.isfinite(value):
-            return name, f'not finite ({value})'
-    return None
-
-
-def first_unbounded(fields: Iterable[tuple[str, float, float]]) -> Problem | None:
-    """The first ``(field, reason)`` whose value is NaN, inf or beyond ``|bound|``, or None."""
-    for name, value, bound in fields:
-        if not math.isfinite(value):
-            return name, f'not finite ({value})'
-        if abs(value) > bound:
-            return name, f'|{value!r}| exceeds the bound {bound!r}'
-    return None
+__all__ = ['InputGuard', 'odometry_problem', 'odometry_problems', 'command_problems',
+           'reference_problems', 'reference_arrays', 'stamp_normalized_problems']
 
 
 def odometry_problems(msg: Odometry, frame_map: str = FRAME_MAP) -> list[Problem]:
@@ -150,7 +65,7 @@ def odometry_problems(msg: Odometry, frame_map: str = FRAME_MAP) -> list[Problem
     q = msg.pose.pose.orientation
     if all(math.isfinite(v) for v in (q.x, q.y, q.z, q.w)):
         norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
-        if not abs(norm - 1.0) <= _QUATERNION_TOL:
+        if not abs(norm - 1.0) <= QUATERNION_TOL:
             out.append(('pose.pose.orientation', f'quaternion norm {norm:.6g}, expected 1'))
     return out
 
@@ -169,32 +84,9 @@ def stamp_normalized_problems(kind: str, msg: Odometry | GuidanceReference) -> l
              'expected < 1e9 (a normalized builtin_interfaces/Time)'))]
 
 
-def actuator_problems(values: Sequence[float], *, rpm_max: float, rudder_limit_rad: float,
-                      allow_reverse: bool = False, rel_tol: float = _LIMIT_TOL) -> list[Problem]:
-    """Why ``(rpm, bow, stern)`` cannot be applied (empty: it can), fields of
-    :data:`COMMAND_FIELDS`: every NaN/inf value; when all are finite, rpm in [0, rpm_max]
-    ([-rpm_max, rpm_max] with ``allow_reverse``) and each rudder within +-rudder_limit_rad,
-    each bound widened by the relative slack ``rel_tol`` (1e-12: a command saturated at the
-    limit passes)."""
-    bad = [(f, f'not finite ({v})') for f, v in zip(COMMAND_FIELDS, values, strict=True)
-           if not (isinstance(v, float) and math.isfinite(v))]
-    if bad:
-        return bad
-    rpm, *rudders = values
-    lo = -rpm_max if allow_reverse else 0.0
-    out: list[Problem] = []
-    if not (lo - rel_tol * rpm_max <= rpm <= rpm_max * (1 + rel_tol)):
-        low = f'{lo!r}' if allow_reverse else '0'
-        out.append(('propeller_rpm', f'{rpm!r} outside [{low}, {rpm_max!r}]'))
-    out.extend((f, f'{v!r} outside +-{rudder_limit_rad!r} rad')
-               for f, v in zip(COMMAND_FIELDS[1:], rudders, strict=True)
-               if abs(v) > rudder_limit_rad * (1 + rel_tol))
-    return out
-
-
 def command_problems(msg: ActuatorCommandMsg, limits: ActuatorLimits,
                      frame_base_link: str = FRAME_BODY, *, allow_reverse: bool = False,
-                     rel_tol: float = _LIMIT_TOL) -> list[Problem]:
+                     rel_tol: float = LIMIT_TOL) -> list[Problem]:
     """Why an actuator command message cannot be applied (empty: it can).
 
     Every NaN/inf field of :data:`COMMAND_FIELDS`; when all are finite, ``header.frame_id``
@@ -213,7 +105,8 @@ def command_problems(msg: ActuatorCommandMsg, limits: ActuatorLimits,
 
 
 def _value(msg: object, path: str) -> float:
-    return float(reduce(getattr, path.split('.'), msg))
+    value: Any = reduce(getattr, path.split('.'), msg)
+    return float(value)
 
 
 def reference_problems(msg: GuidanceReference, frame_map: str = FRAME_MAP) -> list[Problem]:
@@ -340,8 +233,7 @@ class InputGuard:
             while len(self._accepted_at) > 64:
                 self._accepted_at.popitem(last=False)
         if self._lockstep:  # the step being processed: the graph time of its diagnostics
-            self._node.graph_time_ns = max(stamp_ns, getattr(self._node, 'graph_time_ns', 0)
-                                           or 0)
+            set_graph_time_ns(self._node, max(stamp_ns, graph_time_ns(self._node) or 0))
         return None
 
     def reject(self, topic: str, problems: Problem | Sequence[Problem],
@@ -356,7 +248,7 @@ class InputGuard:
         fields = ','.join(f for f, _ in plist)
         text = '; '.join(f'{f}: {d}' for f, d in plist)
         message = f'{text} (rejected input{": " + consequence if consequence else ""})'
-        self._node.get_logger().warning(f'rejected {topic}: {message} '
+        node_logger(self._node).warning(f'rejected {topic}: {message} '
                                         f'({self.rejected} rejected so far)',
                                         throttle_duration_sec=self._throttle_s)
         report = self._fields.setdefault(fields, _FieldReport())
@@ -395,7 +287,7 @@ class InputGuard:
         """Report an unexpected exception caught in a callback (level ERROR)."""
         self.errors += 1
         text = f'{where}: {type(exc).__name__}: {exc}'
-        self._node.get_logger().error(text, throttle_duration_sec=self._throttle_s)
+        node_logger(self._node).error(text, throttle_duration_sec=self._throttle_s)
         self.publish(DiagnosticStatus.ERROR, 'internal error', text,
                      (('where', where), ('error_count', str(self.errors))))
 

@@ -3,7 +3,7 @@
 The mission runner writes a node's parameters with :func:`to_flat` from the very objects the
 offline simulator uses; the nodes declare the same names. Nested dataclasses get a nested
 prefix, enums travel as their value, tuples as lists; ``None`` fields are left out. The
-names are :mod:`auv_dynamics.param_schema`'s (a field's metadata ``name`` renames it).
+names are :mod:`auv_common.param_schema`'s (a field's metadata ``name`` renames it).
 Pure: no ROS import.
 """
 from __future__ import annotations
@@ -12,7 +12,7 @@ import dataclasses
 import enum
 from typing import Any
 
-from auv_dynamics.param_schema import param_name
+from auv_common.param_schema import param_name
 
 __all__ = ['to_flat']
 

@@ -11,7 +11,7 @@ import math
 __all__ = [
     'FT_TO_M', 'M_TO_FT', 'SLUG_TO_KG', 'LBF_TO_N', 'KNOT_TO_MPS', 'G_FT_S2',
     'SLUG_FT2_TO_KG_M2', 'SLUG_FT3_TO_KG_M3', 'ft', 'to_ft', 'deg', 'to_deg', 'knots',
-    'wrap_angle',
+    'wrap_angle', 'seconds_to_ns',
 ]
 
 FT_TO_M = 0.3048
@@ -52,3 +52,8 @@ def knots(value_kn: float) -> float:
 def wrap_angle(angle_rad: float) -> float:
     """Wrap an angle to [-pi, pi) (the thesis' ``normal``)."""
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def seconds_to_ns(t_s: float) -> int:
+    """Seconds to integer nanoseconds (rounded: lockstep stamps are exact multiples of dt)."""
+    return round(t_s * 1e9)
