@@ -19,7 +19,7 @@ setup(
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('lib/' + PACKAGE, ['scripts/autopilot']),
     ],
-    install_requires=['setuptools'],
+    install_requires=['setuptools', 'auv_common', 'auv_dynamics', 'auv_guidance', 'numpy'],
     zip_safe=True,
     maintainer='AUV stack maintainers',
     maintainer_email='maintainers@example.org',

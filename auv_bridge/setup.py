@@ -20,7 +20,7 @@ setup(
         ('lib/' + PACKAGE, ['scripts/vehicle_bridge', 'scripts/vehicle_emulator',
                             'scripts/bridge_keygen']),
     ],
-    install_requires=['setuptools'],
+    install_requires=['setuptools', 'auv_common', 'auv_dynamics'],
     zip_safe=True,
     maintainer='AUV stack maintainers',
     maintainer_email='maintainers@example.org',

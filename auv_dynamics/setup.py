@@ -20,7 +20,7 @@ setup(
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
         ('lib/' + PACKAGE, ['scripts/plant']),
     ],
-    install_requires=['setuptools'],
+    install_requires=['setuptools', 'auv_common', 'numpy'],
     zip_safe=True,
     maintainer='AUV stack maintainers',
     maintainer_email='maintainers@example.org',

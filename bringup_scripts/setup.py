@@ -9,7 +9,12 @@ setup(
     name='auv_bringup',
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    install_requires=['setuptools'],
+    # the graph's packages and the Python libraries imported (rclpy, ament_index_python and the
+    # message packages come from the ROS install)
+    install_requires=['setuptools', 'auv_common', 'auv_dynamics', 'auv_autopilot',
+                      'auv_guidance', 'auv_sonar_sim', 'auv_bridge', 'numpy', 'PyYAML',
+                      'matplotlib', 'rosbags'],
+    extras_require={'dask': ['distributed']},
     description='Bringup, recording, replay and analysis for the AUV II mine-avoidance graph.',
     license='Apache-2.0',
     entry_points={

@@ -9,6 +9,8 @@ from pathlib import Path
 from ament_index_python.packages import get_package_prefix, get_package_share_directory
 
 NODE_PACKAGES = ['auv_dynamics', 'auv_autopilot', 'auv_guidance', 'auv_sonar_sim', 'auv_bridge']
+#: Every ament_python package of the workspace: the contract and the node packages.
+ROS_PACKAGES = ['auv_common', *NODE_PACKAGES]
 
 
 def ros2_run_path(package: str, executable: str) -> Path:

@@ -19,6 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+import rclpy
+import rclpy.context
 import yaml
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -358,6 +360,32 @@ def test_an_unknown_params_file_key_exits_2_naming_it(
                          text=True, timeout=60, check=False)
     assert run.returncode == 2, run.stdout + run.stderr
     assert "invalid configuration: unknown parameter(s) ['vehicle.mass_kg']" in run.stderr
+
+
+@pytest.mark.parametrize('given', [['-p', 'vehicle.mass_kg:=9999.0'],
+                                   ['-p', 'plant:vehicle.mass_kg:=9999.0']])
+def test_an_unknown_command_line_parameter_exits_2_naming_it(given: list[str]) -> None:
+    run = subprocess.run([str(ros2_run_path('auv_dynamics', 'plant')), '--ros-args',
+                          '-p', 'lockstep:=true', *given], env=ros_env(), capture_output=True,
+                         text=True, timeout=60, check=False)
+    assert run.returncode == 2, run.stdout + run.stderr
+    assert "invalid configuration: unknown parameter(s) ['vehicle.mass_kg']" in run.stderr
+
+
+def test_unknown_parameters_reads_the_context_of_the_node() -> None:
+    context = rclpy.context.Context()
+    rclpy.init(context=context, args=['--ros-args', '-p', 'extra:=1', '-p',
+                                      'limits.rpm_max:=400.0', '-p', 'other_node:ignored:=2'])
+    try:
+        node = PlantNode(context=context)
+        try:
+            assert unknown_parameters(node) == ['extra']
+            assert node.get_parameter('limits.rpm_max').value == 400.0
+            assert unknown_parameters(node, given=['limits.rpm_max', 'b', 'a']) == ['a', 'b']
+        finally:
+            node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
 
 
 def _flatten(d: dict[str, Any], prefix: str = '') -> dict[str, Any]:

@@ -1,11 +1,18 @@
 """Every node executable is found by the lookup `ros2 run` performs, and starts as a node."""
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
 import pytest
+from ament_index_python.packages import get_package_share_directory, get_packages_with_prefixes
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from graph_util import NODE_PACKAGES, package_executables, ros2_run_path, spin_until
+from graph_util import (NODE_PACKAGES, ROS_PACKAGES, package_executables, ros2_run_path,
+                        spin_until)
+
+ROOT = Path(__file__).resolve().parents[1]
 
 # executable -> the ROS node name it creates
 EXPECTED = {
@@ -21,6 +28,18 @@ EXPECTED = {
 def test_every_package_is_in_the_ament_index() -> None:
     listed = {(pkg, exe) for pkg in NODE_PACKAGES for exe in package_executables(pkg)}
     assert set(EXPECTED) <= listed, f'missing: {set(EXPECTED) - listed}'
+    assert set(ROS_PACKAGES) <= set(get_packages_with_prefixes())
+    for pkg in ROS_PACKAGES:  # the contract package too (it has no executables)
+        assert (Path(get_package_share_directory(pkg)) / 'package.xml').is_file(), pkg
+
+
+def test_every_package_declares_the_contract_package() -> None:
+    for pkg in NODE_PACKAGES:
+        xml = ET.parse(ROOT / pkg / 'package.xml').getroot()
+        depends = {e.text for e in xml if e.tag in ('depend', 'exec_depend')}
+        assert 'auv_common' in depends, pkg
+        assert "'auv_common'" in (ROOT / pkg / 'setup.py').read_text(), pkg
+    assert "'auv_common'" in (ROOT / 'bringup_scripts' / 'setup.py').read_text()
 
 
 def test_launchers_use_no_absolute_interpreter_of_this_venv() -> None:

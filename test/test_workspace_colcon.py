@@ -6,7 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from graph_util import NODE_PACKAGES
+from graph_util import ROS_PACKAGES
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -15,7 +15,7 @@ def test_colcon_build_gives_the_ros2_run_layout(tmp_path: Path) -> None:
     venv = Path(sys.prefix)
     env = dict(os.environ, AMENT_PREFIX_PATH=str(venv), CMAKE_PREFIX_PATH=str(venv),
                PATH=f'{venv / "bin"}{os.pathsep}{os.environ["PATH"]}')
-    packages = ['auv_msgs'] + [p for p in NODE_PACKAGES if (REPO / p / 'package.xml').exists()]
+    packages = ['auv_msgs'] + [p for p in ROS_PACKAGES if (REPO / p / 'package.xml').exists()]
     cmd = [str(venv / 'bin' / 'colcon'), '--log-base', str(tmp_path / 'log'), 'build',
            '--base-paths', *[str(REPO / p) for p in packages],
            '--build-base', str(tmp_path / 'build'), '--install-base', str(tmp_path / 'install'),

@@ -12,7 +12,7 @@ from enum import Enum
 from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
 from auv_dynamics.errors import ParameterError
 from auv_common.param_schema import meta, validate_fields
-from auv_common.limits import ActuatorLimits
+from auv_common.limits import RPM_MAX, ActuatorLimits
 
 __all__ = ['AutopilotNodeParams', 'GainSet', 'GainOverride', 'OpenLoopCommand', 'SafeOutput',
            'StaleInputs', 'InputTiming']
@@ -50,7 +50,7 @@ class OpenLoopCommand:
 
     enabled: bool = field(default=False, metadata=meta(
         'publish the fixed open_loop.* command (thesis V-1)'))
-    rpm: float = field(default=500.0, metadata=meta('open-loop propeller rpm', 'rev/min'))
+    rpm: float = field(default=RPM_MAX, metadata=meta('open-loop propeller rpm', 'rev/min'))
     bow_rudder_rad: float = field(default=0.0, metadata=meta('open-loop bow rudder', 'rad'))
     stern_rudder_rad: float = field(default=0.0, metadata=meta(
         'open-loop stern rudder', 'rad'))

@@ -23,6 +23,7 @@ from collections.abc import Sequence
 from dataclasses import KW_ONLY, dataclass, field
 from enum import Enum
 
+from auv_common.limits import UMAX_FT_S
 from auv_common.param_schema import meta
 from auv_common.units import ft
 from auv_guidance.errors import GuidanceError
@@ -64,7 +65,7 @@ class Track:
         'waypoint reached within this radius', 'm', gt=0.0))
     speed_min_m_s: float = field(default=ft(1.0), metadata=meta(
         'minimum scheduled speed', 'm/s', ge=0.0))
-    speed_max_m_s: float = field(default=ft(2.3), metadata=meta(  # Appendix A's Umax
+    speed_max_m_s: float = field(default=ft(UMAX_FT_S), metadata=meta(  # Appendix A's Umax
         'maximum scheduled speed', 'm/s', gt=0.0))
     speed_rate_max_m_s2: float = field(default=ft(0.2), metadata=meta(
         'path speed rate limit', 'm/s^2', gt=0.0))

@@ -33,6 +33,7 @@ from auv_bringup.offline import mission_meta
 from auv_bringup.cli_args import add_figure_arguments
 from auv_bringup.overrides import add_override_arguments, load_scenario_with
 from auv_bringup.scenario import Scenario
+from auv_common.topics import TOPICS
 from auv_bringup.supervise import (
     Stopped,
     StopSignals,
@@ -309,7 +310,6 @@ class _Run:
 
         from auv_common.frames import FRAME_MAP
         from auv_common.ros.qos import QOS_LATCHED
-        from auv_common.topics import TOPICS
         truth = MineEstimates()
         truth.header.frame_id = FRAME_MAP
         truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
@@ -370,7 +370,6 @@ class _Run:
         from nav_msgs.msg import Odometry
 
         from auv_common.ros.qos import QOS_STREAM
-        from auv_common.topics import TOPICS
         from auv_common.ros.stamps import stamp_to_ns
         dt_ns = round(self.sc.dt_s * 1e9)
 
@@ -492,7 +491,8 @@ def _namespace_args(namespace: str) -> list[str]:
     domain have two simulated times); /diagnostics stays global."""
     if not namespace:
         return []
-    return ['-r', f'__ns:={namespace}', '-r', f'/clock:={namespace}/clock']
+    clock = TOPICS['clock']
+    return ['-r', f'__ns:={namespace}', '-r', f'{clock}:={namespace}{clock}']
 
 
 def _recorder_topics(namespace: str) -> list[str]:

@@ -18,7 +18,7 @@ from typing import Any
 
 from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
 from auv_dynamics.integrator import IntegratorMode
-from auv_common.limits import ActuatorLimits
+from auv_common.limits import RPM_MAX, ActuatorLimits
 from auv_dynamics.params import Current
 from auv_common.safe_yaml import YamlLimitError, read_yaml_file
 from auv_guidance.avoidance import AvoidanceParams
@@ -84,7 +84,7 @@ class InitialState:
 class OpenLoop:
     """A fixed actuator command instead of the sliding-mode law (thesis V-1)."""
 
-    rpm: float = 500.0
+    rpm: float = RPM_MAX
     bow_rudder_rad: float = 0.0
     stern_rudder_rad: float = 0.0
 
