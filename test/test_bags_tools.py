@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 import rclpy
 from auv_msgs.msg import ActuatorCommand, GuidanceReference, MineEstimate, MineEstimates
+from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -24,7 +26,7 @@ from rosbags.interfaces import QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from auv_bringup.analyze import main as analyze_main
-from auv_bringup.bag_io import DEFAULT_TOPICS
+from auv_bringup.bag_io import DEFAULT_TOPICS, read_mission
 from auv_bringup.bag_io import auv_typestore
 from auv_bringup.metrics import METRIC_KEYS
 
@@ -36,7 +38,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DDS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
 ENV = {**os.environ, **DDS_ENV,
        'ROS_DOMAIN_ID': str(DOMAIN_ID), 'AMENT_PREFIX_PATH': str(ROOT / '.venv'),
-       'PYTHONPATH': os.pathsep.join(str(ROOT / p) for p in ('auv_dynamics', 'bringup_scripts'))}
+       'PYTHONPATH': os.pathsep.join(str(ROOT / p) for p in ('auv_common', 'auv_dynamics',
+                                                                  'bringup_scripts'))}
 DT_NS = 100_000_000
 T0_NS = 1_700_000_000_000_000_000
 OFFSET_M = 0.5
@@ -59,10 +62,12 @@ def _qos(durability: QosDurability) -> Qos:
 def write_bag(path: Path, n_steps: int, *, storage: str = 'mcap',
               topics: tuple[str, ...] = ('odometry', 'reference', 'command', 'truth'),
               ref_delay_ns: int = 0, frame: str = 'map_ned',
-              nan_steps: tuple[int, ...] = ()) -> dict[str, list[bytes]]:
+              nan_steps: tuple[int, ...] = (),
+              route_topic: str | None = None) -> dict[str, list[bytes]]:
     """Straight track north at 0.7 m/s, the vehicle 0.5 m east of it; returns payloads.
 
-    ``ref_delay_ns`` stamps reference k at t_k + delay (a real-time path generator's timer).
+    ``ref_delay_ns`` stamps reference k at t_k + delay (a real-time path generator's timer);
+    ``route_topic``: also one planned route (0, 0) -> (20, 0) there, stamped 0.
     """
     store = auv_typestore()
     types = {'odometry': 'nav_msgs/msg/Odometry', 'reference': 'auv_msgs/msg/GuidanceReference',
@@ -82,6 +87,17 @@ def write_bag(path: Path, n_steps: int, *, storage: str = 'mcap',
 
         truth = MineEstimates(mines=[MineEstimate(id=0, x_m=10.0, y_m=3.0)])
         put('truth', truth, T0_NS)
+        if route_topic is not None:
+            route = PathMsg()
+            route.header.frame_id = frame
+            for x in (0.0, 20.0):
+                pose = PoseStamped()
+                pose.pose.position.x = x
+                route.poses.append(pose)
+            writer.write(writer.add_connection(route_topic, 'nav_msgs/msg/Path', typestore=store,
+                                               offered_qos_profiles=[
+                                                   _qos(QosDurability.TRANSIENT_LOCAL)]),
+                         T0_NS, serialize_message(route))
         for k in range(n_steps):
             stamp = divmod(k * DT_NS, 1_000_000_000)
             odo = Odometry()
@@ -228,6 +244,20 @@ def test_analysis_skips_and_counts_nan_rows(tmp_path):
     assert metrics['invalid_rows'] == 2
     assert metrics['position_error_max_m'] == pytest.approx(OFFSET_M, abs=1e-12)
     assert metrics['sim_time_s'] == pytest.approx(4.9, abs=1e-9)
+
+
+def test_the_route_topic_is_remapped_as_the_others(tmp_path):
+    """The planned route is a contract topic: read by default name, or remapped by key."""
+    write_bag(tmp_path / 'default', 20, route_topic=T['route'])
+    write_bag(tmp_path / 'theirs', 20, route_topic='/theirs/plan')
+    want = [[0.0, [[0.0, 0.0], [20.0, 0.0]]]]
+    assert read_mission(tmp_path / 'default', namespace=NS).meta.extra['planned_routes'] == want
+    assert 'planned_routes' not in read_mission(tmp_path / 'theirs', namespace=NS).meta.extra
+    theirs = read_mission(tmp_path / 'theirs', namespace=NS, topics={'route': '/theirs/plan'})
+    assert theirs.meta.extra['planned_routes'] == want
+    out = tmp_path / 'out'
+    assert analyze_main([str(tmp_path / 'theirs'), '--out', str(out), '--no-figures',
+                         '--namespace', NS, '--topic', 'route=/theirs/plan']) == 0
 
 
 def test_trajectory_only_bag_with_a_remapped_topic(tmp_path):

@@ -92,7 +92,8 @@ def test_analysis_modules_import_no_ros():
             'auv_bringup.bag_clock, auv_bringup.bag_repair; '
             'bad = [m for m in sys.modules if m.startswith(("rclpy", "rosidl", "rmw"))]; '
             'assert not bad, bad')
-    env = {**os.environ, 'PYTHONPATH': f'{ROOT / "auv_dynamics"}:{ROOT / "bringup_scripts"}'}
+    env = {**os.environ, 'PYTHONPATH': os.pathsep.join(
+        str(ROOT / p) for p in ('auv_common', 'auv_dynamics', 'bringup_scripts'))}
     proc = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
                           text=True, timeout=60, check=False)
     assert proc.returncode == 0, proc.stderr
