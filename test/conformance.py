@@ -32,8 +32,7 @@ from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from auv_common.frames import quaternion_to_heading
-from auv_common.frames import FRAME_BODY, FRAME_MAP
+from auv_common.frames import quaternion_to_heading, FRAME_BODY, FRAME_MAP
 from auv_common.ros.qos import QOS_STREAM
 from auv_common.topics import TOPICS
 from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns

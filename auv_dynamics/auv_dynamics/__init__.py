@@ -1,7 +1,8 @@
 """AUV II horizontal-plane plant (surge, sway, yaw) of Cottle (1993), pure core and plant node.
 
-The pure core (no ROS): :mod:`.params`, :mod:`.model`, :mod:`.integrator`, :mod:`.plant`,
-:mod:`.units`. Importing this package does not import rclpy.
+The pure core (no ROS): :mod:`.params`, :mod:`.model`, :mod:`.integrator`, :mod:`.plant`
+(units, frames, limits and the parameter schema are the contract's: :mod:`auv_common`).
+Importing this package does not import rclpy.
 """
 from __future__ import annotations
 

@@ -27,13 +27,13 @@ from rclpy.node import Node
 from auv_common.frames import FRAME_MAP
 from auv_common.ros.qos import QOS_LATCHED, QOS_STREAM, odometry_qos
 from auv_common.topics import TOPICS
-from auv_common.ros.params import declare, declare_dataclass, declare_frames
+from auv_common.ros.params import (declare, declare_dataclass, declare_frames, declare_float_array,
+                                   declare_input_parameters)
 from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
 from auv_common.ros.node import run_node
 from auv_common.message_rules import MAX_MINES, MAX_POSITION_M, Problem, first_unbounded
 from auv_common.modes import MODE_CODES
 from auv_common.ros.input_guard import InputGuard, odometry_problem
-from auv_common.ros.params import declare_float_array, declare_input_parameters
 from auv_common.units import ft
 from auv_guidance.kinematics import PathState, Reference
 from auv_guidance.path_generator import (GuidanceMode, GuidanceOutput, PathGenerator,

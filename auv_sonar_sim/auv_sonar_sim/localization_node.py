@@ -23,14 +23,14 @@ from auv_common.frames import FRAME_BODY, FRAME_MAP
 from auv_common.ros.qos import QOS_STREAM, odometry_qos
 from auv_common.topics import TOPICS
 from auv_common.ros.stamps import StampCache, ns_to_stamp, stamp_to_ns
-from auv_common.ros.params import declare, declare_dataclass, declare_frames
+from auv_common.ros.params import (declare, declare_dataclass, declare_frames,
+                                   declare_input_parameters)
 from auv_common.ros.node import run_node
 from auv_common.units import seconds_to_ns
 from auv_dynamics.odometry import state_from_odometry
 from auv_common.message_rules import (MAX_CONTACTS, MAX_POSITION_M, Problem, first_nonfinite,
                                       first_unbounded)
 from auv_common.ros.input_guard import InputGuard, odometry_problem
-from auv_common.ros.params import declare_input_parameters
 from auv_msgs.msg import MineEstimate as MineEstimateMsg
 from auv_msgs.msg import MineEstimates, SonarDetections
 from auv_sonar_sim.localization import LocalizationParams, MineEstimate, MineLocalizer

@@ -19,12 +19,12 @@ from rclpy.node import Node
 from auv_common.frames import FRAME_BODY
 from auv_common.ros.qos import QOS_STREAM, odometry_qos
 from auv_common.topics import TOPICS
-from auv_common.ros.params import declare, declare_dataclass, declare_frames
+from auv_common.ros.params import (declare, declare_dataclass, declare_frames, declare_float_array,
+                                   declare_input_parameters)
 from auv_common.ros.stamps import ns_to_stamp, stamp_to_ns
 from auv_common.ros.node import run_node
 from auv_dynamics.odometry import state_from_odometry
 from auv_common.ros.input_guard import InputGuard, odometry_problem
-from auv_common.ros.params import declare_float_array, declare_input_parameters
 from auv_common.message_rules import first_nonfinite
 from auv_msgs.msg import SonarDetection, SonarDetections
 from auv_sonar_sim.minefield import Minefield, load_minefield
