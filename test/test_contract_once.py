@@ -132,3 +132,32 @@ def test_guidance_modes_have_one_mapping_to_the_message_codes() -> None:
     for mode, code in MODE_CODES.items():
         assert getattr(GuidanceReference, f'MODE_{code.name}') == int(code), mode
         assert code.name == mode.name
+
+
+def test_the_rclpy_profiles_are_the_plain_settings() -> None:
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
+
+    from auv_common.ros.qos import QOS_CLOCK, QOS_LATCHED, QOS_SENSOR, QOS_STREAM
+
+    for profile, depth, reliability, durability in (
+            (QOS_STREAM, 100, ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE),
+            (QOS_CLOCK, 100, ReliabilityPolicy.RELIABLE, DurabilityPolicy.VOLATILE),
+            (QOS_LATCHED, 1, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+            (QOS_SENSOR, 100, ReliabilityPolicy.BEST_EFFORT, DurabilityPolicy.VOLATILE)):
+        assert (profile.history, profile.depth, profile.reliability, profile.durability) == (
+            HistoryPolicy.KEEP_LAST, depth, reliability, durability)
+
+
+def test_the_contract_core_imports_no_rclpy() -> None:
+    import subprocess
+    import sys
+
+    code = ('import sys, auv_common, auv_common.topics, auv_common.frames, auv_common.qos, '
+            'auv_common.message_rules, auv_common.modes, auv_common.limits, auv_common.units, '
+            'auv_common.param_schema, auv_common.flat_params, auv_common.safe_yaml, '
+            'auv_common.jit, auv_common.errors\n'
+            'bad = [m for m in sys.modules if m.startswith(("rclpy", "rosidl", "rmw"))]\n'
+            'assert not bad, bad\n')
+    run = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60, check=False)
+    assert run.returncode == 0, run.stderr
