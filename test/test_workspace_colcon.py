@@ -20,7 +20,8 @@ def test_colcon_build_gives_the_ros2_run_layout(tmp_path: Path) -> None:
            '--base-paths', *[str(REPO / p) for p in packages],
            '--build-base', str(tmp_path / 'build'), '--install-base', str(tmp_path / 'install'),
            '--event-handlers', 'console_direct-']
-    run = subprocess.run(cmd, env=env, cwd=tmp_path, capture_output=True, text=True, timeout=300,
+    # 600 s: the rosidl build of auv_msgs alone takes about 4 min on a loaded 2-core machine
+    run = subprocess.run(cmd, env=env, cwd=tmp_path, capture_output=True, text=True, timeout=600,
                          check=False)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     install = tmp_path / 'install'
