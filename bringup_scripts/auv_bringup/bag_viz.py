@@ -26,15 +26,11 @@ from typing import Any
 import numpy as np
 
 from auv_common.frames import FRAME_BODY, FRAME_MAP
-from auv_common.topics import ROOT_TOPICS
 
-__all__ = ['FRAME_ENU', 'ROUTE_TOPIC', 'VIZ_TOPICS', 'VizDeriver', 'ellipse_points',
+__all__ = ['FRAME_ENU', 'VIZ_TOPICS', 'VizDeriver', 'ellipse_points',
            'make_message']
 
 FRAME_ENU = 'map'
-#: The planned route (nav_msgs/Path in map_ned), recorded when a planner publishes it.
-ROUTE_TOPIC = ROOT_TOPICS['route']
-FRAME_NED = FRAME_MAP
 #: Derived topic -> message type.
 VIZ_TOPICS: dict[str, str] = {
     '/tf_static': 'tf2_msgs/msg/TFMessage', '/tf': 'tf2_msgs/msg/TFMessage',
@@ -123,7 +119,7 @@ class VizDeriver:
         self._est_sig: tuple[Any, ...] | None = None
         self._est_ns: int | None = None
         self._est_held: tuple[int, Any] | None = None
-        self._frame = FRAME_NED
+        self._frame = FRAME_MAP
 
     # --- builders --------------------------------------------------------------------------
     def _m(self, type_name: str, **fields: Any) -> Any:
@@ -202,7 +198,7 @@ class VizDeriver:
         if not all(math.isfinite(v) for v in (p.x, p.y, p.z, q.x, q.y, q.z, q.w)):
             return []
         self._last_tf_ns = stamp
-        return [('/tf', log_ns, self._transform(stamp, msg.header.frame_id or FRAME_NED,
+        return [('/tf', log_ns, self._transform(stamp, msg.header.frame_id or FRAME_MAP,
                                                 msg.child_frame_id or FRAME_BODY,
                                                 (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)))]
 
