@@ -38,6 +38,8 @@ def main() -> int:
     import test_bridge_flood as flood
     from rosbags.highlevel import AnyReader
 
+    from auv_common.topics import ROOT_TOPICS
+
     from auv_bringup.errors import MissionError
     from auv_bringup.mission import run_mission
     from auv_bringup.scenario import scenario_from_dict
@@ -56,7 +58,7 @@ def main() -> int:
     wall = time.monotonic() - t0
     thread.join(timeout=60)
     with AnyReader([out / 'bag']) as reader:
-        conns = [c for c in reader.connections if c.topic == '/auv/odometry']
+        conns = [c for c in reader.connections if c.topic == ROOT_TOPICS['odometry']]
         times = np.array([t for _, t, _ in reader.messages(connections=conns)]) * 1e-9
     bridge = flood._bridge_counters(out / 'bag')
     emu = json.loads((out / 'logs' / 'vehicle_emulator.log').read_text().strip()

@@ -99,15 +99,18 @@ def median_of(runs: list[dict[str, Any]], key: str) -> float:
 def command_latency(bag: Path) -> dict[str, Any]:
     """Odometry -> command latency from the recorder's log times (see the module docstring)."""
     from rosbags.highlevel import AnyReader
+
+    from auv_common.topics import ROOT_TOPICS
+    odometry, command = ROOT_TOPICS['odometry'], ROOT_TOPICS['command']
     odom_log: dict[int, int] = {}
     cmd_log: dict[int, int] = {}
     with AnyReader([bag]) as reader:
         conns = [c for c in reader.connections
-                 if c.topic in ('/auv/odometry', '/auv/actuator_command')]
+                 if c.topic in (odometry, command)]
         for conn, t_log, raw in reader.messages(connections=conns):
             msg = reader.deserialize(raw, conn.msgtype)
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            table = odom_log if conn.topic == '/auv/odometry' else cmd_log
+            table = odom_log if conn.topic == odometry else cmd_log
             table.setdefault(stamp, t_log)  # first reception of each stamp
     pairs = [(cmd_log[s] - t) * 1e-9 for s, t in sorted(odom_log.items()) if s in cmd_log]
     lat = np.array(pairs)

@@ -18,9 +18,9 @@ from auv_common.qos import LATCHED_DEPTH, STREAM_DEPTH
 from auv_common.topics import TOPICS
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Product code: the packages and the bringup scripts (not test/, bench/, docs/).
+#: Code: the packages, the bringup scripts and the benchmarks (not test/ and docs/).
 PRODUCT = ['auv_dynamics', 'auv_autopilot', 'auv_guidance', 'auv_sonar_sim', 'auv_bridge',
-           'bringup_scripts']
+           'bringup_scripts', 'bench']
 SKIP_PARTS = {'build', 'install', 'log', '__pycache__'}
 #: Copies still to be removed elsewhere: path -> why (keep this list short).
 ALLOWED: dict[str, str] = {
