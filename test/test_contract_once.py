@@ -2,8 +2,8 @@
 
 Topic names, frame ids, the actuator limits of Appendix A (500 rpm, 25 deg, 2.3 ft/s) and the
 QoS history depths appear as literals only under auv_common/; every other module (packages,
-bringup scripts, benchmarks) imports them. Read from the code, not the text: docstrings and comments are prose and
-may quote the values (docs and tests are not scanned).
+bringup scripts, benchmarks) imports them. Read from the code, not the text: docstrings and
+comments are prose and may quote the values (docs and tests are not scanned).
 """
 from __future__ import annotations
 
