@@ -33,7 +33,7 @@ $(VENV)/.stamp-msgs: $(MSG_SOURCES) $(VENV)/.stamp-deps
 # Regular (not editable) installs: pip then lays out the ament index, share/<pkg> and
 # lib/<pkg>/<exe> that `ros2 run` needs. Any source change re-installs (a few seconds).
 PKG_SOURCES := $(foreach p,$(PACKAGES),$(wildcard $(p)/setup.py $(p)/package.xml \
-	$(p)/setup.cfg $(p)/scripts/* $(p)/config/* $(p)/resource/* $(p)/*/*.py))
+	$(p)/setup.cfg $(p)/scripts/* $(p)/config/* $(p)/resource/* $(p)/*/*.py $(p)/*/*/*.py))
 $(VENV)/.stamp-packages: $(PKG_SOURCES) $(VENV)/.stamp-msgs
 	$(PIP) install --no-build-isolation --no-deps --force-reinstall $(foreach p,$(PACKAGES),./$(p))
 	touch $@

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, StoragePlugin, Writer
 
-from auv_bringup.bag_viz import VIZ_TOPICS
+from auv_bringup.bags.viz import VIZ_TOPICS
 
 
 def rewrite(src: Path, dst: Path, *, compress: bool, viz: bool) -> int:

@@ -20,11 +20,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from auv_bringup.campaign import run_campaign
-from auv_bringup.campaign_spec import Campaign, load_campaign
-from auv_bringup.metrics import compute_metrics
-from auv_bringup.offline import run_offline
-from auv_bringup.scenario import Scenario
+from auv_bringup.campaign.cli import run_campaign
+from auv_bringup.campaign.spec import Campaign, load_campaign
+from auv_bringup.analysis.metrics import compute_metrics
+from auv_bringup.engine.offline import run_offline
+from auv_bringup.scenario.loader import Scenario
 from auv_dynamics.jit import JIT_AVAILABLE
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -168,7 +168,7 @@ def main() -> None:
 
 def _warm(scenario: dict[str, Any]) -> None:
     """What a fresh campaign worker pays once: the imports and a first (1 s) run."""
-    from auv_bringup.campaign_exec import run_case
+    from auv_bringup.campaign.execute import run_case
     run_case({**scenario, 'duration_s': 1.0})
 
 

@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-import auv_bringup.offline as off
-from auv_bringup.campaign_spec import load_campaign
-from auv_bringup.record_types import MissionRecord
-from auv_bringup.scenario import Scenario
+import auv_bringup.engine.offline as off
+from auv_bringup.campaign.spec import load_campaign
+from auv_bringup.analysis.mission_record import MissionRecord
+from auv_bringup.scenario.loader import Scenario
 from auv_dynamics.plant import ActuatorCommand
 
 ROOT = Path(__file__).resolve().parents[1]

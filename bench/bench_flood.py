@@ -39,8 +39,8 @@ def main() -> int:
     from rosbags.highlevel import AnyReader
 
     from auv_bringup.errors import MissionError
-    from auv_bringup.mission import run_mission
-    from auv_bringup.scenario import scenario_from_dict
+    from auv_bringup.mission.runner import run_mission
+    from auv_bringup.scenario.loader import scenario_from_dict
     flood.FLOOD_S, flood.SOURCES = args.seconds, args.sources
     sc = scenario_from_dict(dict(flood.V2, duration_s=160.0))
     out = Path(tempfile.mkdtemp(prefix='bench_flood_')) / 'out'

@@ -21,8 +21,8 @@ import auv_guidance.all_stop as all_stop
 import auv_guidance.path_generator as path_generator
 import auv_guidance.planned_step as planned_step
 import auv_guidance.planner as planner
-from auv_bringup.campaign_spec import load_campaign
-from auv_bringup.offline import run_offline
+from auv_bringup.campaign.spec import load_campaign
+from auv_bringup.engine.offline import run_offline
 
 ROOT = Path(__file__).resolve().parents[1]
 CAMPAIGN = ROOT / 'campaigns' / 'thesis_montecarlo.yaml'

@@ -11,7 +11,7 @@ Figures (each printed with the 1/5/15-minute load average, as other work may sha
   receive time of each message, read with rosbags' ``AnyReader``): for each odometry the log
   time of the first command carrying the same header stamp (in real time the autopilot answers
   each odometry with a command stamped with the odometry's stamp).
-- offline: ``auv_bringup.offline.run_offline(load_scenario(V-5))`` wall time and real-time
+- offline: ``auv_bringup.engine.offline.run_offline(load_scenario(V-5))`` wall time and real-time
   factor (no ROS; the same cores in one process), ``--offline-runs`` times.
 
 Run (ROS environment as in the Makefile; loopback discovery only)::
@@ -56,8 +56,8 @@ def lockstep_run(scenario: Path, out: Path, *, plant: str = 'sim', storage: str 
     """One lockstep mission; its timing figures. A failed attempt (e.g. a stall) is recorded
     in ``failures`` and retried in a fresh directory, up to ``retries`` times."""
     from auv_bringup.errors import MissionError
-    from auv_bringup.mission import run_mission
-    from auv_bringup.scenario import load_scenario
+    from auv_bringup.mission.runner import run_mission
+    from auv_bringup.scenario.loader import load_scenario
     sc = load_scenario(scenario)
     for attempt in range(retries + 1):
         la0 = load()
@@ -146,8 +146,8 @@ def realtime_run(out: Path, duration_s: float, *, retries: int = 2,
 
 
 def _realtime_once(out: Path, duration_s: float) -> dict[str, Any]:
-    from auv_bringup.mission import run_mission
-    from auv_bringup.scenario import load_scenario
+    from auv_bringup.mission.runner import run_mission
+    from auv_bringup.scenario.loader import load_scenario
     data = yaml.safe_load(V5.read_text())
     data['duration_s'] = float(duration_s)
     copy = out / 'V-5_realtime.yaml'
@@ -164,8 +164,8 @@ def _realtime_once(out: Path, duration_s: float) -> dict[str, Any]:
 
 
 def offline_runs(n: int) -> list[dict[str, Any]]:
-    from auv_bringup.offline import run_offline
-    from auv_bringup.scenario import load_scenario
+    from auv_bringup.engine.offline import run_offline
+    from auv_bringup.scenario.loader import load_scenario
     sc = load_scenario(V5)
     runs = []
     for _ in range(n):
@@ -199,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     tmp = tempfile.TemporaryDirectory(prefix='bench_mission_')
     base = args.keep or Path(tmp.name)
     if args.no_profile:
-        from auv_bringup.mission import FASTDDS_PROFILE
+        from auv_bringup.mission.dds import FASTDDS_PROFILE
         baseline = Path(tmp.name) / 'fastdds_default_3s.xml'  # FastDDS' default period, 3 s
         baseline.write_text(FASTDDS_PROFILE.replace('<sec>0</sec><nanosec>500000000</nanosec>',
                                                     '<sec>3</sec><nanosec>0</nanosec>'))

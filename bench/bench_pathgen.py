@@ -21,8 +21,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from auv_bringup.campaign_spec import load_campaign
-from auv_bringup.offline import run_offline
+from auv_bringup.campaign.spec import load_campaign
+from auv_bringup.engine.offline import run_offline
 from auv_guidance.path_generator import PathGenerator
 
 CAMPAIGN = os.path.join(os.path.dirname(__file__), '..', 'campaigns', 'thesis_montecarlo.yaml')

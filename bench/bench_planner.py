@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_bringup.offline import build_guidance, build_plant, build_controller
-from auv_bringup.scenario import Scenario, load_scenario, scenario_from_dict
+from auv_bringup.engine.offline import build_guidance, build_plant, build_controller
+from auv_bringup.scenario.loader import Scenario, load_scenario, scenario_from_dict
 from auv_dynamics.frames import heading_through_quaternion
 from auv_sonar_sim.localization import MineLocalizer, estimates_xy
 from auv_sonar_sim.sonar import Sonar

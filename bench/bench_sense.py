@@ -14,8 +14,8 @@ import argparse
 import os
 import time
 
-from auv_bringup.campaign_spec import load_campaign
-from auv_bringup.offline import run_offline
+from auv_bringup.campaign.spec import load_campaign
+from auv_bringup.engine.offline import run_offline
 from auv_dynamics.jit import enable_jit
 from auv_sonar_sim.localization import MineLocalizer
 from auv_sonar_sim.sonar import Sonar

@@ -16,8 +16,8 @@ import os
 import time
 from collections import Counter
 
-from auv_bringup.metrics import compute_metrics
-from auv_bringup.offline import run_offline
+from auv_bringup.analysis.metrics import compute_metrics
+from auv_bringup.engine.offline import run_offline
 from auv_guidance.feasibility import check_feasibility
 from auv_guidance.kinematics import PathState
 

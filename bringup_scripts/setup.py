@@ -14,12 +14,12 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'auv-mission = auv_bringup.mission:main',
-            'auv-sim = auv_bringup.sim:main',
-            'auv-analyze = auv_bringup.analyze:main',
-            'auv-play = auv_bringup.play:main',
-            'auv-record = auv_bringup.record:main',
-            'auv-campaign = auv_bringup.campaign:main',
+            'auv-mission = auv_bringup.mission.cli:main',
+            'auv-sim = auv_bringup.engine.cli:main',
+            'auv-analyze = auv_bringup.analysis.cli:main',
+            'auv-play = auv_bringup.bags.player:main',
+            'auv-record = auv_bringup.bags.recorder:main',
+            'auv-campaign = auv_bringup.campaign.cli:main',
         ],
     },
 )

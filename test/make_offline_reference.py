@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from auv_bringup.metrics import compute_metrics
-from auv_bringup.offline import run_offline
-from auv_bringup.overrides import load_scenario_with
+from auv_bringup.analysis.metrics import compute_metrics
+from auv_bringup.engine.offline import run_offline
+from auv_bringup.scenario.overrides import load_scenario_with
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / 'data'

@@ -1,7 +1,7 @@
 """GraphClock: the recorder's log time on the graph's clock (pure, no DDS)."""
 from __future__ import annotations
 
-from auv_bringup.bag_clock import GraphClock, cdr_stamp_ns
+from auv_bringup.bags.clock import GraphClock, cdr_stamp_ns
 
 WALL = 1_700_000_000_000_000_000  # a wall-clock receive time
 

@@ -29,10 +29,10 @@ from rclpy.node import Node
 from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 
-from auv_bringup.bag_io import DEFAULT_TOPICS, read_mission
+from auv_bringup.bags.bag_io import DEFAULT_TOPICS, read_mission
 from auv_bringup.errors import BagError
-from auv_bringup.bag_viz import VIZ_TOPICS
-from auv_bringup.record import Recorder, contract_topics
+from auv_bringup.bags.viz import VIZ_TOPICS
+from auv_bringup.bags.recorder import Recorder, contract_topics
 from auv_dynamics.ros_common import QOS_LATCHED, QOS_STREAM, TOPICS, ns_to_stamp
 
 DOMAIN_ID = 100 + os.getpid() % 100
@@ -280,7 +280,7 @@ def test_default_topics_match_the_contract():
 
 def _start_recorder(out: Path, *extra: str, timeout_s: float = 30.0) -> subprocess.Popen:
     """Start auv-record and wait (with a deadline) for its 'recorder ready' line."""
-    proc = subprocess.Popen([sys.executable, '-m', 'auv_bringup.record', '--out', str(out),
+    proc = subprocess.Popen([sys.executable, '-m', 'auv_bringup.bags.recorder', '--out', str(out),
                              '--namespace', NS, *extra], env=ENV, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     lines: queue.Queue[str] = queue.Queue()
@@ -379,7 +379,7 @@ def test_repaired_mcap_is_sorted_by_log_time(tmp_path):
     rosbags' linear scan requires; zstd chunks included."""
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
-    from auv_bringup.bag_io import auv_typestore, open_bag
+    from auv_bringup.bags.bag_io import auv_typestore, open_bag
     store = auv_typestore()
     writer = Writer(tmp_path / 'bag', version=Writer.VERSION_LATEST,
                     storage_plugin=StoragePlugin.MCAP)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from auv_bringup.errors import RecordError
-from auv_bringup.record_types import MissionMeta, MissionRecord, ReferenceMode
+from auv_bringup.analysis.mission_record import MissionMeta, MissionRecord, ReferenceMode
 
 N = 4
 REQUIRED = ('t_s', 'x_m', 'y_m', 'psi_rad', 'u_m_s', 'v_m_s', 'r_rad_s', 'ref_heading_rad',

@@ -23,10 +23,10 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from rosbags.interfaces import QosTime
 from rosbags.rosbag2 import StoragePlugin, Writer
 
-from auv_bringup.analyze import main as analyze_main
-from auv_bringup.bag_io import DEFAULT_TOPICS
-from auv_bringup.bag_io import auv_typestore
-from auv_bringup.metrics import METRIC_KEYS
+from auv_bringup.analysis.cli import main as analyze_main
+from auv_bringup.bags.bag_io import DEFAULT_TOPICS
+from auv_bringup.bags.bag_io import auv_typestore
+from auv_bringup.analysis.metrics import METRIC_KEYS
 
 DOMAIN_ID = 100 + os.getpid() % 100
 NS = ''  # per-test topic namespace (autouse fixture; see test_bags_record for why)
@@ -122,7 +122,8 @@ def test_play_republishes_the_same_payloads_in_order(tmp_path, monkeypatch):
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if topic == T['truth']
                          else DurabilityPolicy.VOLATILE)
         subs.append(node.create_subscription(cls, topic, got[topic].append, qos, raw=True))
-    proc = subprocess.Popen([sys.executable, '-m', 'auv_bringup.play', str(tmp_path / 'bag'),
+    proc = subprocess.Popen([sys.executable, '-m', 'auv_bringup.bags.player',
+                             str(tmp_path / 'bag'),
                              '--rate', '0.5', '--wait-stdin', '--wait-matched', '1',
                              '--start-delay', '0', '--linger', '0.5'], env=ENV,
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE,
@@ -154,7 +155,7 @@ def test_play_republishes_the_same_payloads_in_order(tmp_path, monkeypatch):
 
 def test_analyze_writes_metrics_and_figures(tmp_path):
     write_bag(tmp_path / 'bag', 200, storage='sqlite3')
-    proc = subprocess.run([sys.executable, '-m', 'auv_bringup.analyze', str(tmp_path / 'bag'),
+    proc = subprocess.run([sys.executable, '-m', 'auv_bringup.analysis.cli', str(tmp_path / 'bag'),
                            '--out', str(tmp_path / 'out'), '--namespace', NS], check=False,
                           env=ENV, capture_output=True,
                           text=True, timeout=120)
@@ -202,7 +203,7 @@ def test_analyze_fails_clearly_on_bad_bags(tmp_path, capsys, case, message):
 
 def test_read_mission_joins_latest_for_real_time_runs(tmp_path):
     """join='latest': each odometry takes the newest reference/command at or before it."""
-    from auv_bringup.bag_io import read_mission
+    from auv_bringup.bags.bag_io import read_mission
     from auv_bringup.errors import BagError
     write_bag(tmp_path / 'bag', 10, ref_delay_ns=50_000_000)
     with pytest.raises(BagError, match='no complete step'):
@@ -276,7 +277,7 @@ def test_every_option_of_every_command_has_help_and_each_command_an_example(monk
         raise Parsed(self)
 
     monkeypatch.setattr(argparse.ArgumentParser, 'parse_args', capture)
-    for module in ('mission', 'sim', 'analyze', 'play', 'record'):
+    for module in ('mission.cli', 'engine.cli', 'analysis.cli', 'bags.player', 'bags.recorder'):
         main = importlib.import_module(f'auv_bringup.{module}').main
         with pytest.raises(Parsed) as info:
             main([])

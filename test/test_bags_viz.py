@@ -25,9 +25,9 @@ import yaml
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from auv_bringup.bag_viz import ENU_TO_NED_QUATERNION
-from auv_bringup.mission import run_mission
-from auv_bringup.scenario import scenario_from_dict
+from auv_bringup.bags.viz import ENU_TO_NED_QUATERNION
+from auv_bringup.mission.runner import run_mission
+from auv_bringup.scenario.loader import scenario_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 MINE = (-10.0, -8.0)  # 9 m ahead of the start (-15.24, -15.24), heading 45 deg
@@ -177,7 +177,7 @@ def test_play_at_rate_1_takes_the_simulated_time(mission):
 def test_a_real_time_bag_is_analysed(tmp_path):
     """--realtime: stamps are wall-clock times, no stamp pairs odometry with its command;
     auv-analyze finds the real-time join by itself, and the log time is the wall clock."""
-    from auv_bringup.analyze import main as analyze_main
+    from auv_bringup.analysis.cli import main as analyze_main
     data = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
     data.update(duration_s=3.0, name='viz_realtime')
     t0 = time.time_ns()

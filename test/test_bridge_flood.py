@@ -16,10 +16,10 @@ import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
-from auv_bringup.bag_io import read_mission
-from auv_bringup.mission import run_mission
-from auv_bringup.offline import mission_rows, run_offline
-from auv_bringup.scenario import scenario_from_dict
+from auv_bringup.bags.bag_io import read_mission
+from auv_bringup.mission.runner import run_mission
+from auv_bringup.engine.offline import mission_rows, run_offline
+from auv_bringup.scenario.loader import scenario_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 V2 = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())

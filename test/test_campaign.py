@@ -13,14 +13,14 @@ from typing import Any
 import pytest
 import yaml
 
-from auv_bringup import campaign as campaign_cli
-from auv_bringup import sim
-from auv_bringup.campaign import read_jsonl, run_campaign
-from auv_bringup.campaign_report import wilson_interval
-from auv_bringup.campaign_spec import campaign_from_dict, load_campaign
+import auv_bringup.campaign.cli as campaign_cli
+import auv_bringup.engine.cli as sim
+from auv_bringup.campaign.cli import read_jsonl, run_campaign
+from auv_bringup.campaign.report import wilson_interval
+from auv_bringup.campaign.spec import campaign_from_dict, load_campaign
 from auv_bringup.errors import BringupError, ScenarioError
-from auv_bringup.metrics import METRIC_KEYS
-from auv_bringup.overrides import load_scenario_with, parse_set
+from auv_bringup.analysis.metrics import METRIC_KEYS
+from auv_bringup.scenario.overrides import load_scenario_with, parse_set
 
 ROOT = Path(__file__).resolve().parents[1]
 V5 = ROOT / 'scenarios' / 'V-5_ten_random_mines.yaml'
@@ -164,7 +164,7 @@ def test_ctrl_c_keeps_finished_runs_and_resumes(tmp_path: Path) -> None:
     path = _write(tmp_path, {**SMALL, 'seeds': {'start': 0, 'stop': 24},
                              'set': {'duration_s': 20.0}})
     out = tmp_path / 'out'
-    cmd = [sys.executable, '-m', 'auv_bringup.campaign', str(path), '--out', str(out),
+    cmd = [sys.executable, '-m', 'auv_bringup.campaign.cli', str(path), '--out', str(out),
            '--workers', '2', '--no-figures']
     proc = subprocess.Popen([*cmd], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60.0
@@ -209,7 +209,7 @@ def test_set_and_seed_on_auv_sim(tmp_path: Path, capsys: pytest.CaptureFixture[s
 
 def test_set_on_auv_mission_is_validated(tmp_path: Path,
                                          capsys: pytest.CaptureFixture[str]) -> None:
-    from auv_bringup import mission
+    import auv_bringup.mission.cli as mission
     assert mission.main([str(V5), '--out', str(tmp_path / 'm'),
                          '--set', 'sonar.range_max_m=-3']) == 1
     assert 'sonar' in capsys.readouterr().err

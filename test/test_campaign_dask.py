@@ -7,7 +7,7 @@ import yaml
 from distributed import LocalCluster
 from test_campaign import SMALL
 
-from auv_bringup.campaign import main, read_jsonl
+from auv_bringup.campaign.cli import main, read_jsonl
 
 
 def test_campaign_on_local_cluster(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]

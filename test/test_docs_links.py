@@ -247,7 +247,7 @@ def test_slugs_follow_github() -> None:
 def test_scenario_example_in_the_docs_loads() -> None:
     import yaml
 
-    from auv_bringup.scenario import scenario_from_dict
+    from auv_bringup.scenario.loader import scenario_from_dict
     text = (REPO / 'docs' / 'scenarios.md').read_text()
     blocks = [m.group(3) for m in _FENCE.finditer(text) if m.group(2).strip() == 'yaml']
     assert len(blocks) == 1

@@ -17,8 +17,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from auv_bringup.errors import ScenarioError
-from auv_bringup.overrides import load_scenario_with
-from auv_bringup.scenario import MAX_STEPS, MAX_WAYPOINTS, load_scenario, scenario_from_dict
+from auv_bringup.scenario.overrides import load_scenario_with
+from auv_bringup.scenario.loader import MAX_STEPS, MAX_WAYPOINTS, load_scenario, scenario_from_dict
 from auv_dynamics.safe_yaml import (
     MAX_ALIASES,
     MAX_DEPTH,

@@ -32,10 +32,10 @@ from test_bridge_support import realtime_bridge
 
 from auv_bridge.protocol import CommandMessage, StateMessage
 from auv_bridge.security import Sender
-from auv_bringup.bag_io import read_mission
-from auv_bringup.mission import run_mission
-from auv_bringup.offline import mission_rows, run_offline
-from auv_bringup.scenario import scenario_from_dict
+from auv_bringup.bags.bag_io import read_mission
+from auv_bringup.mission.runner import run_mission
+from auv_bringup.engine.offline import mission_rows, run_offline
+from auv_bringup.scenario.loader import scenario_from_dict
 from auv_dynamics.plant import VehicleState
 from auv_dynamics.ros_common import (
     FRAME_BODY,

@@ -22,8 +22,8 @@ from rosbags.highlevel import AnyReader
 from test_mission import _wait_progress, long_v2
 
 from auv_bringup.errors import MissionError
-from auv_bringup.mission import run_mission
-from auv_bringup.scenario import scenario_from_dict
+from auv_bringup.mission.runner import run_mission
+from auv_bringup.scenario.loader import scenario_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 V2 = yaml.safe_load((REPO / 'scenarios' / 'V-2_single_mine.yaml').read_text())
@@ -172,7 +172,7 @@ def test_a_stalled_graph_is_cut_short_and_says_so(tmp_path: Path) -> None:
 def test_a_crash_of_the_runner_stops_every_child(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     """An exception inside the runner (here injected into its flight loop) propagates, after
     every child was stopped."""
-    from auv_bringup import mission
+    import auv_bringup.mission.runner as mission
 
     def crash(run: mission._Run) -> None:
         end = time.monotonic() + 2.0

@@ -20,9 +20,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from auv_bringup.offline import run_offline
-from auv_bringup.record_types import ReferenceMode
-from auv_bringup.scenario import scenario_from_dict
+from auv_bringup.engine.offline import run_offline
+from auv_bringup.analysis.mission_record import ReferenceMode
+from auv_bringup.scenario.loader import scenario_from_dict
 from auv_dynamics.units import ft
 
 R_AVOID = ft(20.0)

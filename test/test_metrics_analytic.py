@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from auv_bringup.metrics import (METRIC_KEYS, compute_metrics, match_mines,
+from auv_bringup.analysis.metrics import (METRIC_KEYS, compute_metrics, match_mines,
                                  point_polyline_distance, write_metrics)
-from auv_bringup.record_types import MissionRecord
+from auv_bringup.analysis.mission_record import MissionRecord
 
 LIMIT = math.radians(25.0)
 EXACT = 1e-12  # float64 arithmetic on O(100 m) quantities
@@ -165,7 +165,7 @@ def test_point_polyline_distance_against_dense_sampling():
 def test_point_polyline_distance_pruned_equals_every_segment():
     """The block-pruned search gives the floats of the distance to every segment, bit for bit
     (long random-walk paths, points near and far, repeated vertices, large offsets)."""
-    from auv_bringup.metrics import _segment_d2, _segments
+    from auv_bringup.analysis.metrics import _segment_d2, _segments
     rng = np.random.default_rng(11)
     for trial in range(40):
         n = int(rng.integers(130, 1600))

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import yaml
 
-from auv_bringup.metrics import OUTCOMES, compute_metrics
-from auv_bringup.offline import run_offline
-from auv_bringup.scenario import load_scenario, scenario_from_dict
+from auv_bringup.analysis.metrics import OUTCOMES, compute_metrics
+from auv_bringup.engine.offline import run_offline
+from auv_bringup.scenario.loader import load_scenario, scenario_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -46,3 +46,22 @@ def test_thesis_mode_finished_far_from_the_goal_is_goal_missed() -> None:
     d['duration_s'] = 120.0
     m = compute_metrics(run_offline(scenario_from_dict(d)))
     assert m['outcome'] == 'goal_missed'
+
+
+def test_the_key_order_check_holds_under_python_O(tmp_path: Path) -> None:
+    """compute_metrics checks its keys against METRIC_KEYS with a raised error, not an
+    assert: under ``python -O`` a mismatch still fails (here METRIC_KEYS is cut short)."""
+    import subprocess
+    import sys
+    scenario = str(REPO / 'scenarios' / 'V-2_single_mine.yaml')
+    code = ('from auv_bringup.analysis import metrics; '
+            'from auv_bringup.engine.offline import run_offline; '
+            'from auv_bringup.scenario.loader import load_scenario; '
+            f'rec = run_offline(load_scenario({scenario!r})); '
+            'metrics.compute_metrics(rec); '
+            'metrics.METRIC_KEYS = metrics.METRIC_KEYS[:-1]; '
+            'metrics.compute_metrics(rec)')
+    proc = subprocess.run([sys.executable, '-O', '-c', code], capture_output=True, text=True,
+                          timeout=120, check=False, cwd=tmp_path)
+    assert proc.returncode == 1
+    assert 'RuntimeError: compute_metrics: keys' in proc.stderr

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from auv_bringup.bag_io import open_bag, read_mission
-from auv_bringup.offline import mission_rows, run_offline
-from auv_bringup.scenario import scenario_from_dict
+from auv_bringup.bags.bag_io import open_bag, read_mission
+from auv_bringup.engine.offline import mission_rows, run_offline
+from auv_bringup.scenario.loader import scenario_from_dict
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = {'/auv1': 'V-2_single_mine.yaml', '/auv2': 'III-1_straight_offset.yaml'}

@@ -28,10 +28,10 @@ from auv_autopilot.gains import SlidingModeGains
 from auv_autopilot.node_params import AutopilotNodeParams
 from auv_bridge.bridge_node import VehicleBridge
 from auv_bridge.protocol import free_udp_ports
-from auv_bringup.graph_params import (BRIDGE_SKIPS, bridge_parameters, emulator_arguments,
+from auv_bringup.scenario.graph_params import (BRIDGE_SKIPS, bridge_parameters, emulator_arguments,
                                       node_parameters)
-from auv_bringup.param_tables import DOCS, blocks, tables
-from auv_bringup.scenario import scenario_from_dict
+from auv_bringup.scenario.param_tables import DOCS, blocks, tables
+from auv_bringup.scenario.loader import scenario_from_dict
 from auv_dynamics.flat_params import to_flat
 from auv_dynamics.param_schema import ParamSpec, from_flat, param_specs
 from auv_dynamics.params import ActuatorLimits, Current
@@ -404,7 +404,7 @@ def test_scenario_error_names_the_missing_field() -> None:
 
 def test_doc_parameter_tables_are_the_schema() -> None:
     """The generated blocks of the docs equal the schema (regenerate them with
-    ``python -m auv_bringup.param_tables --write``)."""
+    ``python -m auv_bringup.scenario.param_tables --write``)."""
     found: dict[str, str] = {}
     for doc in DOCS:
         found.update(blocks((ROOT / doc).read_text()))

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from auv_bringup.errors import BringupError
-from auv_bringup.plots import FIGURES, write_figures
-from auv_bringup.record_types import MissionRecord
+from auv_bringup.analysis.plots import FIGURES, write_figures
+from auv_bringup.analysis.mission_record import MissionRecord
 from auv_dynamics.units import M_TO_FT
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -87,9 +87,10 @@ def test_bad_units_and_names_are_rejected(tmp_path):
 
 
 def test_analysis_modules_import_no_ros():
-    code = ('import sys, auv_bringup.plots, auv_bringup.metrics, auv_bringup.bag_io, '
-            'auv_bringup.analyze, auv_bringup.record_types, auv_bringup.bag_viz, '
-            'auv_bringup.bag_clock, auv_bringup.bag_repair; '
+    code = ('import sys, auv_bringup.analysis.plots, auv_bringup.analysis.metrics, '
+            'auv_bringup.bags.bag_io, auv_bringup.analysis.cli, '
+            'auv_bringup.analysis.mission_record, auv_bringup.bags.viz, '
+            'auv_bringup.bags.clock, auv_bringup.bags.repair; '
             'bad = [m for m in sys.modules if m.startswith(("rclpy", "rosidl", "rmw"))]; '
             'assert not bad, bad')
     env = {**os.environ, 'PYTHONPATH': f'{ROOT / "auv_dynamics"}:{ROOT / "bringup_scripts"}'}

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from auv_bringup.errors import ScenarioError
 from fuzz_report import tried
-from auv_bringup.scenario import GuidanceKind, load_scenario, scenario_from_dict
+from auv_bringup.scenario.loader import GuidanceKind, load_scenario, scenario_from_dict
 
 SCENARIOS = sorted((Path(__file__).resolve().parents[1] / 'scenarios').glob('*.yaml'))
 FIGURES = {'III-1', 'III-2', 'III-3', 'III-4', 'III-5', 'III-6', 'IV-2', 'IV-3', 'IV-4', 'IV-5',

@@ -29,8 +29,8 @@ from pathlib import Path
 from typing import Any
 
 from auv_bringup.errors import ScenarioError
-from auv_bringup.overrides import apply_overrides, read_scenario_dict, set_minefield_seed
-from auv_bringup.scenario import Scenario, read_yaml_mapping, scenario_from_dict
+from auv_bringup.scenario.overrides import apply_overrides, read_scenario_dict, set_minefield_seed
+from auv_bringup.scenario.loader import Scenario, read_yaml_mapping, scenario_from_dict
 from auv_dynamics.units import FT_TO_M
 
 __all__ = [
@@ -225,25 +225,9 @@ def _with_field(d: dict[str, Any], fam: Family | None, seed: int | None) -> dict
     return d
 
 
-def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: str = ''
-                       ) -> Campaign:
-    """Validate a parsed campaign mapping and resolve its cases; errors name the field."""
-    d = _mapping(data, 'campaign')
-    unknown = set(d) - _TOP_KEYS
-    if unknown:
-        raise CampaignError(f'campaign: unknown key(s) {sorted(unknown)}; allowed: '
-                            f'{sorted(_TOP_KEYS)}')
-    if not isinstance(d.get('base'), str):
-        raise CampaignError('base: required, the path of a scenario file (relative to the '
-                            'campaign file)')
-    name = d.get('name', source_name or 'campaign')
-    if not isinstance(name, str):
-        raise CampaignError(f'name: must be a string, got {name!r}')
-    try:
-        base = read_scenario_dict(base_dir / d['base'])
-    except ScenarioError as err:
-        raise CampaignError(f'base: {err}') from err
-    sd = _mapping(d.get('success'), 'success')
+def _success(sd: Mapping[str, Any]) -> SuccessCriterion:
+    """The ``success`` mapping: goal radius (in ``units``) and whether the run must stay clear
+    of the avoid range."""
     unknown = set(sd) - {'goal_radius', 'units', 'clear_of_avoid_range'}
     if unknown or 'goal_radius' not in sd:
         raise CampaignError('success: needs goal_radius (and optionally units, '
@@ -253,21 +237,19 @@ def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: st
         raise CampaignError(f'success.clear_of_avoid_range: must be true or false, got {clear!r}')
     goal_r = _units(sd.get('units', 'm'), 'success.units') * \
         _num(sd['goal_radius'], 'success.goal_radius', lo=0.0)
-    success = SuccessCriterion(goal_r, clear)
-    common = [*_overrides(d.get('set'), 'set'), ('goal_radius_m', goal_r)]
-    fams = [_family(k, v) for k, v in _mapping(d.get('families'), 'families').items()]
-    variants = {k: _overrides(v, f'variants.{k}')
-                for k, v in _mapping(d.get('variants'), 'variants').items()} or {'base': []}
-    sweep = _mapping(d.get('sweep'), 'sweep')
-    for k, v in sweep.items():
-        if not isinstance(v, list) or not v:
-            raise CampaignError(f'sweep.{k}: must be a non-empty list of values, got {v!r}')
-    points = [tuple(zip(sweep, combo, strict=True))
-              for combo in itertools.product(*sweep.values())]
-    seeds = _seeds(d.get('seeds'))
+    return SuccessCriterion(goal_r, clear)
+
+
+def _expand_cases(name: str, base: dict[str, Any], common: list[tuple[str, Any]],
+                  fams: list[Family], seeds: list[int | None],
+                  variants: dict[str, list[tuple[str, Any]]],
+                  points: list[tuple[tuple[str, Any], ...]]) -> dict[str, Case]:
+    """Every (family, seed, variant, sweep point) case, by case id; each scenario shape is
+    validated once (a bad override names the variant or set/sweep)."""
     cases: dict[str, Case] = {}
     checked: set[str] = set()
-    for fam in fams or [None]:
+    families: list[Family | None] = [*fams] or [None]
+    for fam in families:
         for seed in seeds:
             for vname, vover in variants.items():
                 for point in points:
@@ -287,6 +269,40 @@ def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: st
                             raise CampaignError(f'{where}: {err}') from err
                         checked.add(shape)
                     cases.setdefault(cid, Case(cid, vname, fname, seed, point, sc))
+    return cases
+
+
+def campaign_from_dict(data: Any, *, base_dir: Path = Path('.'), source_name: str = ''
+                       ) -> Campaign:
+    """Validate a parsed campaign mapping and resolve its cases; errors name the field."""
+    d = _mapping(data, 'campaign')
+    unknown = set(d) - _TOP_KEYS
+    if unknown:
+        raise CampaignError(f'campaign: unknown key(s) {sorted(unknown)}; allowed: '
+                            f'{sorted(_TOP_KEYS)}')
+    if not isinstance(d.get('base'), str):
+        raise CampaignError('base: required, the path of a scenario file (relative to the '
+                            'campaign file)')
+    name = d.get('name', source_name or 'campaign')
+    if not isinstance(name, str):
+        raise CampaignError(f'name: must be a string, got {name!r}')
+    try:
+        base = read_scenario_dict(base_dir / d['base'])
+    except ScenarioError as err:
+        raise CampaignError(f'base: {err}') from err
+    success = _success(_mapping(d.get('success'), 'success'))
+    common = [*_overrides(d.get('set'), 'set'), ('goal_radius_m', success.goal_radius_m)]
+    fams = [_family(k, v) for k, v in _mapping(d.get('families'), 'families').items()]
+    variants = {k: _overrides(v, f'variants.{k}')
+                for k, v in _mapping(d.get('variants'), 'variants').items()} or {'base': []}
+    sweep = _mapping(d.get('sweep'), 'sweep')
+    for k, v in sweep.items():
+        if not isinstance(v, list) or not v:
+            raise CampaignError(f'sweep.{k}: must be a non-empty list of values, got {v!r}')
+    points = [tuple(zip(sweep, combo, strict=True))
+              for combo in itertools.product(*sweep.values())]
+    seeds = _seeds(d.get('seeds'))
+    cases = _expand_cases(name, base, common, fams, seeds, variants, points)
     return Campaign(name, str(d.get('description', '')), tuple(cases.values()), success,
                     tuple(fams), tuple(variants))
 

@@ -18,15 +18,15 @@ from typing import Any
 
 import yaml
 
-from auv_bringup.campaign_exec import (
+from auv_bringup.campaign.execute import (
     DaskPool,
     LocalPool,
     check_field,
     feasibility_inputs,
     run_case,
 )
-from auv_bringup.campaign_report import write_outputs
-from auv_bringup.campaign_spec import Campaign, Case, case_id, load_campaign
+from auv_bringup.campaign.report import write_outputs
+from auv_bringup.campaign.spec import Campaign, Case, case_id, load_campaign
 from auv_bringup.errors import BringupError
 
 __all__ = ['main', 'run_campaign']
@@ -95,27 +95,9 @@ def run_campaign(campaign: Campaign, out: Path, *, workers: int | None = None,
         KeyboardInterrupt: after the finished runs are saved (the caller prints how to
             resume).
     """
-    out.mkdir(parents=True, exist_ok=True)
-    runs_path, feas_path = out / RUNS, out / FEAS
-    if runs_path.exists() and not resume:
-        raise BringupError(f'{out} already holds campaign results ({RUNS}); pass --resume to '
-                           'continue them, or choose a fresh --out')
-    if campaign_file is not None:
-        (out / 'campaign.yaml').write_text(campaign_file.read_text())
-    (out / 'cases').mkdir(exist_ok=True)
-    for p in (runs_path, feas_path):
-        _drop_torn_tail(p)
-    done = {r['case_id']: r for r in read_jsonl(runs_path)}
-    feas = {r['field']: r for r in read_jsonl(feas_path)}
+    done, feas = _open_outputs(out, resume=resume, campaign_file=campaign_file)
     todo = [c for c in campaign.cases if c.id not in done][:limit]
-    fields: dict[str, str] = {}       # case id -> field key
-    field_inputs: dict[str, dict[str, Any]] = {}
-    for c in campaign.cases:
-        if feasibility and c.scenario.get('guidance', {}).get('mode', 'track') == 'track':
-            inp = feasibility_inputs(c.build(), campaign.success.goal_radius_m)
-            key = case_id(inp)
-            fields[c.id] = key
-            field_inputs.setdefault(key, inp)
+    fields, field_inputs = _feasibility_fields(campaign) if feasibility else ({}, {})
     for c in campaign.cases:  # the replay files (written once)
         p = out / 'cases' / f'{c.id}.yaml'
         if not p.exists():
@@ -133,21 +115,7 @@ def run_campaign(campaign: Campaign, out: Path, *, workers: int | None = None,
     progress = _Progress(len(done) + len(todo), len(done))
     interrupted = False
     try:
-        with runs_path.open('a') as runs_f, feas_path.open('a') as feas_f:
-            for fut in pool.as_completed(list(futures)):
-                kind, what = futures.pop(fut)
-                if kind == 'field':
-                    rec = {'field': what, **fut.result()}
-                    feas[what] = rec
-                    if rec['verdict'] != 'not_computed':  # cached; retried on --resume
-                        feas_f.write(json.dumps(rec) + '\n')
-                        feas_f.flush()
-                    continue
-                row = _row(campaign, what, fut.result())
-                done[what.id] = row
-                runs_f.write(json.dumps(row, allow_nan=False) + '\n')
-                runs_f.flush()
-                progress.tick()
+        _collect(pool, futures, campaign, out, done, feas, progress)
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -155,17 +123,76 @@ def run_campaign(campaign: Campaign, out: Path, *, workers: int | None = None,
         pool.close(cancel=True)
     rows = [done[c.id] for c in campaign.cases if c.id in done]
     for r in rows:
-        key = fields.get(r['case_id'])
-        r['field'] = key
-        r['feasibility'] = feas[key]['verdict'] if key in feas else 'not_computed'
-        r['flyable'] = feas.get(key, {}).get('flyable', 'not_computed')
-        r['hold'] = feas.get(key, {}).get('hold', 'not_computed')
-        r['failure_cause'] = '' if r['success'] else \
-            {'infeasible': 'no_route', 'feasible': 'method'}.get(r['feasibility'], 'unknown')
+        _annotate(r, fields.get(r['case_id']), feas)
     summary = write_outputs(rows, campaign, out, figures=figures)
     if interrupted:
         raise KeyboardInterrupt
     return summary
+
+
+def _open_outputs(out: Path, *, resume: bool, campaign_file: Path | None
+                  ) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
+    """Create ``out`` (or reopen it with ``resume``); the finished runs by case id and the
+    cached feasibility verdicts by field key."""
+    out.mkdir(parents=True, exist_ok=True)
+    runs_path, feas_path = out / RUNS, out / FEAS
+    if runs_path.exists() and not resume:
+        raise BringupError(f'{out} already holds campaign results ({RUNS}); pass --resume to '
+                           'continue them, or choose a fresh --out')
+    if campaign_file is not None:
+        (out / 'campaign.yaml').write_text(campaign_file.read_text())
+    (out / 'cases').mkdir(exist_ok=True)
+    for p in (runs_path, feas_path):
+        _drop_torn_tail(p)
+    done = {r['case_id']: r for r in read_jsonl(runs_path)}
+    feas = {r['field']: r for r in read_jsonl(feas_path)}
+    return done, feas
+
+
+def _feasibility_fields(campaign: Campaign
+                        ) -> tuple[dict[str, str], dict[str, dict[str, Any]]]:
+    """Case id -> field key of each track case, and the feasibility inputs of each field."""
+    fields: dict[str, str] = {}
+    field_inputs: dict[str, dict[str, Any]] = {}
+    for c in campaign.cases:
+        if c.scenario.get('guidance', {}).get('mode', 'track') == 'track':
+            inp = feasibility_inputs(c.build(), campaign.success.goal_radius_m)
+            key = case_id(inp)
+            fields[c.id] = key
+            field_inputs.setdefault(key, inp)
+    return fields, field_inputs
+
+
+def _collect(pool: LocalPool | DaskPool, futures: dict[Any, tuple[str, Any]],
+             campaign: Campaign, out: Path, done: dict[str, dict[str, Any]],
+             feas: dict[str, dict[str, Any]], progress: _Progress) -> None:
+    """Append each result to runs.jsonl / feasibility.jsonl as it completes."""
+    with (out / RUNS).open('a') as runs_f, (out / FEAS).open('a') as feas_f:
+        for fut in pool.as_completed(list(futures)):
+            kind, what = futures.pop(fut)
+            if kind == 'field':
+                rec = {'field': what, **fut.result()}
+                feas[what] = rec
+                if rec['verdict'] != 'not_computed':  # cached; retried on --resume
+                    feas_f.write(json.dumps(rec) + '\n')
+                    feas_f.flush()
+                continue
+            row = _row(campaign, what, fut.result())
+            done[what.id] = row
+            runs_f.write(json.dumps(row, allow_nan=False) + '\n')
+            runs_f.flush()
+            progress.tick()
+
+
+def _annotate(r: dict[str, Any], key: str | None, feas: dict[str, dict[str, Any]]) -> None:
+    """The feasibility columns of a run's row (its field, verdict, failure cause)."""
+    info = feas.get(key, {}) if key is not None else {}
+    r['field'] = key
+    r['feasibility'] = info['verdict'] if info else 'not_computed'
+    r['flyable'] = info.get('flyable', 'not_computed')
+    r['hold'] = info.get('hold', 'not_computed')
+    r['failure_cause'] = '' if r['success'] else \
+        {'infeasible': 'no_route', 'feasible': 'method'}.get(r['feasibility'], 'unknown')
 
 
 def _row(campaign: Campaign, case: Case, result: dict[str, Any]) -> dict[str, Any]:

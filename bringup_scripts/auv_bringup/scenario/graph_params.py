@@ -14,7 +14,7 @@ from auv_autopilot.node_params import AutopilotNodeParams, GainOverride, OpenLoo
 from auv_dynamics.flat_params import to_flat
 from auv_dynamics.plant_node_params import InitialState, PlantNodeParams
 
-from auv_bringup.scenario import GuidanceKind, Scenario
+from auv_bringup.scenario.loader import GuidanceKind, Scenario
 
 __all__ = ['node_parameters', 'bridge_parameters', 'emulator_arguments', 'write_minefield',
            'write_parameter_files', 'ODOMETRY_SUBSCRIBERS', 'BRIDGE_SKIPS']

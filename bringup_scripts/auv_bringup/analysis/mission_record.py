@@ -1,7 +1,7 @@
 """Labelled result of one mission: one row per lockstep step, plus its metadata (pure core).
 
 A :class:`MissionRecord` is what the analysis (metrics, figures) consumes. It is filled either
-from a bag (:func:`auv_bringup.bag_io.read_mission`, rows joined by header stamp) or directly
+from a bag (:func:`auv_bringup.bags.bag_io.read_mission`, rows joined by header stamp) or directly
 by the offline simulator from its arrays (:meth:`MissionRecord.from_arrays`). Every array is
 labelled by its field name and unit; none is read by column number except the three fixed
 channels of the autopilot status (thesis III-24: sigma = [heading, x, y];

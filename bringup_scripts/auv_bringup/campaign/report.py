@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from auv_bringup.campaign_spec import Campaign
+    from auv_bringup.campaign.spec import Campaign
 
 __all__ = ['format_table', 'summarize', 'wilson_interval', 'write_csv', 'write_outputs']
 
@@ -142,7 +142,7 @@ def write_outputs(rows: Sequence[dict[str, Any]], campaign: Campaign, out: Path,
     (out / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
     (out / 'table.txt').write_text(summary['table'] + '\n')
     if figures and rows:
-        from auv_bringup.campaign_figures import write_campaign_figures
+        from auv_bringup.campaign.figures import write_campaign_figures
         summary['figures'] = [str(p) for p in write_campaign_figures(rows, summary,
                                                                      out / 'figures')]
     return summary

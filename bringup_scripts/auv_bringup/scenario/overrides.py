@@ -15,7 +15,7 @@ from typing import Any
 import yaml
 
 from auv_bringup.errors import ScenarioError
-from auv_bringup.scenario import Scenario, read_yaml_mapping, scenario_from_dict
+from auv_bringup.scenario.loader import Scenario, read_yaml_mapping, scenario_from_dict
 
 __all__ = [
     'add_override_arguments',

@@ -12,6 +12,7 @@ import matplotlib as mpl
 
 mpl.use('Agg')
 import matplotlib.pyplot as plt
+from matplotlib.patches import Circle
 import numpy as np
 
 __all__ = ['write_campaign_figures']
@@ -83,7 +84,7 @@ def _approach(rows: Sequence[dict[str, Any]], summary: dict[str, Any], path: Pat
     if allv:
         bins = np.linspace(0.0, max(allv) * 1.02, 40)
         for v in variants:
-            ax.hist(vals[v], bins=bins, histtype='step', linewidth=1.5, label=v)
+            ax.hist(vals[v], bins=list(bins), histtype='step', linewidth=1.5, label=v)
     for a in summary['avoid_range_m']:
         ax.axvline(a, color='k', linestyle='--', label=f'R_avoid {a:.2f} m')
     ax.set_xlabel('closest vehicle approach to a mine (m)')
@@ -108,13 +109,13 @@ def _maps(rows: Sequence[dict[str, Any]], goal_r: float, path: Path) -> Path:
         track = np.array(r['track_xy_m']).reshape(-1, 2)
         avoid = r['metrics'].get('avoid_range_m') or 0.0
         for mx, my in mines:
-            ax.add_patch(plt.Circle((my, mx), avoid, fill=False, linestyle=':', linewidth=0.5))
+            ax.add_patch(Circle((my, mx), avoid, fill=False, linestyle=':', linewidth=0.5))
         ax.plot(mines[:, 1], mines[:, 0], 'r*', markersize=4)
         ax.plot(track[:, 1], track[:, 0], 'b-', linewidth=0.8)
         ax.plot(track[:1, 1], track[:1, 0], 'go', markersize=3)
         if r.get('goal_xy_m') is not None:
             gx, gy = r['goal_xy_m']
-            ax.add_patch(plt.Circle((gy, gx), goal_r, color='g', fill=False, linewidth=0.8))
+            ax.add_patch(Circle((gy, gx), goal_r, color='g', fill=False, linewidth=0.8))
         ax.set_aspect('equal')
         ax.tick_params(labelsize=5)
         ax.set_title(f"{r['family']} s{r['seed']}\n{r['variant']}: {r['outcome']}",

@@ -12,13 +12,13 @@ import os
 import signal
 import time
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
-from auv_bringup.metrics import compute_metrics
-from auv_bringup.offline import run_offline
-from auv_bringup.scenario import Scenario, scenario_from_dict
+from auv_bringup.analysis.metrics import compute_metrics
+from auv_bringup.engine.offline import run_offline
+from auv_bringup.scenario.loader import Scenario, scenario_from_dict
 from auv_dynamics.jit import enable_jit
 
 __all__ = [
@@ -129,8 +129,8 @@ class DaskPool:
     """A Dask distributed cluster at ``address`` (its workers have the project installed)."""
 
     def __init__(self, address: str) -> None:
-        from distributed import Client
-        self._client = Client(address, timeout=30)
+        from distributed import Client  # (untyped calls: through Any)
+        self._client: Any = cast(Any, Client)(address, timeout=30)
         self.address = address
 
     def submit(self, fn: Callable[..., Any], arg: Any) -> Any:
@@ -140,7 +140,7 @@ class DaskPool:
     def as_completed(self, futures: list[Any]) -> Iterator[Any]:
         """The futures in completion order."""
         from distributed import as_completed
-        return iter(as_completed(futures))
+        return iter(cast(Any, as_completed)(futures))
 
     def close(self, *, cancel: bool = False) -> None:
         """Disconnect (cancelling the queued work when ``cancel``)."""

@@ -6,10 +6,10 @@ subscriptions exist, writes each message's CDR bytes as it arrives and closes th
 SIGINT/SIGTERM *before* destroying its node (FastDDS may hang in destroy).
 
 Log time (``log_time='stamp'``, the default) is the graph's clock: the message's header stamp
-(simulated in lockstep, wall-clock in real time), placed by :class:`auv_bringup.bag_clock.
+(simulated in lockstep, wall-clock in real time), placed by :class:`auv_bringup.bags.clock.
 GraphClock` (the graph clock is the latest ``/clock`` or odometry stamp). ``log_time='receive'``
 is the receive wall time. MCAP chunks are zstd-compressed (``compress=True``). TF, markers and
-the generated path are derived from the recorded messages (:mod:`auv_bringup.bag_viz`) and
+the generated path are derived from the recorded messages (:mod:`auv_bringup.bags.viz`) and
 written beside them; they are also published live where their message types import (the
 PyPI install has no tf2_msgs: no live /tf there). Each connection carries rosbags' message
 definition and RIHS01 hash; the hash reported by the live publisher is compared with it (they
@@ -22,7 +22,7 @@ whole EventsExecutor in 6 of 15 runs: nothing at all was recorded (0 of 45 runs 
 
 Crash safety: every ``flush_period_s`` the pending MCAP chunk is closed and flushed to the OS
 (sqlite3: the transaction is committed), so a SIGKILL loses at most that period;
-:func:`auv_bringup.bag_io.read_mission` repairs such an unfinished bag.
+:func:`auv_bringup.bags.bag_io.read_mission` repairs such an unfinished bag.
 """
 from __future__ import annotations
 
@@ -48,12 +48,13 @@ from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, Q
 from rosbags.rosbag2 import (CompressionFormat, CompressionMode, StoragePlugin, Writer,
                              WriterError)
 
-from auv_bringup.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
+from auv_bringup.analysis.mission_record import MissionMeta
+from auv_bringup.bags.bag_io import (DEFAULT_TOPICS, META_FILE, META_KEY, TOPIC_TYPES,
                                 WALL_SPAN_KEY, auv_typestore)
-from auv_bringup.bag_clock import GraphClock, cdr_stamp_ns
-from auv_bringup.bag_viz import ROUTE_TOPIC, VIZ_TOPICS, VizDeriver
+from auv_bringup.bags.clock import GraphClock, cdr_stamp_ns
+from auv_bringup.bags.viz import ROUTE_TOPIC, VIZ_TOPICS, VizDeriver
 from auv_bringup.errors import BringupError
-from auv_bringup.record_types import MissionMeta
+from auv_bringup.ros_typed import cancel_timer, destroy_node, qos_profile, try_shutdown
 
 __all__ = ['Recorder', 'contract_topics', 'message_class', 'main']
 
@@ -118,12 +119,34 @@ def _live_publishers(node: Node, topics: Mapping[str, str], prefix: str) -> dict
             continue  # e.g. tf2_msgs is not in the PyPI install
         latched = topic == '/tf_static'
         name = prefix + topic if topic.startswith('/viz/') else topic
-        out[topic] = node.create_publisher(cls, name, QoSProfile(
+        out[topic] = node.create_publisher(cls, name, qos_profile(
             history=HistoryPolicy.KEEP_LAST, depth=1 if latched else 100,
             reliability=ReliabilityPolicy.RELIABLE,
             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
             else DurabilityPolicy.VOLATILE))
     return out
+
+
+def _check_options(storage: str, log_time: str, depth: int, flush_period_s: float) -> None:
+    """The Recorder's option values (BringupError naming the option)."""
+    if storage not in ('mcap', 'sqlite3'):
+        raise BringupError(f"Recorder.storage must be 'mcap' or 'sqlite3', got {storage!r}")
+    if log_time not in ('stamp', 'receive'):
+        raise BringupError(f"Recorder.log_time must be 'stamp' or 'receive', got {log_time!r}")
+    if depth < 1 or not flush_period_s >= 0.0:
+        raise BringupError('Recorder.depth must be >= 1 and flush_period_s >= 0')
+
+
+def _open_writer(path: Path, storage: Storage, *, compress: bool, meta_json: str) -> Writer:
+    """A new bag at ``path`` with the meta in its custom data and beside it (META_FILE)."""
+    writer = Writer(path, version=Writer.VERSION_LATEST,
+                    storage_plugin=StoragePlugin[storage.upper()])
+    if compress and storage == 'mcap':
+        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    writer.set_custom_data(META_KEY, meta_json)
+    writer.open()
+    (path / META_FILE).write_text(meta_json)
+    return writer
 
 
 class Recorder:
@@ -146,7 +169,7 @@ class Recorder:
         flush_period_s: Chunk close / commit period (crash safety); 0 disables the timer.
         log_time: 'stamp' (the graph's clock, see the module docstring) or 'receive'.
         compress: zstd chunk compression of an MCAP bag.
-        viz: Derive and write TF, markers and the path (:mod:`auv_bringup.bag_viz`).
+        viz: Derive and write TF, markers and the path (:mod:`auv_bringup.bags.viz`).
         live_viz: Also publish the derived messages whose types import.
         namespace: Prefix of the default contract names (when ``topics`` is not given) and of
             the derived /viz/* topics (/tf and /tf_static stay global, as tf2 expects).
@@ -159,12 +182,7 @@ class Recorder:
                  flush_period_s: float = 0.5, log_time: LogTime = 'stamp',
                  compress: bool = True, viz: bool = True, live_viz: bool = True,
                  namespace: str = '') -> None:
-        if storage not in ('mcap', 'sqlite3'):
-            raise BringupError(f"Recorder.storage must be 'mcap' or 'sqlite3', got {storage!r}")
-        if log_time not in ('stamp', 'receive'):
-            raise BringupError(f"Recorder.log_time must be 'stamp' or 'receive', got {log_time!r}")
-        if depth < 1 or not flush_period_s >= 0.0:
-            raise BringupError('Recorder.depth must be >= 1 and flush_period_s >= 0')
+        _check_options(storage, log_time, depth, flush_period_s)
         self.node = node
         self.path = Path(out_dir)
         self.storage = storage
@@ -176,25 +194,10 @@ class Recorder:
             raise BringupError(f'Recorder.topics: message type not importable: {err}') from None
         meta_obj = meta if isinstance(meta, MissionMeta) else MissionMeta.from_dict(meta)
         meta_json = json.dumps(meta_obj.to_dict())
-        self._typestore = auv_typestore()
-        if unknown := sorted(set(self.topics.values()) - set(self._typestore.fielddefs)):
-            raise BringupError(f'Recorder.topics: types unknown to the bag typestore: {unknown}')
-        self._stamped = {t: self._typestore.fielddefs[ty][1][:1] != [] and
-                         self._typestore.fielddefs[ty][1][0][1][1] in _STAMPED
-                         for t, ty in self.topics.items()}
-        # contract key of each topic: the default name it ends with (any namespace)
-        self._keys = {t: k for t in self.topics for k, name in DEFAULT_TOPICS.items()
-                      if t == name or (t.endswith(name) and t[-len(name) - 1:-len(name)] != '_')}
-        self._clock_topics = {t for t, k in self._keys.items() if k in ('clock', 'odometry')}
+        self._topic_roles()
         self._viz = VizDeriver(self._typestore, self._keys, avoid_range_m=meta_obj.avoid_range_m,
                                sensor_range_m=meta_obj.sensor_range_m) if viz else None
-        self._writer = Writer(self.path, version=Writer.VERSION_LATEST,
-                              storage_plugin=StoragePlugin[storage.upper()])
-        if compress and storage == 'mcap':
-            self._writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        self._writer.set_custom_data(META_KEY, meta_json)
-        self._writer.open()
-        (self.path / META_FILE).write_text(meta_json)
+        self._writer = _open_writer(self.path, storage, compress=compress, meta_json=meta_json)
         self._lock = threading.Lock()
         self._conns: dict[str, Any] = {}
         # messages per topic (the optional route only once it has been received)
@@ -211,16 +214,33 @@ class Recorder:
                       if viz and live_viz else {})
         if latched is None:
             latched = [t for t in self.topics if t.endswith(DEFAULT_TOPICS['truth'])]
-        for topic in self.topics:
-            durable = topic in latched
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                             reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL if durable
-                             else DurabilityPolicy.VOLATILE)
-            node.create_subscription(classes[topic], topic, partial(self._on_message, topic),
-                                     qos, raw=True)
+        self._subscribe(classes, latched, depth)
         self._timer = (node.create_timer(flush_period_s, self.flush)
                        if flush_period_s > 0.0 else None)
+
+    def _topic_roles(self) -> None:
+        """The typestore, and per topic: stamped or not, its contract key (the default name it
+        ends with, in any namespace), whether it drives the graph clock."""
+        self._typestore = auv_typestore()
+        if unknown := sorted(set(self.topics.values()) - set(self._typestore.fielddefs)):
+            raise BringupError(f'Recorder.topics: types unknown to the bag typestore: {unknown}')
+        self._stamped = {t: self._typestore.fielddefs[ty][1][:1] != [] and
+                         self._typestore.fielddefs[ty][1][0][1][1] in _STAMPED
+                         for t, ty in self.topics.items()}
+        self._keys = {t: k for t in self.topics for k, name in DEFAULT_TOPICS.items()
+                      if t == name or (t.endswith(name) and t[-len(name) - 1:-len(name)] != '_')}
+        self._clock_topics = {t for t, k in self._keys.items() if k in ('clock', 'odometry')}
+
+    def _subscribe(self, classes: Mapping[str, Any], latched: Sequence[str], depth: int) -> None:
+        """A raw subscription per topic (transient-local for ``latched``)."""
+        for topic in self.topics:
+            durable = topic in latched
+            qos = qos_profile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                              reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL if durable
+                              else DurabilityPolicy.VOLATILE)
+            self.node.create_subscription(classes[topic], topic,
+                                          partial(self._on_message, topic), qos, raw=True)
 
     def _connection(self, topic: str, type_name: str | None = None) -> Any:
         derived = type_name is not None
@@ -306,7 +326,7 @@ class Recorder:
             if not self._closed:
                 self._closed = True
                 if self._timer is not None:
-                    self._timer.cancel()
+                    cancel_timer(self._timer)
                 for (topic, data), log_ns in self.clock.drain():  # the clock never started
                     self._write(topic, data, log_ns)
                 if self._viz is not None:
@@ -410,8 +430,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                             namespace=args.namespace)
     except (OSError, ValueError, WriterError) as err:
         print(f'auv-record: {err}', file=sys.stderr)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        destroy_node(node)
+        try_shutdown()
         return 2
     print('recorder ready', flush=True)
     try:
@@ -421,8 +441,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         recorder.close()
         print(recorder.summary(), flush=True)
         executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown()
+        destroy_node(node)
+        try_shutdown()
     return 0
 
 

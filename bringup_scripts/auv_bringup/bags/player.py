@@ -21,11 +21,12 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
-from rosbags.interfaces import QosDurability, QosReliability
+from rosbags.interfaces import ConnectionExtRosbag2, QosDurability, QosReliability
 
-from auv_bringup.bag_io import open_bag
+from auv_bringup.bags.bag_io import open_bag
+from auv_bringup.bags.recorder import message_class
 from auv_bringup.errors import BagError, BringupError
-from auv_bringup.record import message_class
+from auv_bringup.ros_typed import destroy_node, qos_profile, try_shutdown
 
 __all__ = ['Player', 'main']
 
@@ -34,10 +35,10 @@ def _qos(offered: Sequence[Any], depth: int) -> QoSProfile:
     latched = any(q.durability == QosDurability.TRANSIENT_LOCAL for q in offered)
     best_effort = bool(offered) and all(q.reliability == QosReliability.BEST_EFFORT
                                         for q in offered)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1 if latched else depth,
-                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
-                      else ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
+    return qos_profile(history=HistoryPolicy.KEEP_LAST, depth=1 if latched else depth,
+                       reliability=ReliabilityPolicy.BEST_EFFORT if best_effort
+                       else ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched
                       else DurabilityPolicy.VOLATILE)
 
 
@@ -67,8 +68,10 @@ class Player:
                 except (ImportError, AttributeError, ValueError) as err:
                     self.skipped[conn.topic] = f'{conn.msgtype}: {err}'
                     continue
+                offered = (conn.ext.offered_qos_profiles
+                           if isinstance(conn.ext, ConnectionExtRosbag2) else [])
                 self.publishers[conn.topic] = node.create_publisher(
-                    cls, conn.topic, _qos(conn.ext.offered_qos_profiles, depth))
+                    cls, conn.topic, _qos(offered, depth))
         if missing := sorted(set(topics or ()) - set(self.publishers)):
             raise BagError(f'auv-play: topics not playable from {bag_path}: {missing}')
         self.counts = dict.fromkeys(self.publishers, 0)
@@ -106,8 +109,7 @@ class Player:
         return sent
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Console script ``auv-play``; returns the exit code."""
+def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(
         prog='auv-play', description=__doc__.splitlines()[0],
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -130,7 +132,24 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help='pause after creating publishers (discovery) [s]')
     ap.add_argument('--linger', type=float, default=1.0, metavar='S',
                     help='keep the publishers alive after the last message [s]')
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
+
+
+def _wait_stdin(stop: threading.Event) -> None:
+    """Until a line arrives on stdin (or ``stop``)."""
+    go = threading.Event()
+
+    def read_line() -> None:
+        sys.stdin.readline()
+        go.set()
+    threading.Thread(target=read_line, daemon=True).start()
+    while not (go.wait(0.05) or stop.is_set()):
+        pass
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console script ``auv-play``; returns the exit code."""
+    args = _parse(argv)
     stop = threading.Event()
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -143,10 +162,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if player.skipped:
             print(f'auv-play: skipped (type not importable): {player.skipped}', file=sys.stderr)
         if args.wait_stdin:
-            go = threading.Event()
-            threading.Thread(target=lambda: (sys.stdin.readline(), go.set()), daemon=True).start()
-            while not (go.wait(0.05) or stop.is_set()):
-                pass
+            _wait_stdin(stop)
         if args.wait_matched and not player.wait_matched(args.wait_matched, args.wait_timeout,
                                                          stop):
             raise BagError(f'auv-play: fewer than {args.wait_matched} subscribers matched in '
@@ -163,8 +179,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'auv-play: error: {err}', file=sys.stderr)
         code = 2
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        destroy_node(node)
+        try_shutdown()
     return code
 
 

@@ -3,7 +3,7 @@
 The docs (docs/nodes_plant_autopilot.md, docs/nodes_guidance_sonar.md, docs/bridge.md) hold
 each table between ``<!-- params:<table> -->`` and ``<!-- /params:<table> -->``;
 ``test/test_params_schema.py`` checks that they equal :func:`tables`, and
-``python -m auv_bringup.param_tables --write`` rewrites them. Parameters a node declares
+``python -m auv_bringup.scenario.param_tables --write`` rewrites them. Parameters a node declares
 itself (topics, input checks, the path generator's mode and waypoint arrays, ...) are in
 hand-written tables next to these.
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import re
+from functools import partial
 from pathlib import Path
 
 from auv_autopilot.node_params import AutopilotNodeParams
@@ -22,7 +23,7 @@ from auv_guidance.path_generator_node import NODE_DEFAULTS as GUIDANCE_DEFAULTS
 from auv_sonar_sim.localization import LocalizationParams
 from auv_sonar_sim.sonar import SonarParams
 
-from auv_bringup.graph_params import BRIDGE_SKIPS
+from auv_bringup.scenario.graph_params import BRIDGE_SKIPS
 
 __all__ = ['tables', 'render', 'DOCS', 'main']
 
@@ -83,9 +84,14 @@ def blocks(text: str) -> dict[str, str]:
             if (m := _pattern(name).search(text))}
 
 
+def _block(table: str, m: re.Match[str]) -> str:
+    """A generated block with ``table`` between its markers."""
+    return m.group(1) + table + '\n' + m.group(3)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print the tables, or rewrite them in the docs with ``--write``."""
-    ap = argparse.ArgumentParser(prog='python -m auv_bringup.param_tables')
+    ap = argparse.ArgumentParser(prog='python -m auv_bringup.scenario.param_tables')
     ap.add_argument('--write', action='store_true', help='rewrite the blocks in the docs')
     ap.add_argument('--root', type=Path, default=Path.cwd())
     args = ap.parse_args(argv)
@@ -97,8 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         path = args.root / doc
         text = path.read_text()
         for name, table in tables().items():
-            text = _pattern(name).sub(lambda m, t=table: m.group(1) + t + '\n' + m.group(3),
-                                      text)
+            text = _pattern(name).sub(partial(_block, table), text)
         path.write_text(text)
     return 0
 

@@ -12,9 +12,9 @@ import time
 from pathlib import Path
 
 from auv_bringup.errors import BringupError
-from auv_bringup.offline import run_offline
-from auv_bringup.cli_args import add_figure_arguments
-from auv_bringup.overrides import add_override_arguments, load_scenario_with
+from auv_bringup.engine.offline import run_offline
+from auv_bringup.analysis.figure_args import add_figure_arguments
+from auv_bringup.scenario.overrides import add_override_arguments, load_scenario_with
 
 __all__ = ['main']
 
@@ -45,13 +45,13 @@ def main(argv: list[str] | None = None) -> int:
                       f'{k * sc.dt_s / (now - t0):7.0f}x', flush=True)
         record = run_offline(sc, progress=progress)
         wall = time.perf_counter() - t0
-        from auv_bringup.metrics import compute_metrics, write_metrics
+        from auv_bringup.analysis.metrics import compute_metrics, write_metrics
         args.out.mkdir(parents=True, exist_ok=True)
         metrics = compute_metrics(record, wall_time_s=wall)
         write_metrics(args.out / 'metrics.json', metrics)
         figures = []
         if not args.no_figures:
-            from auv_bringup.plots import write_figures
+            from auv_bringup.analysis.plots import write_figures
             figures = write_figures(record, args.out / 'figures', units=args.units,
                                     fmt=args.format)
     except BringupError as err:

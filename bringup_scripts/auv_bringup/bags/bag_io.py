@@ -23,16 +23,16 @@ import tempfile
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
-from auv_bringup.bag_repair import repair_mcap, repair_sqlite
-from auv_bringup.bag_viz import ROUTE_TOPIC
+from auv_bringup.bags.repair import repair_mcap, repair_sqlite
+from auv_bringup.bags.viz import ROUTE_TOPIC
 from auv_bringup.errors import BagError
-from auv_bringup.record_types import MissionMeta, MissionRecord
+from auv_bringup.analysis.mission_record import MissionMeta, MissionRecord
 
 __all__ = ['DEFAULT_TOPICS', 'TOPIC_TYPES', 'META_KEY', 'META_FILE', 'auv_msg_dir',
            'NED_FRAMES', 'WALL_SPAN_KEY', 'auv_typestore', 'open_bag', 'read_bag_meta',
@@ -59,7 +59,7 @@ WALL_SPAN_KEY = 'auv_bringup.receive_wall_span_s'  # custom_data: first..last re
 
 def auv_msg_dir() -> Path:
     """Directory of auv_msgs/*.msg: ament index share/auv_msgs/msg, else the source tree."""
-    candidates = []
+    candidates: list[Path] = []
     candidates.extend(Path(prefix) / 'share' / 'auv_msgs' / 'msg'
                       for prefix in filter(None, os.environ.get('AMENT_PREFIX_PATH', '')
                                            .split(os.pathsep)))
@@ -262,74 +262,116 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
     names = {**{k: ns + v for k, v in DEFAULT_TOPICS.items()}, **dict(topics or {})}
     if unknown := sorted(set(topics or {}) - set(DEFAULT_TOPICS)):
         raise BagError(f'topic remap: unknown key(s) {unknown}; allowed: {list(DEFAULT_TOPICS)}')
-    by_topic = {names[k]: k for k in ('odometry', 'reference', 'command', 'status',
-                                      'detections', 'estimates', 'truth')}
-    tables: dict[str, dict[int, tuple[Any, ...]]] = {k: {} for k in by_topic.values()}
-    log_ns: dict[str, dict[int, int]] = {'odometry': {}, 'command': {}}
-    invalid = dict.fromkeys(('odometry', 'reference', 'command'), 0)
-    last_raw: dict[str, tuple[bytes, str]] = {}
-    sensor_range: float | None = None
-    route_topic = ns + ROUTE_TOPIC
-    routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per route change
+    scan = _Scan(bag_path, {names[k]: k for k in ('odometry', 'reference', 'command', 'status',
+                                                  'detections', 'estimates', 'truth')},
+                 ns + ROUTE_TOPIC, frames)
     with open_bag(bag_path) as (reader, note):
-        conns = [c for c in reader.connections if c.topic in by_topic or c.topic == route_topic]
-        for conn, t_log, raw in reader.messages(connections=conns):
-            if conn.topic == route_topic:  # as the offline record keeps them (figures)
-                path = reader.deserialize(raw, conn.msgtype)
-                routes.append([_ns(path.header.stamp) * 1e-9,
-                               [[p.pose.position.x, p.pose.position.y] for p in path.poses]])
-                continue
-            key = by_topic[conn.topic]
-            if key in ('estimates', 'truth'):
-                last_raw[key] = (raw, conn.msgtype)
-                continue
-            msg = reader.deserialize(raw, conn.msgtype)
-            stamp = _ns(msg.header.stamp)
-            if stamp in tables[key]:
-                continue  # a lockstep resend of this stamp: keep the first
-            if key == 'odometry':
-                if msg.header.frame_id not in frames:
-                    raise BagError(
-                        f'{bag_path}: {conn.topic}: odometry header.frame_id '
-                        f'{msg.header.frame_id!r} is not a frame read as NED (x north, y east); '
-                        f'accepted: {list(frames)} (auv-analyze --frame NAME adds one; an ENU '
-                        'frame must not be read as NED)')
-                row: tuple[Any, ...] = _odometry(msg)
-            elif key == 'reference':
-                row = tuple(getattr(msg, f) for f in _REF_FIELDS)
-            elif key == 'command':
-                row = (msg.propeller_rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
-            elif key == 'status':
-                row = (tuple(msg.sigma), tuple(msg.command_unsaturated), tuple(msg.saturated))
-            else:
-                row = (len(msg.detections),)
-                sensor_range = sensor_range or float(msg.range_max_m)
-            if key in invalid and not _valid(key, row):
-                invalid[key] += 1  # skipped and counted, never averaged into the metrics
-                continue
-            tables[key][stamp] = row
-            if key in log_ns:
-                log_ns[key][stamp] = t_log
-        finals = {k: reader.deserialize(*v).mines for k, v in last_raw.items()}
+        scan.read(reader)
+    tables = scan.tables
     if not tables['odometry']:
         found = {k: len(v) for k, v in tables.items()}
         raise BagError(f'{bag_path}: no valid odometry on {names["odometry"]} (remap it with '
-                       f'--topic odometry=NAME); messages by topic: {found}, invalid: {invalid}')
+                       f'--topic odometry=NAME); messages by topic: {found}, '
+                       f'invalid: {scan.invalid}')
     stamps, pick, incomplete, used = _join(tables, join)
     if len(stamps) == 0:
         found = {k: len(v) for k, v in tables.items()}
         raise BagError(f'{bag_path}: no complete step (odometry + reference + command of one '
                        f'stamp); messages by topic: {found}')
     arrays = _arrays(stamps, tables['odometry'], pick)
-    arrays['detections_per_step'] = np.array(
-        [tables['detections'].get(int(s), (0,))[0] for s in stamps], dtype=np.int64)
+    arrays.update(_mine_arrays(stamps, tables['detections'], scan.finals))
+    merged = _merged_meta(read_bag_meta(bag_path), meta)
+    merged['extra'] = {**merged['extra'], 'incomplete_steps': incomplete, 'repaired': note,
+                       'invalid_rows': sum(scan.invalid.values()),
+                       'invalid_by_topic': scan.invalid, 'join': used,
+                       **({'planned_routes': scan.routes} if scan.routes else {})}
+    if merged.get('sensor_range_m') is None:
+        merged['sensor_range_m'] = scan.sensor_range
+    if merged.get('wall_time_s') is None:
+        merged['wall_time_s'] = _wall_time(bag_path, stamps, scan.log_ns)
+    return MissionRecord.from_arrays(arrays, meta=merged)
+
+
+class _Scan:
+    """One pass over a bag's messages: a row per stamp and topic (the first of a lockstep
+    resend), receive times, invalid counts, the last estimates/truth, the planned routes."""
+
+    def __init__(self, bag_path: str | Path, by_topic: dict[str, str], route_topic: str,
+                 frames: tuple[str, ...]) -> None:
+        self.bag_path, self.by_topic, self.route_topic = bag_path, by_topic, route_topic
+        self.frames = frames
+        self.tables: dict[str, dict[int, tuple[Any, ...]]] = {k: {} for k in by_topic.values()}
+        self.log_ns: dict[str, dict[int, int]] = {'odometry': {}, 'command': {}}
+        self.invalid = dict.fromkeys(('odometry', 'reference', 'command'), 0)
+        self.sensor_range: float | None = None
+        self.routes: list[list[object]] = []  # planned mode: [t_s, [[x, y], ...]] per change
+        self.finals: dict[str, Any] = {}  # 'estimates', 'truth': the last message's mines
+
+    def read(self, reader: AnyReader) -> None:
+        last_raw: dict[str, tuple[bytes, str]] = {}
+        conns = [c for c in reader.connections
+                 if c.topic in self.by_topic or c.topic == self.route_topic]
+        for conn, t_log, raw in reader.messages(connections=conns):
+            if conn.topic == self.route_topic:  # as the offline record keeps them (figures)
+                path: Any = reader.deserialize(raw, conn.msgtype)
+                self.routes.append([_ns(path.header.stamp) * 1e-9,
+                                    [[p.pose.position.x, p.pose.position.y]
+                                     for p in path.poses]])
+                continue
+            key = self.by_topic[conn.topic]
+            if key in ('estimates', 'truth'):
+                last_raw[key] = (raw, conn.msgtype)
+                continue
+            msg: Any = reader.deserialize(raw, conn.msgtype)
+            stamp = _ns(msg.header.stamp)
+            if stamp in self.tables[key]:
+                continue  # a lockstep resend of this stamp: keep the first
+            row = self._row(key, msg, conn.topic)
+            if key in self.invalid and not _valid(key, row):
+                self.invalid[key] += 1  # skipped and counted, never averaged into the metrics
+                continue
+            self.tables[key][stamp] = row
+            if key in self.log_ns:
+                self.log_ns[key][stamp] = t_log
+        self.finals = {k: cast(Any, reader.deserialize(*v)).mines for k, v in last_raw.items()}
+
+    def _row(self, key: str, msg: Any, topic: str) -> tuple[Any, ...]:
+        """The values of ``msg`` the record keeps (odometry: its frame must be NED)."""
+        if key == 'odometry':
+            if msg.header.frame_id not in self.frames:
+                raise BagError(
+                    f'{self.bag_path}: {topic}: odometry header.frame_id '
+                    f'{msg.header.frame_id!r} is not a frame read as NED (x north, y east); '
+                    f'accepted: {list(self.frames)} (auv-analyze --frame NAME adds one; an ENU '
+                    'frame must not be read as NED)')
+            return _odometry(msg)
+        if key == 'reference':
+            return tuple(getattr(msg, f) for f in _REF_FIELDS)
+        if key == 'command':
+            return (msg.propeller_rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
+        if key == 'status':
+            return (tuple(msg.sigma), tuple(msg.command_unsaturated), tuple(msg.saturated))
+        self.sensor_range = self.sensor_range or float(msg.range_max_m)
+        return (len(msg.detections),)
+
+
+def _mine_arrays(stamps: np.ndarray, detections: Mapping[int, tuple[Any, ...]],
+                 finals: Mapping[str, Any]) -> dict[str, Any]:
+    """Detections per step, the last estimates (and their counts), the truth if recorded."""
+    arrays: dict[str, Any] = {'detections_per_step': np.array(
+        [detections.get(int(s), (0,))[0] for s in stamps], dtype=np.int64)}
     est = finals.get('estimates', [])
     arrays['mine_estimates_xy_m'] = np.array([(m.x_m, m.y_m) for m in est]).reshape(-1, 2)
     arrays['mine_estimate_counts'] = np.array([m.detection_count for m in est], dtype=np.int64)
     if 'truth' in finals:
         arrays['truth_mines_xy_m'] = np.array([(m.x_m, m.y_m) for m in finals['truth']]
                                               ).reshape(-1, 2)
-    stored = read_bag_meta(bag_path)
+    return arrays
+
+
+def _merged_meta(stored: MissionMeta, meta: MissionMeta | Mapping[str, Any] | None
+                 ) -> dict[str, Any]:
+    """The bag's meta with the caller's items (not None) over it; ``extra`` merged."""
     merged = stored.to_dict()
     if isinstance(meta, MissionMeta):
         overrides = {k: v for k, v in meta.to_dict().items() if v is not None}
@@ -337,14 +379,8 @@ def read_mission(bag_path: str | Path, *, topics: Mapping[str, str] | None = Non
         overrides = dict(meta or {})
     extra = {**stored.extra, **dict(overrides.pop('extra', None) or {})}
     merged.update(overrides)
-    merged['extra'] = {**extra, 'incomplete_steps': incomplete, 'repaired': note,
-                       'invalid_rows': sum(invalid.values()), 'invalid_by_topic': invalid,
-                       'join': used, **({'planned_routes': routes} if routes else {})}
-    if merged.get('sensor_range_m') is None:
-        merged['sensor_range_m'] = sensor_range
-    if merged.get('wall_time_s') is None:
-        merged['wall_time_s'] = _wall_time(bag_path, stamps, log_ns)
-    return MissionRecord.from_arrays(arrays, meta=merged)
+    merged['extra'] = extra
+    return merged
 
 
 def _wall_time(bag_path: str | Path, stamps: np.ndarray,

@@ -13,7 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from auv_bringup.record_types import FloatArray, MissionRecord, ReferenceMode
+from auv_bringup.analysis.mission_record import (BoolArray, FloatArray, MissionRecord,
+                                                 ReferenceMode)
+from auv_bringup.errors import RecordError
 
 __all__ = ['METRIC_KEYS', 'OUTCOMES', 'compute_metrics', 'match_mines',
            'point_polyline_distance', 'write_metrics']
@@ -52,7 +54,7 @@ def point_polyline_distance(points: FloatArray, polyline: FloatArray) -> FloatAr
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     poly = np.asarray(polyline, dtype=np.float64).reshape(-1, 2)
     if len(poly) == 1:
-        return np.hypot(*(pts - poly[0]).T)
+        return np.asarray(np.hypot(*(pts - poly[0]).T), dtype=np.float64)
     seg = _segments(poly)
     n_seg = len(poly) - 1
     if n_seg < 4 * _BLOCK or not (np.isfinite(pts).all() and np.isfinite(poly).all()):
@@ -188,57 +190,21 @@ def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
 
     Returns:
         A dict free of NaN/inf (undefined values are None), ready for JSON.
+
+    Raises:
+        RecordError: the record has neither the limits (meta) nor the saturation flags.
+        RuntimeError: the metrics came out in another order than :data:`METRIC_KEYS` (a
+            bug of this module; checked also under ``python -O``).
     """
     r, meta = record, record.mission_meta
-    vehicle = np.column_stack([r.x_m, r.y_m])
-    path = np.column_stack([r.ref_x_m, r.ref_y_m])
-    pos_err = np.hypot(r.x_m - r.ref_x_m, r.y_m - r.ref_y_m)
-    xte = point_polyline_distance(vehicle, path)
-    heading_err = (r.psi_rad - r.ref_heading_rad + math.pi) % (2.0 * math.pi) - math.pi
-    m: dict[str, Any] = {
-        'position_error_max_m': float(pos_err.max()),
-        'position_error_rms_m': _rms(pos_err),
-        'cross_track_error_max_m': float(xte.max()),
-        'cross_track_error_rms_m': _rms(xte),
-        'heading_error_max_rad': float(np.abs(heading_err).max()),
-        'path_curvature_max_per_m': float(np.abs(r.curvature_per_m).max()),
-        'path_dkds_max_per_m2': float(np.abs(r.dkds_per_m2).max()),
-    }
+    m = _tracking_metrics(r)
+    m.update(_mine_range_metrics(r))
+    rudder_sat, rpm_sat = _saturation(r)
+    goal_reached, time_to_goal, ratio = _goal(r)
     truth = r.truth_mines_xy_m
-    has_mines = truth is not None and len(truth) > 0
-    rng_path = float(point_polyline_distance(truth, path).min()) if has_mines else None
-    rng_veh = float(point_polyline_distance(truth, vehicle).min()) if has_mines else None
-    avoid = meta.avoid_range_m
-    m.update({
-        'min_mine_range_path_m': rng_path,
-        'min_mine_range_vehicle_m': rng_veh,
-        'avoid_range_m': avoid,
-        'avoid_range_violated': None if rng_path is None or avoid is None else rng_path < avoid,
-        'avoid_range_violated_vehicle': None if rng_veh is None or avoid is None
-        else rng_veh < avoid,
-    })
-    if meta.rudder_limit_rad is not None:
-        lim = meta.rudder_limit_rad
-        rudder_sat = _at_limit(r.bow_rudder_rad, lim) | _at_limit(r.stern_rudder_rad, lim)
-    else:
-        rudder_sat = r.saturated[:, 1] | r.saturated[:, 2]
-    if meta.rpm_max is not None:
-        rpm_sat = _at_limit(r.rpm, meta.rpm_max) | (np.abs(r.rpm) <= 1e-9 * meta.rpm_max)
-    else:
-        rpm_sat = r.saturated[:, 0]
-    time_to_goal = ratio = None
-    if meta.waypoints_xy_m is not None and meta.goal_radius_m is not None:
-        goal = meta.waypoints_xy_m[-1]
-        at_goal = np.hypot(r.x_m - goal[0], r.y_m - goal[1]) <= meta.goal_radius_m
-        goal_reached = bool(at_goal.any())
-        if goal_reached:
-            time_to_goal = float(r.t_s[int(np.argmax(at_goal))] - r.t_s[0])
-        straight = math.hypot(goal[0] - r.x_m[0], goal[1] - r.y_m[0])
-        flown = float(np.sum(np.hypot(np.diff(r.x_m), np.diff(r.y_m))))
-        ratio = flown / straight if straight > 0.0 else None
-    else:
-        goal_reached = bool((r.mode == ReferenceMode.FINISHED).any())
-    pairs = match_mines(truth, r.mine_estimates_xy_m, gate_m=match_gate_m) if has_mines else []
+    estimates = r.mine_estimates_xy_m if r.mine_estimates_xy_m is not None else np.empty((0, 2))
+    pairs = match_mines(truth, estimates, gate_m=match_gate_m) \
+        if truth is not None and len(truth) > 0 else []
     loc = np.array([d for _, _, d in pairs])
     sim_time = float(r.t_s[-1] - r.t_s[0])
     wall = _f(wall_time_s if wall_time_s is not None else meta.wall_time_s)
@@ -254,7 +220,7 @@ def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
         'sim_time_s': sim_time,
         'wall_time_s': wall,
         'real_time_factor': sim_time / wall if wall else None,
-        'outcome': _outcome(r, truth, avoid, goal_reached,
+        'outcome': _outcome(r, truth, meta.avoid_range_m, goal_reached,
                             bool(m['avoid_range_violated_vehicle'])),
         'time_to_goal_s': time_to_goal,
         'path_length_ratio': ratio,
@@ -266,8 +232,84 @@ def compute_metrics(record: MissionRecord, wall_time_s: float | None = None, *,
             m['goal_reached'] = None
     if not r.has_command:
         m.update(dict.fromkeys(_NEEDS_COMMAND))
-    assert tuple(m) == METRIC_KEYS
+    if tuple(m) != METRIC_KEYS:
+        raise RuntimeError(f'compute_metrics: keys {tuple(m)} differ from METRIC_KEYS')
     return {k: _f(v) if isinstance(v, float) else v for k, v in m.items()}
+
+
+def _tracking_metrics(r: MissionRecord) -> dict[str, Any]:
+    """Position, cross-track and heading errors; the path's curvature and its rate."""
+    vehicle = np.column_stack([r.x_m, r.y_m])
+    path = np.column_stack([r.ref_x_m, r.ref_y_m])
+    pos_err = np.hypot(r.x_m - r.ref_x_m, r.y_m - r.ref_y_m)
+    xte = point_polyline_distance(vehicle, path)
+    heading_err = (r.psi_rad - r.ref_heading_rad + math.pi) % (2.0 * math.pi) - math.pi
+    return {
+        'position_error_max_m': float(pos_err.max()),
+        'position_error_rms_m': _rms(pos_err),
+        'cross_track_error_max_m': float(xte.max()),
+        'cross_track_error_rms_m': _rms(xte),
+        'heading_error_max_rad': float(np.abs(heading_err).max()),
+        'path_curvature_max_per_m': float(np.abs(r.curvature_per_m).max()),
+        'path_dkds_max_per_m2': float(np.abs(r.dkds_per_m2).max()),
+    }
+
+
+def _mine_range_metrics(r: MissionRecord) -> dict[str, Any]:
+    """Closest approach of the path and of the vehicle to a true mine, against the avoid
+    range (None without mines)."""
+    truth = r.truth_mines_xy_m
+    rng_path = rng_veh = None
+    if truth is not None and len(truth) > 0:
+        rng_path = float(point_polyline_distance(
+            truth, np.column_stack([r.ref_x_m, r.ref_y_m])).min())
+        rng_veh = float(point_polyline_distance(truth, np.column_stack([r.x_m, r.y_m])).min())
+    avoid = r.mission_meta.avoid_range_m
+    return {
+        'min_mine_range_path_m': rng_path,
+        'min_mine_range_vehicle_m': rng_veh,
+        'avoid_range_m': avoid,
+        'avoid_range_violated': None if rng_path is None or avoid is None else rng_path < avoid,
+        'avoid_range_violated_vehicle': None if rng_veh is None or avoid is None
+        else rng_veh < avoid,
+    }
+
+
+def _saturation(r: MissionRecord) -> tuple[BoolArray, BoolArray]:
+    """Per step: a rudder at its limit, the propeller at its limit or stopped (from the
+    meta's limits, else the autopilot's saturation flags)."""
+    meta, flags = r.mission_meta, r.saturated
+    missing = RecordError('compute_metrics: the record has neither the actuator limits '
+                          '(meta) nor the saturation flags')
+    if meta.rudder_limit_rad is not None:
+        lim = meta.rudder_limit_rad
+        rudder_sat = _at_limit(r.bow_rudder_rad, lim) | _at_limit(r.stern_rudder_rad, lim)
+    elif flags is not None:
+        rudder_sat = flags[:, 1] | flags[:, 2]
+    else:
+        raise missing
+    if meta.rpm_max is not None:
+        rpm_sat = _at_limit(r.rpm, meta.rpm_max) | (np.abs(r.rpm) <= 1e-9 * meta.rpm_max)
+    elif flags is not None:
+        rpm_sat = flags[:, 0]
+    else:
+        raise missing
+    return rudder_sat, rpm_sat
+
+
+def _goal(r: MissionRecord) -> tuple[bool, float | None, float | None]:
+    """(goal reached, time to the goal, flown / straight-line length); without waypoints
+    and a goal radius in the meta, the goal is the track FINISHED."""
+    meta = r.mission_meta
+    if meta.waypoints_xy_m is None or meta.goal_radius_m is None:
+        return bool((r.mode == ReferenceMode.FINISHED).any()), None, None
+    goal = meta.waypoints_xy_m[-1]
+    at_goal = np.hypot(r.x_m - goal[0], r.y_m - goal[1]) <= meta.goal_radius_m
+    goal_reached = bool(at_goal.any())
+    time_to_goal = float(r.t_s[int(np.argmax(at_goal))] - r.t_s[0]) if goal_reached else None
+    straight = math.hypot(goal[0] - r.x_m[0], goal[1] - r.y_m[0])
+    flown = float(np.sum(np.hypot(np.diff(r.x_m), np.diff(r.y_m))))
+    return goal_reached, time_to_goal, flown / straight if straight > 0.0 else None
 
 
 def write_metrics(path: str | Path, metrics: dict[str, Any]) -> Path:

@@ -23,8 +23,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from auv_bringup.errors import BringupError
-from auv_bringup.metrics import point_polyline_distance
-from auv_bringup.record_types import MissionRecord, ReferenceMode
+from auv_bringup.analysis.metrics import point_polyline_distance
+from auv_bringup.analysis.mission_record import MissionRecord, ReferenceMode
 from auv_dynamics.units import M_TO_FT
 
 __all__ = ['FIGURES', 'write_figures']
@@ -35,7 +35,7 @@ FORMATS = ('png', 'svg', 'pdf')
 _DEG = 180.0 / np.pi
 #: Smallest y span of a plotted quantity, relative to its magnitude (no ripple blown up).
 MIN_SPAN = 0.05
-_STYLE = {'axes.formatter.useoffset': False}
+_STYLE: dict[Any, Any] = {'axes.formatter.useoffset': False}
 
 
 def _min_span(ax: Any, *series: Any) -> None:
@@ -70,8 +70,8 @@ def _scale(units: Units) -> tuple[float, str]:
 
 def _position(ax: Any, r: MissionRecord, k: float, u: str) -> None:
     meta = r.mission_meta
-    routes = meta.extra.get('planned_routes') if meta.extra else None
-    for i, (_, pts) in enumerate(routes or []):  # planned mode: routes, the last one bold
+    routes: list[Any] = (meta.extra.get('planned_routes') if meta.extra else None) or []
+    for i, (_, pts) in enumerate(routes):  # planned mode: routes, the last one bold
         p = np.asarray(pts, dtype=float).reshape(-1, 2) * k
         last = i == len(routes) - 1
         ax.plot(p[:, 1], p[:, 0], '-', color='tab:orange', lw=1.6 if last else 0.6,
@@ -90,7 +90,7 @@ def _position(ax: Any, r: MissionRecord, k: float, u: str) -> None:
                 ax.plot(my + meta.avoid_range_m * k * np.sin(a),
                         mx + meta.avoid_range_m * k * np.cos(a), 'r:', lw=0.8)
     est = r.mine_estimates_xy_m
-    if len(est):
+    if est is not None and len(est):
         ax.plot(est[:, 1] * k, est[:, 0] * k, 'g+', ms=8, mew=1.5, label='mine (estimated)')
     ax.set_aspect('equal', adjustable='datalim')
     ax.set(title=f'POSITION ({u})', xlabel=f'Y east ({u})', ylabel=f'X north ({u})')
@@ -111,9 +111,10 @@ def _curvature(axes: Any, r: MissionRecord, k: float, u: str) -> None:
 
 def _sigma(ax: Any, r: MissionRecord, k: float, u: str) -> None:
     s = r.arc_length_m * k
-    ax.plot(s, r.sigma[:, 0] * _DEG, 'r-', label='$\\sigma_\\psi$ heading (deg)')
-    ax.plot(s, r.sigma[:, 1] * k, 'g--', label=f'$\\sigma_x$ ({u})')
-    ax.plot(s, r.sigma[:, 2] * k, 'b-', label=f'$\\sigma_y$ ({u})')
+    sigma = r.sigma if r.sigma is not None else np.full((len(s), 3), np.nan)  # no status
+    ax.plot(s, sigma[:, 0] * _DEG, 'r-', label='$\\sigma_\\psi$ heading (deg)')
+    ax.plot(s, sigma[:, 1] * k, 'g--', label=f'$\\sigma_x$ ({u})')
+    ax.plot(s, sigma[:, 2] * k, 'b-', label=f'$\\sigma_y$ ({u})')
     ax.set(title='SIGMA', xlabel=f'S ({u})', ylabel=f'sigma (deg, {u})')
     ax.legend(fontsize=7)
 

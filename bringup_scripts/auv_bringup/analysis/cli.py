@@ -16,12 +16,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from auv_bringup.bag_io import DEFAULT_TOPICS, NED_FRAMES, read_mission
+from auv_bringup.bags.bag_io import DEFAULT_TOPICS, NED_FRAMES, read_mission
 from auv_bringup.errors import BringupError
-from auv_bringup.metrics import compute_metrics, write_metrics
-from auv_bringup.plots import write_figures
-from auv_bringup.record_types import MissionRecord
-from auv_bringup.cli_args import add_figure_arguments
+from auv_bringup.analysis.metrics import compute_metrics, write_metrics
+from auv_bringup.analysis.plots import write_figures
+from auv_bringup.analysis.mission_record import MissionRecord
+from auv_bringup.analysis.figure_args import add_figure_arguments
 
 __all__ = ['analyze', 'write_outputs', 'main']
 

@@ -30,8 +30,8 @@ from auv_guidance.profiles import ProfileReferenceGenerator
 from auv_sonar_sim.localization import MineLocalizer, estimates_xy
 from auv_sonar_sim.sonar import Sonar
 
-from auv_bringup.record_types import MissionMeta, MissionRecord, ReferenceMode
-from auv_bringup.scenario import GuidanceKind, Scenario
+from auv_bringup.analysis.mission_record import MissionMeta, MissionRecord, ReferenceMode
+from auv_bringup.scenario.loader import GuidanceKind, Scenario
 
 __all__ = ['GuidanceStep', 'build_plant', 'build_controller', 'build_guidance', 'run_offline',
            'mission_meta', 'mission_rows']

@@ -1,0 +1,1 @@
+"""Bags: reading, repair, markers, the graph clock, the recorder and replay."""

@@ -1,0 +1,1 @@
+"""Campaigns of offline runs: spec, execution, report, figures and ``auv-campaign``."""

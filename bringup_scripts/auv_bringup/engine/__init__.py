@@ -1,0 +1,1 @@
+"""The offline engine (one process, no ROS) and the ``auv-sim`` command."""

@@ -1,0 +1,1 @@
+"""Scenario files: the loader, ``--set`` overrides, node parameters, parameter tables."""
