@@ -1,6 +1,6 @@
 """Benchmark of the plant and the sliding-mode autopilot (prints figures; no asserts).
 
-Run: PYTHONPATH=auv_dynamics:auv_autopilot:auv_guidance .venv/bin/python bench/bench_dynamics.py
+Run: .venv/bin/python bench/bench_dynamics.py
 """
 from __future__ import annotations
 
@@ -8,18 +8,17 @@ import time
 
 import numpy as np
 
-from auv_autopilot.closed_loop import run_closed_loop
 from auv_autopilot.sliding_mode import SlidingModeController
+from auv_bringup.engine.offline import run_offline
+from auv_bringup.scenario.loader import scenario_from_dict
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.units import ft
-from auv_guidance.kinematics import PathState
-from auv_guidance.profiles import CurvatureProfile, ProfileKind, generate_references
 
 P = VehicleParams.from_thesis()
 UD = ft(2.0)
 S0 = VehicleState(0.0, UD, 0.0, 0.0, 0.0, 0.0, 0.0)
-PROFILE = CurvatureProfile(ProfileKind.SINUSOID, 0.0375 / 0.3048, ft(200.0))
+PROFILE = {'kind': 'sinusoid', 'amplitude_per_m': 0.0375 / 0.3048, 'wavelength_m': ft(200.0)}
 
 
 def best_of(fn: object, repeat: int = 5) -> float:
@@ -38,17 +37,15 @@ def per_call_us(fn: object, n: int) -> float:
     return best_of(loop) / n * 1e6
 
 
-def closed_loop_seconds(sim_s: float) -> tuple[float, float]:
-    """(wall time of plant + autopilot, wall time of generating the references)."""
+def closed_loop_seconds(sim_s: float) -> float:
+    """Wall time of the offline engine's closed loop (profile references, plant, autopilot)."""
+    sc = scenario_from_dict({
+        'name': 'bench', 'duration_s': sim_s, 'dt_s': 0.1, 'integration_step_s': 0.01,
+        'guidance': {'mode': 'profile', 'start': {'x_m': 0.0, 'y_m': 0.0, 'theta_rad': 0.0},
+                     'speed_m_s': UD, 'profile': PROFILE}})
     t0 = time.perf_counter()
-    refs = generate_references(PROFILE, start=PathState(0.0, 0.0, 0.0), speed_m_s=UD,
-                               duration_s=sim_s)
-    t_refs = time.perf_counter() - t0
-    plant = Plant(P, state0=S0, dt_s=0.01)
-    ctrl = SlidingModeController(P)
-    t0 = time.perf_counter()
-    run_closed_loop(refs, plant, ctrl, dt_control_s=0.1)
-    return time.perf_counter() - t0, t_refs
+    run_offline(sc)
+    return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -65,11 +62,9 @@ def main() -> None:
           f'(-> {(ten - one) / 9.0:5.2f} us per extra substep)')
     print(f'one autopilot evaluation (compute):                    {law:7.2f} us')
     for sim_s in (100.0, 160.0, 1000.0, 10000.0):
-        runs = [closed_loop_seconds(sim_s) for _ in range(3 if sim_s < 5000 else 1)]
-        wall = min(w for w, _ in runs)
-        refs = min(r for _, r in runs)
+        wall = min(closed_loop_seconds(sim_s) for _ in range(3 if sim_s < 5000 else 1))
         print(f'closed loop {sim_s:7.0f} s simulated (RK4 0.01 s, 10 Hz): {wall:8.3f} s wall '
-              f'({wall / sim_s * 1e3:6.3f} ms per simulated s; references {refs:.3f} s)')
+              f'({wall / sim_s * 1e3:6.3f} ms per simulated s, references included)')
 
 
 if __name__ == '__main__':

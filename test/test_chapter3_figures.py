@@ -7,26 +7,24 @@ chosen here: III-2 0.0375 1/ft over 200 ft, III-3 0.08 1/ft over 100 ft (beyond 
 that 25 deg rudders can hold), III-4 a triangle of 0.0375 1/ft over 200 ft, III-5 R = 20 ft.
 The model is the controller's own (no uncertainty), so tracking is far tighter than the
 thesis' plots wherever no actuator saturates; the assertions are on the qualitative claims
-of section III-D with numeric bounds taken from the physics.
+of section III-D with numeric bounds taken from the physics. Each run goes through the
+offline engine (``auv_bringup.engine.offline.run_offline``), the loop the node graph reproduces.
 """
 from __future__ import annotations
 
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 
-from auv_autopilot.closed_loop import TrackingResult, run_closed_loop
-from auv_autopilot.gains import APPENDIX_A_GAINS, TEXT_GAINS, SlidingModeGains
-from auv_autopilot.sliding_mode import SlidingModeController
-from auv_dynamics.params import Current, VehicleParams
-from auv_dynamics.plant import Plant, VehicleState
+from auv_autopilot.gains import TEXT_GAINS
+from auv_bringup.engine.offline import run_offline
+from auv_bringup.scenario.loader import scenario_from_dict
 from auv_dynamics.units import ft, knots, to_ft
-from auv_guidance.kinematics import PathState
-from auv_guidance.profiles import CurvatureProfile, ProfileKind, generate_references
+from auv_guidance.profiles import CurvatureProfile, ProfileKind
 
-P = VehicleParams.from_thesis()
 UD = ft(2.0)
 PER_FT = 1.0 / ft(1.0)  # 1/ft in 1/m
 DT = 0.1
@@ -41,15 +39,43 @@ PROFILES = {
 C_III6 = knots(0.2)
 
 
+class TrackingResult(NamedTuple):
+    """One row per control step k of the offline engine's run (state k before command k):
+    ``state`` is X = [U, V, R, psi, x, y], ``yd`` the reference [heading, x, y]."""
+
+    t_s: np.ndarray
+    state: np.ndarray
+    yd: np.ndarray
+    rpm: np.ndarray
+    bow_rudder_rad: np.ndarray
+    stern_rudder_rad: np.ndarray
+    saturated: np.ndarray
+
+
 @functools.cache
-def run(fig: str, gains: SlidingModeGains = TEXT_GAINS) -> TrackingResult:
-    refs = generate_references(PROFILES[fig], start=PathState(0.0, 0.0, 0.0), speed_m_s=UD,
-                               dt_s=DT, duration_s=160.0)
+def run(fig: str, gains: str = 'text') -> TrackingResult:
+    """The figure's run through the offline engine (profile guidance, no mines), cut to the
+    steps 0..1599 whose command is held for a full step (160 s)."""
+    prof = PROFILES[fig]
     off = ft(0.1) if fig == 'III-1' else 0.0
-    cur = Current(x_m_s=C_III6) if fig == 'III-6' else Current()
-    plant = Plant(P, current=cur, dt_s=0.01,
-                  state0=VehicleState(0.0, UD, 0.0, 0.0, 0.0, off, off))
-    return run_closed_loop(refs, plant, SlidingModeController(P, gains), dt_control_s=DT)
+    sc = scenario_from_dict({
+        'name': fig, 'duration_s': 160.0, 'dt_s': DT, 'integration_step_s': 0.01,
+        'vehicle': {'initial': {'offset_x_m': off, 'offset_y_m': off},
+                    'current': {'x_m_s': C_III6 if fig == 'III-6' else 0.0, 'y_m_s': 0.0}},
+        'autopilot': {'gains': gains},
+        'guidance': {'mode': 'profile', 'start': {'x_m': 0.0, 'y_m': 0.0, 'theta_rad': 0.0},
+                     'speed_m_s': UD,
+                     'profile': {'kind': prof.kind.value, 'amplitude_per_m': prof.amplitude_per_m,
+                                 'wavelength_m': prof.wavelength_m}}})
+    rec = run_offline(sc)
+    steps = slice(0, round(160.0 / DT))
+    return TrackingResult(
+        t_s=rec.t_s[steps],
+        state=np.column_stack([rec.u_m_s, rec.v_m_s, rec.r_rad_s, rec.psi_rad, rec.x_m,
+                               rec.y_m])[steps],
+        yd=np.column_stack([rec.ref_heading_rad, rec.ref_x_m, rec.ref_y_m])[steps],
+        rpm=rec.rpm[steps], bow_rudder_rad=rec.bow_rudder_rad[steps],
+        stern_rudder_rad=rec.stern_rudder_rad[steps], saturated=rec.saturated[steps])
 
 
 def errors(r: TrackingResult) -> np.ndarray:
@@ -165,5 +191,5 @@ def test_appendix_a_gains_chatter_under_rk4() -> None:
     def sign_changes(r: TrackingResult) -> int:
         return int((np.diff(np.sign(np.diff(r.bow_rudder_rad))) != 0).sum())
 
-    assert sign_changes(run('III-2', APPENDIX_A_GAINS)) > 1000
+    assert sign_changes(run('III-2', 'appendix_a')) > 1000
     assert sign_changes(run('III-2')) < 20

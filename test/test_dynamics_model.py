@@ -154,7 +154,7 @@ def test_feet_coefficients_are_appendix_a() -> None:
 
 def test_importing_the_cores_leaves_rclpy_out() -> None:
     code = ('import sys, auv_dynamics, auv_dynamics.model, auv_dynamics.plant, '
-            'auv_dynamics.feet_model, auv_autopilot, auv_autopilot.closed_loop, '
+            'auv_dynamics.feet_model, auv_autopilot, auv_autopilot.sliding_mode, '
             'auv_guidance.profiles; print("rclpy" in sys.modules)')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True)

@@ -1,6 +1,7 @@
 """MIMO sliding-mode autopilot of Cottle (1993), pure core and autopilot node.
 
-The pure core (no ROS): :mod:`.gains`, :mod:`.sliding_mode`, :mod:`.closed_loop`.
+The pure core (no ROS): :mod:`.gains`, :mod:`.sliding_mode`. The offline closed loop
+(references, this law, the plant) is the offline engine's, ``auv_bringup.engine.offline``.
 Importing this package does not import rclpy.
 """
 from __future__ import annotations
