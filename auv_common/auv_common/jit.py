@@ -6,7 +6,7 @@ semantics, no reassociation or fused multiply-add), so compiled and interpreted 
 the same floats (test/test_offline_reference.py).
 
 Compilation is opt-in and lazy: :func:`enable_jit` (called by the offline engine,
-``auv_bringup.offline.run_offline``) allows it; numba is then imported (about 0.4 s) and the
+``auv_bringup.engine.offline.run_offline``) allows it; numba is then imported (about 0.4 s) and the
 decorated functions are compiled, or loaded from their cache, at the first call of any of
 them. Nodes never enable it: a node spends its time in DDS, not in these functions, and its
 start-up would grow by numba's import; the plain functions give the same floats. At that
