@@ -14,8 +14,8 @@ import numpy as np
 from auv_dynamics.units import ft
 from auv_guidance.feasibility import check_feasibility, check_safe_hold
 from auv_guidance.kinematics import KinematicsMode, PathState
-from auv_guidance.planner import FollowLimits, Route, rollout
-from auv_guidance.route_search import SearchSpec, clothoid_resolution, search_route
+from auv_guidance.planner import FollowLimits, Route, RoutePurpose, rollout
+from auv_guidance.route_search import RouteQuery, SearchSpec, clothoid_resolution, search_route
 from route_checks import circumcircle_curvature, min_range
 
 R_AVOID = ft(20.0)
@@ -49,12 +49,12 @@ def test_the_follower_flies_a_clothoid_route_within_centimetres() -> None:
     # a mine 14 m dead ahead: the route swings round it at the lattice's steepest ramps
     mines = np.array([[14.0, 0.0]])
     spec = _spec(*clothoid_resolution(KMAX, DKDS))
-    res = search_route(mines, start_xy_m=(0.0, 0.0), start_heading_rad=0.0,
-                       clearance_m=R_AVOID + 0.3, spec=spec, goal_xy_m=(30.0, 0.0),
-                       goal_radius_m=1.0)
+    res = search_route(mines, RouteQuery((0.0, 0.0), 0.0, R_AVOID + 0.3, goal_xy_m=(30.0, 0.0),
+                                         goal_radius_m=1.0), spec)
     assert res.found
     assert float(np.max(np.abs(res.dkds_per_m2))) <= DKDS
-    route = Route(res.points_xy_m, res.curvatures_per_m, 'goal', dkds_per_m2=res.dkds_per_m2)
+    route = Route(res.points_xy_m, res.curvatures_per_m, RoutePurpose.GOAL,
+                  dkds_per_m2=res.dkds_per_m2)
     lim = FollowLimits(k_per_m=0.1 / ft(1.0), kappa_max_per_m=KMAX, dkds_max_per_m2=DKDS,
                        dt_s=0.1, approach_angle_max_rad=math.radians(60.0),
                        kinematics=KinematicsMode.EXACT)
@@ -117,9 +117,8 @@ def test_clearance_cost_prefers_room_to_turn() -> None:
     def closest(cost: float) -> float:
         spec = replace(_spec(*clothoid_resolution(KMAX, DKDS)), max_expansions=20_000,
                        soft_clearance_m=R_AVOID + 1.0 / KMAX, clearance_cost=cost)
-        r = search_route(mines, start_xy_m=(0.0, 0.0), start_heading_rad=0.0,
-                         clearance_m=R_AVOID + 0.3, spec=spec, goal_xy_m=(45.0, 0.0),
-                         goal_radius_m=1.0)
+        r = search_route(mines, RouteQuery((0.0, 0.0), 0.0, R_AVOID + 0.3,
+                                           goal_xy_m=(45.0, 0.0), goal_radius_m=1.0), spec)
         assert r.found
         return min_range(r.points_xy_m, mines)
     assert closest(0.0) < R_AVOID + 0.6   # through the gap (measured 6.60 m)

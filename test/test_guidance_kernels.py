@@ -29,10 +29,10 @@ import math, pickle, sys
 import numpy as np
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.planned_step import _changed_near
-from auv_guidance.planner import (FollowLimits, Route, follow_route, loiter_route, plan_loiter,
-                                  rollout)
-from auv_guidance.route_search import (SearchSpec, clothoid_resolution, path_clearance,
-                                       point_clearance, search_route)
+from auv_guidance.planner import (FollowLimits, Route, RoutePurpose, follow_route, loiter_route,
+                                  plan_loiter, rollout)
+from auv_guidance.route_search import (RouteQuery, SearchSpec, clothoid_resolution,
+                                       path_clearance, point_clearance, search_route)
 
 rng = np.random.default_rng(11)
 out = {'rollouts': [], 'follow': [], 'clear': [], 'search': [], 'changed': []}
@@ -59,14 +59,15 @@ for mode in (KinematicsMode.EXACT, KinematicsMode.COTTLE1993):
     spec = SearchSpec(kappa_max_per_m=0.16, clothoid=True, heading_bins=bins, turn_bins=turn,
                       curvature_fractions=(-1.0, -0.5, 0.0, 0.5, 1.0), max_expansions=1500)
     for hold in (0.0, 9.4):
-        res = search_route(mines, start_xy_m=(-40.0, -40.0), start_heading_rad=0.8,
-                           clearance_m=6.5, spec=spec, goal_xy_m=(40.0, 40.0), goal_radius_m=2.0,
-                           bounds=(-60.0, 60.0, -60.0, 60.0), hold_radius_m=hold,
-                           escape_slack_m=0.5, start_kappa_per_m=0.05)
+        res = search_route(mines, RouteQuery(
+            (-40.0, -40.0), 0.8, 6.5, goal_xy_m=(40.0, 40.0), goal_radius_m=2.0,
+            bounds=(-60.0, 60.0, -60.0, 60.0), hold_radius_m=hold, escape_slack_m=0.5,
+            start_kappa_per_m=0.05), spec)
         out['search'].append((res.found, res.expansions, res.points_xy_m, res.curvatures_per_m,
                               res.dkds_per_m2))
         if res.found:
-            r = Route(res.points_xy_m, res.curvatures_per_m, 'goal', dkds_per_m2=res.dkds_per_m2)
+            r = Route(res.points_xy_m, res.curvatures_per_m, RoutePurpose.GOAL,
+                      dkds_per_m2=res.dkds_per_m2)
             out['rollouts'].append(rollout(PathState(-40.0, -40.0, 0.8, 0.05), r, 0.6, 0.3, lim,
                                            3000))
     loiter, exp = plan_loiter(PathState(0.0, 0.0, 0.3, 0.1), mines, clear_m=7.0, radius_m=9.4,

@@ -17,7 +17,8 @@ from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
 from auv_guidance.feasibility import check_feasibility
 from auv_guidance.kinematics import PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams
-from auv_guidance.route_search import SearchSpec, search_route
+from auv_guidance.planner import RoutePurpose
+from auv_guidance.route_search import RouteQuery, SearchSpec, search_route
 from auv_guidance.waypoints import Track, Waypoint
 from route_checks import circumcircle_curvature, min_range
 
@@ -227,8 +228,8 @@ def test_clothoid_primitives_respect_the_dkds_limit() -> None:
     spec = SearchSpec(kappa_max_per_m=KMAX, clothoid=True,
                       curvature_fractions=(-1.0, -0.5, 0.0, 0.5, 1.0))
     assert spec.dkds_per_m2() <= DKDS
-    res = search_route(np.zeros((0, 2)), start_xy_m=(0.0, 0.0), start_heading_rad=0.0,
-                       clearance_m=1.0, spec=spec, goal_xy_m=(-20.0, 0.0), goal_radius_m=2.0)
+    res = search_route(np.zeros((0, 2)), RouteQuery((0.0, 0.0), 0.0, 1.0, goal_xy_m=(-20.0, 0.0),
+                                                    goal_radius_m=2.0), spec)
     assert res.found
     k = res.curvatures_per_m
     ds = spec.step_m / spec.samples
@@ -284,7 +285,7 @@ def test_background_replan_gives_the_route_of_the_step_and_never_waits() -> None
         assert pg.planner is not None
         pg.planner.executor = ex
         first = pg.step(mines)
-        assert pg.route is not None and pg.route.purpose == 'straight'
+        assert pg.route is not None and pg.route.purpose is RoutePurpose.STRAIGHT
         pending = pg.planner._pending
         assert pending is not None
         pending.result(timeout=30.0)

@@ -21,7 +21,8 @@ from auv_dynamics.ros_common import ns_to_stamp, odometry_from_state, stamp_to_n
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
 from auv_guidance.kinematics import KinematicsMode, PathState
 from auv_guidance.path_generator import GuidanceMode, PathGenerator, PathGeneratorParams
-from auv_guidance.path_generator_node import PathGeneratorNode, reference_to_msg
+from auv_guidance.path_generator_node import PathGeneratorNode, StepOn, reference_to_msg
+from auv_guidance.planner import RoutePurpose
 from auv_guidance.profiles import CurvatureProfile, ProfileKind, ProfileReferenceGenerator
 from auv_guidance.waypoints import Track, Waypoint
 from auv_msgs.msg import GuidanceReference, MineEstimate, MineEstimates
@@ -66,7 +67,7 @@ def expected_track(core: PathGenerator, mines_xy: np.ndarray, stamp_ns: int) -> 
 
 def _stepping_inputs(node: PathGeneratorNode) -> list[str]:
     """Inputs the node subscribes to: estimates, and odometry when it steps on odometry."""
-    steps_on_odometry = node._lockstep and node._step_on == 'odometry'
+    steps_on_odometry = node._lockstep and node._step_on is StepOn.ODOMETRY
     return ['estimates', 'odometry'] if steps_on_odometry else ['estimates']
 
 
@@ -280,7 +281,7 @@ def test_real_time_planned_mode_replans_in_the_background(make_harness) -> None:
     msg.header.stamp = ns_to_stamp(now)
     h.pubs['estimates'].publish(msg)
     assert h.spin_until(lambda: h.node._route_version >= 1 and planner.route is not None
-                        and planner.route.purpose == 'goal')
+                        and planner.route.purpose is RoutePurpose.GOAL)
     n = len(h.outputs)
     assert h.spin_until(lambda: len(h.outputs) >= n + 5)  # still stepping, on the route
     assert all(math.isfinite(o.curvature_per_m) for o in h.outputs)

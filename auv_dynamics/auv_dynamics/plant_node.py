@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any, Protocol, cast
 
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -49,6 +50,19 @@ __all__ = ['PlantNode', 'main', 'COMMAND_FIELDS', 'WATCHDOG_PERIOD_S']
 
 #: Real time: longest integration tick, hence the watchdog's check period [s].
 WATCHDOG_PERIOD_S = 0.05
+
+
+class _Logger(Protocol):
+    """The methods of rclpy's node logger this node calls (rclpy leaves them unannotated)."""
+
+    def info(self, message: str, **kwargs: Any) -> bool: ...
+
+    def error(self, message: str, **kwargs: Any) -> bool: ...
+
+
+def node_logger(node: Node) -> _Logger:
+    """``node.get_logger()``, typed (a narrow cast: rclpy leaves it unannotated)."""
+    return cast(_Logger, cast(Any, node).get_logger())
 
 
 class PlantNode(Node):
@@ -167,7 +181,7 @@ class PlantNode(Node):
         self._step += 1
         if self._max_steps and self._step >= self._max_steps:
             self._finished = True
-            self.get_logger().info(f'lockstep finished at t={self._step * self._dt_s:.1f} s')
+            node_logger(self).info(f'lockstep finished at t={self._step * self._dt_s:.1f} s')
         self._publish_state()
 
     # --- real time ------------------------------------------------------------------------
@@ -201,7 +215,7 @@ class PlantNode(Node):
             except DynamicsError as err:  # the state is left unchanged by Plant.step
                 self._guard.reject(self._command_topic,
                                    ('state', f'plant step under {attempt} failed ({err})'))
-        self.get_logger().error('plant step failed under the safe command; state held')
+        node_logger(self).error('plant step failed under the safe command; state held')
 
     def _publish_state(self) -> None:
         if self._clock_pub is not None:

@@ -49,7 +49,7 @@ class AllStopHold:
         if route is None:  # nothing clear: the least bad (PlannerCore's own choice)
             route, _ = core.best_effort(st, known)
             msg = ('no clear loiter circle: holding on the manoeuvre of largest clearance '
-                   f'({route.rollout_clearance_m:.2f} m, {route.purpose})')
+                   f'({route.rollout_clearance_m:.2f} m, {route.purpose.value})')
         elif route.cyclic:
             route = replace(route, rollout_clearance_m=clear)
             msg = 'holding on a clear loiter circle'

@@ -40,8 +40,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import PathState
-from auv_guidance.route_search import (SearchResult, SearchSpec, clothoid_resolution,
-                                       min_clearance, search_box, search_route)
+from auv_guidance.route_search import (RouteQuery, SearchResult, SearchSpec,
+                                       clothoid_resolution, min_clearance, search_box,
+                                       search_route)
 
 __all__ = ['FeasibilityResult', 'check_feasibility', 'check_safe_hold', 'flyable_spec']
 
@@ -132,6 +133,29 @@ def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: Arr
     """
     mines = np.asarray(mines_xy_m, dtype=np.float64).reshape(-1, 2)
     goal = np.asarray(goal_xy_m, dtype=np.float64).reshape(2)
+    _check_inputs(mines, goal, start, goal_radius_m, avoid_range_m, kappa_max_per_m,
+                  dkds_max_per_m2)
+    st = np.array([start.x_m, start.y_m])
+    if len(mines) and float(min_clearance(st, mines)) < avoid_range_m:
+        return FeasibilityResult('infeasible', 'start inside R_avoid', None, 0)
+    if len(mines) and _goal_covered(mines, goal, goal_radius_m, avoid_range_m):
+        return FeasibilityResult('infeasible', 'goal disc covered', None, 0)
+    spec = SearchSpec(kappa_max_per_m=kappa_max_per_m, cell_m=0.5,
+                      max_expansions=max_expansions, switch_cost=0.0, turn_cost=0.0,
+                      heuristic_weight=1.5) if dkds_max_per_m2 is None else \
+        flyable_spec(kappa_max_per_m, dkds_max_per_m2, max_expansions)
+    pad = avoid_range_m + 4.0 / kappa_max_per_m
+    query = RouteQuery((start.x_m, start.y_m), start.theta_rad, avoid_range_m + 1e-6,
+                       goal_xy_m=(float(goal[0]), float(goal[1])), goal_radius_m=goal_radius_m,
+                       bounds=search_box(mines, np.vstack([st, goal]), pad),
+                       start_kappa_per_m=start.kappa_per_m)
+    return _search_verdict(mines, query, spec, st, goal, avoid_range_m)
+
+
+def _check_inputs(mines: FloatArray, goal: FloatArray, start: PathState, goal_radius_m: float,
+                  avoid_range_m: float, kappa_max_per_m: float,
+                  dkds_max_per_m2: float | None) -> None:
+    """``check_feasibility``'s arguments: finite, and the limits in range."""
     vals = (goal_radius_m, avoid_range_m, kappa_max_per_m, start.x_m, start.y_m, start.theta_rad)
     if not (np.all(np.isfinite(mines)) and np.all(np.isfinite(goal))
             and all(math.isfinite(v) for v in vals)):
@@ -143,26 +167,17 @@ def check_feasibility(mines_xy_m: ArrayLike, *, start: PathState, goal_xy_m: Arr
     if not (goal_radius_m > 0.0 and avoid_range_m >= 0.0 and kappa_max_per_m > 0.0):
         raise GuidanceError('check_feasibility: goal_radius_m > 0, avoid_range_m >= 0, '
                             'kappa_max_per_m > 0 required')
-    st = np.array([start.x_m, start.y_m])
-    if len(mines) and float(min_clearance(st, mines)) < avoid_range_m:
-        return FeasibilityResult('infeasible', 'start inside R_avoid', None, 0)
-    if len(mines) and _goal_covered(mines, goal, goal_radius_m, avoid_range_m):
-        return FeasibilityResult('infeasible', 'goal disc covered', None, 0)
-    spec = SearchSpec(kappa_max_per_m=kappa_max_per_m, cell_m=0.5,
-                      max_expansions=max_expansions, switch_cost=0.0, turn_cost=0.0,
-                      heuristic_weight=1.5) if dkds_max_per_m2 is None else \
-        flyable_spec(kappa_max_per_m, dkds_max_per_m2, max_expansions)
-    pad = avoid_range_m + 4.0 / kappa_max_per_m
-    box = search_box(mines, np.vstack([st, goal]), pad)
+
+
+def _search_verdict(mines: FloatArray, query: RouteQuery, spec: SearchSpec, st: FloatArray,
+                    goal: FloatArray, avoid_range_m: float) -> FeasibilityResult:
+    """Step 4 (module docstring) from ``st`` to the disc at ``goal``: a small budget first
+    (most feasible fields are found quickly), the point-robot test (step 3) when that fails,
+    then the whole budget."""
+    goal_radius_m, max_expansions = query.goal_radius_m, spec.max_expansions
 
     def run(budget: int) -> SearchResult:
-        return search_route(mines, start_xy_m=(start.x_m, start.y_m),
-                            start_heading_rad=start.theta_rad,
-                            clearance_m=avoid_range_m + 1e-6,
-                            spec=replace(spec, max_expansions=budget),
-                            goal_xy_m=(float(goal[0]), float(goal[1])),
-                            goal_radius_m=goal_radius_m, bounds=box,
-                            start_kappa_per_m=start.kappa_per_m)
+        return search_route(mines, query, replace(spec, max_expansions=budget))
     res = run(min(max_expansions, 3000))  # most feasible fields: found quickly
     if not res.found:
         if len(mines) and not _point_connected(mines, st, goal, goal_radius_m, avoid_range_m,
@@ -210,10 +225,10 @@ def check_safe_hold(mines_xy_m: ArrayLike, *, start: PathState, avoid_range_m: f
                 return True
         return False
     pad = avoid_range_m + 4.0 / kappa_max_per_m
-    res = search_route(mines, start_xy_m=(start.x_m, start.y_m),
-                       start_heading_rad=start.theta_rad, clearance_m=avoid_range_m + 1e-6,
-                       spec=spec, goal_test=holds, bounds=search_box(mines, st.reshape(1, 2), pad),
-                       start_kappa_per_m=start.kappa_per_m)
+    res = search_route(mines, RouteQuery(
+        (start.x_m, start.y_m), start.theta_rad, avoid_range_m + 1e-6, goal_test=holds,
+        bounds=search_box(mines, st.reshape(1, 2), pad), start_kappa_per_m=start.kappa_per_m),
+        spec)
     if res.found:
         return FeasibilityResult('feasible', 'hold reachable', res.points_xy_m, res.expansions)
     if res.exhausted:

@@ -32,7 +32,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 from enum import Enum
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,10 +40,14 @@ from auv_dynamics.jit import jit
 from auv_dynamics.param_schema import meta
 from auv_dynamics.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
-from auv_guidance.avoidance import (AvoidanceMode, AvoidanceParams, cottle_dkds, cottle_weights,
-                                    improved_dkds)
+from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, cottle_dkds
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference, reference
+from auv_guidance.mine_arrays import MineBuffers, Mines
+from auv_guidance.mine_arrays import avoid as _avoid
+from auv_guidance.mine_arrays import gather as _gather  # noqa: F401 (the kernels' tests)
+from auv_guidance.mine_arrays import mine_arrays as _arrays
+from auv_guidance.mine_arrays import scan as _scan
 from auv_guidance.planned_step import PlannerCore
 from auv_guidance.planner import FollowLimits, Route, integrate, integrate_floats
 from auv_guidance.steering import (SteeringMode, along_track, along_xy, cross_xy, saturated_law,
@@ -54,10 +57,8 @@ from auv_guidance.waypoints import LegStatus, ReachedCriterion, Track, TrackFoll
 __all__ = ['GuidanceMode', 'GuidanceOutput', 'PathGeneratorParams', 'PathGenerator']
 
 FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 _wrap = jit(wrap_angle)  # the same function, for the compiled step below
-_TWO_PI = 2.0 * math.pi
 
 
 class GuidanceMode(Enum):
@@ -176,95 +177,6 @@ class GuidanceOutput:
         return out
 
 
-def _mines_array(mines_xy: ArrayLike | None) -> tuple[FloatArray, int]:
-    """(N, 2) float copy of the mines with non-finite rows replaced by +inf, and their count."""
-    if mines_xy is None:
-        return np.zeros((0, 2)), 0
-    m = np.array(mines_xy, dtype=np.float64)
-    if m.size == 0:
-        return np.zeros((0, 2)), 0
-    if m.ndim != 2 or m.shape[1] != 2:
-        raise GuidanceError(f'PathGenerator.step: mines_xy must have shape (N, 2), got {m.shape}')
-    if np.isfinite(m).all():
-        return m, 0
-    bad = ~np.all(np.isfinite(m), axis=1)
-    m[bad] = np.inf
-    return m, int(np.count_nonzero(bad))
-
-
-def _bearings(dx: FloatArray, dy: FloatArray, ranges: list[float], theta_rad: float
-              ) -> list[float]:
-    """Bearing of each mine from its offsets ``dx``, ``dy`` relative to ``theta_rad`` (wrapped
-    to [-pi, pi)); 0 where the range is not finite. ``np.arctan2`` on the whole arrays
-    (numpy's, whose last bits differ from ``math``'s and numba's), the rest in float math."""
-    return [(a - theta_rad + math.pi) % _TWO_PI - math.pi if math.isfinite(r) else 0.0
-            for a, r in zip(np.arctan2(dy, dx).tolist(), ranges, strict=True)]
-
-
-def _memory(prev: FloatArray, n: int) -> list[float]:
-    """The previous step's ranges for ``n`` mines (no memory: NaN, not closing)."""
-    head: list[float] = prev.tolist()[:n]
-    return head + [math.nan] * (n - len(prev))
-
-
-@jit
-def _scan(mx: FloatArray, my: FloatArray, x_m: float, y_m: float, prev: FloatArray,
-          sensor_m: float, closing_only: bool, ranges: FloatArray, dx: FloatArray,
-          dy: FloatArray, used: IntArray) -> tuple[float, int, int]:
-    """Per mine (x ``mx``, y ``my``) its offsets from (x, y) and range into ``dx``, ``dy`` and
-    ``ranges`` (``np.hypot``: libm's, in numpy and numba alike, which ``math.hypot`` of CPython
-    is not; inf for a non-finite row); the indices of the mines used into ``used``: within
-    ``sensor_m`` and, ``closing_only``, below their range ``prev`` of the previous step (none
-    without one, SENSOR_M.M). Returns the nearest range, the number used and the first nearest
-    of them (-1: none)."""
-    nearest = math.inf
-    n_used = 0
-    best = -1
-    n_prev = prev.shape[0]
-    for i in range(mx.shape[0]):
-        ox = mx[i] - x_m
-        oy = my[i] - y_m
-        r = np.hypot(ox, oy)
-        dx[i] = ox
-        dy[i] = oy
-        ranges[i] = r
-        if r < nearest:
-            nearest = r
-        if r <= sensor_m and (not closing_only or (i < n_prev and r < prev[i])):
-            used[n_used] = i
-            n_used += 1
-            if best < 0 or r < ranges[best]:
-                best = i
-    return nearest, n_used, best
-
-
-@jit
-def _gather(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
-            theta_rad: float, r_out: FloatArray, b_out: FloatArray) -> None:
-    """The ranges and the bearings relative to ``theta_rad`` (wrapped to [-pi, pi), from the
-    ``np.arctan2`` angles) of the mines ``used[:n_used]`` into ``r_out``, ``b_out``."""
-    for k in range(n_used):
-        j = used[k]
-        r_out[k] = ranges[j]
-        b_out[k] = (angles[j] - theta_rad + math.pi) % _TWO_PI - math.pi
-
-
-@jit
-def _avoid(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
-           theta_rad: float, improved: bool, avoid_m: float, sensor_m: float, margin_m: float,
-           range_factor_max: float, k_scale_per_m2: float, r_out: FloatArray, b_out: FloatArray,
-           w: FloatArray, wb: FloatArray) -> float:
-    """``_gather`` of the used mines, then IMPROVED: delKa (``improved_dkds``); COTTLE1993: their
-    ``cottle_weights`` into ``w``, ``wb`` and NaN (``cottle_dkds``, numpy's dot products,
-    follows)."""
-    _gather(angles, ranges, used, n_used, theta_rad, r_out, b_out)
-    if improved:
-        return improved_dkds(r_out, b_out, n_used, avoid_m, sensor_m, margin_m,
-                             range_factor_max, k_scale_per_m2)
-    cottle_weights(r_out, b_out, n_used, avoid_m, sensor_m, range_factor_max, w, wb)
-    return math.nan
-
-
 @jit
 def _track_step(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_m: float,
                 t_s: float, x0_m: float, y0_m: float, ux: float, uy: float, heading_rad: float,
@@ -284,36 +196,6 @@ def _track_step(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float, s_
                                                   dkp + dkds_avoid, speed_m_s, kappa_max,
                                                   dkds_max, speed_nominal, dt_s, exact)
     return along, d, dtheta, dkp, total, x, y, th, kap, s, t
-
-
-def _arrays(ranges: FloatArray, dx: FloatArray, dy: FloatArray, theta_rad: float,
-            prev: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Per mine: the ranges (the step's array, not written to: the next step's memory), the
-    bearings (``_bearings``) and the previous ranges (``_memory``), as float arrays (the
-    planned and ALL_STOP cores take arrays)."""
-    ranges.setflags(write=False)
-    bearings = _bearings(dx, dy, ranges.tolist(), theta_rad)
-    return (ranges, np.array(bearings, dtype=np.float64),
-            np.array(_memory(prev, len(ranges)), dtype=np.float64))
-
-
-_F64 = np.dtype(np.float64)
-
-
-class _Mines(NamedTuple):
-    """The mines of a step (read-only) and the per-mine buffers of the compiled calls."""
-
-    mines: FloatArray  # (N, 2), non-finite rows as +inf
-    n_bad: int  # non-finite rows
-    x: FloatArray  # the columns, contiguous
-    y: FloatArray
-    dx: FloatArray  # _scan: offsets from the path point
-    dy: FloatArray
-    used: IntArray  # _scan: indices of the mines used
-    r_used: FloatArray  # _avoid: their ranges, bearings and COTTLE1993 weights
-    b_used: FloatArray
-    w: FloatArray
-    wb: FloatArray
 
 
 class PathGenerator:
@@ -352,8 +234,7 @@ class PathGenerator:
         self._hold_core: AllStopHold | None = None
         self._steps = 0
         self._best_along = (-1, -math.inf, self._state.t_s)  # leg, progress (m), time (s)
-        self._mines_key: tuple[tuple[int, ...], bytes] | None = None  # see _mines
-        self._mines_val: _Mines | None = None
+        self._mine_buffers = MineBuffers()  # the mines of the last estimates and buffers
 
     @property
     def state(self) -> PathState:
@@ -428,30 +309,9 @@ class PathGenerator:
                               GuidanceMode.ALL_STOP, nearest, self._stop_message, 0.0, 0.0,
                               n_used)
 
-    def _mines(self, mines_xy: ArrayLike | None) -> _Mines:
-        """``_mines_array`` of the input (read-only), its columns (contiguous) and the buffers
-        of the compiled calls. Kept while a float64 input array holds the same bytes
-        (the estimates change less often than the steps: the engine and the node hand over the
-        same array until they do)."""
-        key = None
-        if type(mines_xy) is np.ndarray and mines_xy.dtype == _F64:
-            key = (mines_xy.shape, mines_xy.tobytes())
-            if key == self._mines_key:
-                assert self._mines_val is not None
-                return self._mines_val
-        mines, n_bad = _mines_array(mines_xy)
-        mines.setflags(write=False)
-        n = len(mines)
-        val = _Mines(mines, n_bad, np.ascontiguousarray(mines[:, 0]),
-                     np.ascontiguousarray(mines[:, 1]), np.empty(n), np.empty(n),
-                     np.empty(n, dtype=np.int64), np.empty(n), np.empty(n), np.empty(n),
-                     np.empty(n))
-        if key is not None:
-            self._mines_key, self._mines_val = key, val
-        return val
-
     def step(self, mines_xy: ArrayLike | None = None) -> GuidanceOutput:
-        """Generate one reference (module docstring).
+        """Generate one reference (module docstring): the mines' ranges, then by state the
+        ALL_STOP hold (latched), the FINISHED hold, the planned step or the reflexive one.
 
         Args:
             mines_xy: ESTIMATED mine positions in ``map_ned``, shape (N, 2); row i is mine
@@ -460,44 +320,48 @@ class PathGenerator:
         p, av, st = self.params, self.params.avoidance, self._state
         first = self._steps == 0
         self._steps += 1
-        m = self._mines(mines_xy)
-        mines, dx, dy = m.mines, m.dx, m.dy
+        m = self._mine_buffers.get(mines_xy)
         x, y, th = st.x_m, st.y_m, st.theta_rad
         # ranges, the mines used (within sensor range and closing) and the first nearest of
         # them; bearings (np.arctan2 of the offsets) only where they are used
-        prev, range_arr = self._prev_ranges, np.empty(len(mines))
+        prev, range_arr = self._prev_ranges, np.empty(len(m.mines))
         nearest, n_used, i_near = _scan(m.x, m.y, x, y, prev, av.sensor_range_m,
-                                        av.closing_only, range_arr, dx, dy, m.used)
+                                        av.closing_only, range_arr, m.dx, m.dy, m.used)
         nearest = float(nearest)
-        ranges: list[float] = range_arr.tolist()
         self._prev_ranges = range_arr
         notes = [f'{m.n_bad} non-finite mine rows ignored'] if m.n_bad else []
         if first and nearest < av.avoid_range_m:
-            notes.append(f'start inside R_avoid: mine {ranges.index(nearest)} at '
+            notes.append(f'start inside R_avoid: mine {range_arr.tolist().index(nearest)} at '
                          f'{nearest:.2f} m < {av.avoid_range_m:.2f} m, avoiding')
         if self._stopped:
-            return self._all_stop(mines, *_arrays(range_arr, dx, dy, th, prev), nearest)
-        leg_index, reached, finished, speed, speed_rate, switched = \
-            self._follower.update_fields(x, y, st.t_s, p.dt_s)
-        if finished:
+            return self._all_stop(m.mines, *_arrays(range_arr, m.dx, m.dy, th, prev), nearest)
+        status = self._follower.update_fields(x, y, st.t_s, p.dt_s)
+        if status[2]:  # finished
             return self._hold(GuidanceMode.FINISHED, nearest, 'final waypoint reached')
         if self._planner is not None:
-            return self._step_planned(mines, *_arrays(range_arr, dx, dy, th, prev), nearest,
-                                      notes, LegStatus(leg_index, reached, finished, speed,
-                                                       speed_rate, switched))
+            return self._step_planned(m.mines, *_arrays(range_arr, m.dx, m.dy, th, prev),
+                                      nearest, notes, LegStatus(*status))
+        return self._step_reflexive(m, range_arr, prev, nearest, n_used, i_near, notes, status)
+
+    def _step_reflexive(self, m: Mines, range_arr: FloatArray, prev: FloatArray,
+                        nearest: float, n_used: int, i_near: int, notes: list[str],
+                        status: tuple[int, int, bool, float, float, bool]) -> GuidanceOutput:
+        """The reflexive modes' step: delKa (IV-24) of the mines used, delKp, the dkappa/ds
+        clip, the dk/ds that the kappa clip leaves in effect, the advance (one law, shared with
+        the planned mode and its rollouts): computed first, kept only if neither ALL_STOP test
+        (``_latch``) latches."""
+        p, av, st, lim = self.params, self.params.avoidance, self._state, self._limits
+        x, y, th = st.x_m, st.y_m, st.theta_rad
+        leg_index, reached, _, speed, speed_rate, switched = status
         leg = self.track.leg(leg_index)
-        # delKa (IV-24) of the mines used, delKp, the dkappa/ds clip, the dk/ds that the kappa
-        # clip leaves in effect, the advance (one law, shared with the planned mode and its
-        # rollouts): computed first, kept only if neither ALL_STOP test below latches
         dka = 0.0
         if n_used:
             improved = av.mode is not AvoidanceMode.COTTLE1993
-            dka = _avoid(np.arctan2(dy, dx), range_arr, m.used, n_used, th, improved,
+            dka = _avoid(np.arctan2(m.dy, m.dx), range_arr, m.used, n_used, th, improved,
                          av.avoid_range_m, av.sensor_range_m, av.saturation_margin_m,
                          av.range_factor_max, av.k_scale_per_m2, m.r_used, m.b_used, m.w, m.wb)
             dka = float(dka) if improved else cottle_dkds(m.w, m.wb, m.b_used, n_used,
                                                           av.k_scale_per_m2)
-        lim = self._limits
         if p.steering is SteeringMode.LINEAR:
             along = along_track(x, y, leg)
         else:  # the SATURATED step in one compiled call
@@ -507,17 +371,11 @@ class PathGenerator:
                 leg.heading_rad, dka, speed, p.k_per_m, p.approach_angle_max_rad,
                 p.kappa_max_per_m, lim.dkds_max_per_m2, lim.speed_nominal_m_s, p.dt_s,
                 p.kinematics is KinematicsMode.EXACT)
-        if self._stalled(leg_index, along, st.t_s):
+        reason = self._latch(leg_index, along, st.t_s, n_used, range_arr, i_near)
+        if reason:
             self._stopped = True
-            return self._all_stop(mines, *_arrays(range_arr, dx, dy, th, prev), nearest, (
-                f'ALL_STOP: no progress on leg {leg_index} for '
-                f'{p.stall_timeout_s:.0f} s (avoidance livelock)'))
-        if n_used and p.all_stop_range_m > 0.0 and ranges[i_near] <= p.all_stop_range_m:
-            i = int(i_near)
-            self._stopped = True
-            return self._all_stop(mines, *_arrays(range_arr, dx, dy, th, prev), nearest, (
-                f'ALL_STOP: mine {i} closing at {ranges[i]:.2f} m <= all_stop_range '
-                f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)'))
+            return self._all_stop(m.mines, *_arrays(range_arr, m.dx, m.dy, th, prev), nearest,
+                                  reason)
         if p.steering is SteeringMode.LINEAR:
             d = signed_cross_track(x, y, leg)
             dtheta = wrap_angle(th - leg.heading_rad)
@@ -535,6 +393,22 @@ class PathGenerator:
         return GuidanceOutput.of(ref, leg_index, reached, False,
                                  GuidanceMode.AVOIDING if n_used else GuidanceMode.TRACKING,
                                  nearest, '; '.join(notes), d, dtheta, n_used)
+
+    def _latch(self, leg_index: int, along_m: float, t_s: float, n_used: int,
+               range_arr: FloatArray, i_near: int) -> str:
+        """Why ALL_STOP latches this step ('': it does not): the along-track progress stalled
+        (``_stalled``, updated every step), or the nearest mine used is closing at or inside
+        ``all_stop_range_m``."""
+        p = self.params
+        if self._stalled(leg_index, along_m, t_s):
+            return (f'ALL_STOP: no progress on leg {leg_index} for '
+                    f'{p.stall_timeout_s:.0f} s (avoidance livelock)')
+        if n_used and p.all_stop_range_m > 0.0:
+            r = float(range_arr[i_near])
+            if r <= p.all_stop_range_m:
+                return (f'ALL_STOP: mine {int(i_near)} closing at {r:.2f} m <= all_stop_range '
+                        f'{p.all_stop_range_m:.2f} m (unavoidable within kappa/dkds limits)')
+        return ''
 
     def _step_planned(self, mines: FloatArray, ranges: FloatArray, bearings: FloatArray,
                       prev: FloatArray, nearest: float, notes: list[str],

@@ -14,9 +14,10 @@ and the node keeps publishing that. See docs/nodes_guidance_sonar.md.
 """
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
 import math
+from concurrent.futures import ThreadPoolExecutor
+from enum import Enum
+from typing import Any, Protocol, cast
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -38,7 +39,8 @@ from auv_guidance.profiles import CurvatureProfile, ProfileKind, ProfileReferenc
 from auv_guidance.waypoints import Track, Waypoint
 from auv_msgs.msg import GuidanceReference, MineEstimates
 
-__all__ = ['PathGeneratorNode', 'reference_to_msg', 'main', 'NODE_DEFAULTS']
+__all__ = ['NODE_DEFAULTS', 'NodeMode', 'PathGeneratorNode', 'StepOn', 'main',
+           'reference_to_msg']
 
 FloatArray = np.ndarray
 
@@ -50,6 +52,35 @@ _THESIS_TRACK = Track([Waypoint(ft(-50.0), ft(-50.0)), Waypoint(ft(50.0), ft(50.
 #: are the track.waypoints_* arrays).
 NODE_DEFAULTS = {'start': _THESIS_START, 'track': _THESIS_TRACK,
                  'profile': CurvatureProfile(ProfileKind.ZERO)}
+
+
+class _Logger(Protocol):
+    """The methods of rclpy's node logger this node calls (rclpy leaves them unannotated)."""
+
+    def info(self, message: str, **kwargs: Any) -> bool: ...
+
+
+def node_logger(node: Node) -> _Logger:
+    """``node.get_logger()``, typed (a narrow cast: rclpy leaves it unannotated)."""
+    return cast(_Logger, cast(Any, node).get_logger())
+
+
+class NodeMode(Enum):
+    """What the node steps (parameter ``mode``)."""
+
+    TRACK = 'track'  # the waypoint track with avoidance (PathGenerator)
+    PROFILE = 'profile'  # a prescribed curvature profile (ProfileReferenceGenerator)
+
+
+class StepOn(Enum):
+    """Lockstep trigger (parameter ``step_on``): the input whose stamps the steps follow."""
+
+    ESTIMATES = 'estimates'
+    ODOMETRY = 'odometry'
+
+
+_NODE_MODES = {m.value: m for m in NodeMode}
+_STEP_ONS = {s.value: s for s in StepOn}
 
 
 #: Bound of |covariance entry| of a mine estimate [m^2].
@@ -123,17 +154,7 @@ class PathGeneratorNode(Node):
                         for key in ('estimates', 'odometry', 'reference', 'diagnostics')}
         self._lockstep = bool(declare(self, 'lockstep', True,
                                       'lockstep: one step per input stamp (see CONTRACT.md)'))
-        self._mode = str(declare(self, 'mode', 'track',
-                                 "'track' (waypoints + avoidance) or 'profile' (prescribed "
-                                 'curvature)'))
-        if self._mode not in ('track', 'profile'):
-            raise ValueError(f"mode must be 'track' or 'profile', got {self._mode!r}")
-        self._step_on = str(declare(
-            self, 'step_on', 'estimates' if self._mode == 'track' else 'odometry',
-            "lockstep trigger: 'estimates' or 'odometry' (default: estimates in track mode, "
-            'odometry in profile mode)'))
-        if self._step_on not in ('estimates', 'odometry'):
-            raise ValueError(f"step_on must be 'estimates' or 'odometry', got {self._step_on!r}")
+        self._mode, self._step_on = self._declare_mode()
         max_future_s, throttle_s = declare_input_parameters(self)
         self._frames = declare_frames(self)
         odom_qos = odometry_qos(self, self._lockstep)
@@ -141,24 +162,10 @@ class PathGeneratorNode(Node):
                                  lockstep=self._lockstep, max_future_s=max_future_s,
                                  warn_throttle_s=throttle_s)
         params: PathGeneratorParams = declare_dataclass(self, PathGeneratorParams)
-        dt_s = params.dt_s
-        start: PathState = declare_dataclass(self, NODE_DEFAULTS['start'], 'start',
-                                             skip={'s_m', 't_s'})
-        track = self._declare_track()
-        profile, profile_speed = self._declare_profile()
         self._gen: PathGenerator | None = None
         self._profile: ProfileReferenceGenerator | None = None
         self._executor: ThreadPoolExecutor | None = None
-        if self._mode == 'track':
-            self._gen = PathGenerator(track, params, start=start)
-            if not self._lockstep and self._gen.planner is not None:
-                # real time: replans in the background, a 10 Hz step never waits for a search
-                self._executor = ThreadPoolExecutor(1, thread_name_prefix='planner')
-                self._gen.planner.executor = self._executor
-        else:
-            self._profile = ProfileReferenceGenerator(profile, start=start,
-                                                      speed_m_s=profile_speed, dt_s=dt_s,
-                                                      mode=params.kinematics)
+        self._build_core(params)
         self._rows: dict[int, int] = {}  # mine id -> row of mines_xy (closing memory per row)
         self._mines: FloatArray = np.zeros((0, 2))
         self._estimates_ns: int | None = None
@@ -172,21 +179,57 @@ class PathGeneratorNode(Node):
         self._route_version = 0
         self._subs = [self.create_subscription(MineEstimates, self._topics['estimates'],
                                                self._on_estimates, QOS_STREAM)]
-        if self._lockstep and self._step_on == 'odometry':
+        if self._lockstep and self._step_on is StepOn.ODOMETRY:
             self._subs.append(self.create_subscription(Odometry, self._topics['odometry'],
                                                        self._on_odometry, odom_qos))
-        self._timer = None if self._lockstep else self.create_timer(dt_s, self._on_timer)
-        self.get_logger().info(f'path_generator: mode={self._mode}, lockstep={self._lockstep}, '
-                               f'step_on={self._step_on if self._lockstep else "timer"}')
+        self._timer = None if self._lockstep else self.create_timer(params.dt_s,
+                                                                    self._on_timer)
+        step_on = self._step_on.value if self._lockstep else 'timer'
+        node_logger(self).info(f'path_generator: mode={self._mode.value}, '
+                               f'lockstep={self._lockstep}, step_on={step_on}')
+
+    def _declare_mode(self) -> tuple[NodeMode, StepOn]:
+        """The parameters ``mode`` and ``step_on`` (its default follows the mode)."""
+        mode = str(declare(self, 'mode', NodeMode.TRACK.value,
+                           "'track' (waypoints + avoidance) or 'profile' (prescribed "
+                           'curvature)'))
+        if mode not in _NODE_MODES:
+            raise ValueError(f"mode must be 'track' or 'profile', got {mode!r}")
+        step_on = str(declare(
+            self, 'step_on', (StepOn.ESTIMATES if _NODE_MODES[mode] is NodeMode.TRACK
+                              else StepOn.ODOMETRY).value,
+            "lockstep trigger: 'estimates' or 'odometry' (default: estimates in track mode, "
+            'odometry in profile mode)'))
+        if step_on not in _STEP_ONS:
+            raise ValueError(f"step_on must be 'estimates' or 'odometry', got {step_on!r}")
+        return _NODE_MODES[mode], _STEP_ONS[step_on]
+
+    def _build_core(self, params: PathGeneratorParams) -> None:
+        """The core of the mode, from the parameters start.*, track.* or profile.*; in real
+        time the planned mode's replans run on a thread of their own."""
+        start: PathState = declare_dataclass(self, NODE_DEFAULTS['start'], 'start',
+                                             skip={'s_m', 't_s'})
+        track = self._declare_track()
+        profile, profile_speed = self._declare_profile()
+        if self._mode is NodeMode.TRACK:
+            self._gen = PathGenerator(track, params, start=start)
+            if not self._lockstep and self._gen.planner is not None:
+                # real time: replans in the background, a 10 Hz step never waits for a search
+                self._executor = ThreadPoolExecutor(1, thread_name_prefix='planner')
+                self._gen.planner.executor = self._executor
+        else:
+            self._profile = ProfileReferenceGenerator(profile, start=start,
+                                                      speed_m_s=profile_speed,
+                                                      dt_s=params.dt_s, mode=params.kinematics)
 
     def destroy_node(self) -> None:
         """Stop the planner thread (a replan under way is dropped), then the node."""
         if self._executor is not None:
             self._executor.shutdown(wait=False, cancel_futures=True)
-        super().destroy_node()
+        cast(Any, super()).destroy_node()  # (rclpy leaves it unannotated)
 
     def _declare_track(self) -> Track:
-        default = NODE_DEFAULTS['track'].waypoints
+        default = cast(Track, NODE_DEFAULTS['track']).waypoints
         xs = declare_float_array(self, 'track.waypoints_x_m', 'waypoint x (north) [m], map_ned',
                                  default=[w.x_m for w in default])
         ys = declare_float_array(self, 'track.waypoints_y_m', 'waypoint y (east) [m], map_ned',
@@ -205,8 +248,8 @@ class PathGeneratorNode(Node):
 
     def _declare_profile(self) -> tuple[CurvatureProfile, float]:
         profile: CurvatureProfile = declare_dataclass(self, NODE_DEFAULTS['profile'], 'profile')
-        speed = float(declare(self, 'profile.speed_m_s', ft(2.0),
-                              'profile mode: constant path speed [m/s]'))
+        speed = float(cast(float, declare(self, 'profile.speed_m_s', ft(2.0),
+                                          'profile mode: constant path speed [m/s]')))
         return profile, speed
 
     @property
@@ -237,7 +280,7 @@ class PathGeneratorNode(Node):
             if self._guard.rejects(topic, _estimates_problem(msg, self._frames.map)):
                 return
             stamp = stamp_to_ns(msg.header.stamp)
-            if self._lockstep and self._step_on == 'estimates':
+            if self._lockstep and self._step_on is StepOn.ESTIMATES:
                 if self._republish_or_check(topic, stamp):
                     self._step(stamp, self._mines_xy(msg))
                 return
@@ -311,7 +354,7 @@ class PathGeneratorNode(Node):
             self._note = out.message
             return
         self._note = out.message
-        self.get_logger().info(f'{out.mode.value}: {out.message}')
+        node_logger(self).info(f'{out.mode.value}: {out.message}')
         stop = (GuidanceMode.ALL_STOP, GuidanceMode.BLOCKED)
         level = DiagnosticStatus.WARN if out.mode in stop \
             else DiagnosticStatus.OK

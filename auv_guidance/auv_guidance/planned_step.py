@@ -25,8 +25,9 @@ from __future__ import annotations
 
 import copy
 import itertools
-from concurrent.futures import Executor, Future
 import math
+from collections.abc import Callable
+from concurrent.futures import Executor, Future
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -35,9 +36,9 @@ from numpy.typing import NDArray
 from auv_dynamics.jit import jit
 from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, avoidance_dkds
 from auv_guidance.kinematics import PathState, Reference, reference
-from auv_guidance.planner import (FollowLimits, Route, approach_speed, closest_safe_point,
-                                  follow_route, loiter_route, plan_loiter, plan_route, rollout,
-                                  route_done, straight_route)
+from auv_guidance.planner import (FollowLimits, Route, RoutePurpose, approach_speed,
+                                  closest_safe_point, follow_route, loiter_route, plan_loiter,
+                                  plan_route, rollout, route_done, straight_route)
 from auv_guidance.route_search import (SearchSpec, clothoid_resolution, min_clearance,
                                        path_clearance, point_clearance, search_box)
 
@@ -114,7 +115,8 @@ class PlannerCore:
                                   st.x_m, st.y_m, near, has_route))
 
     def _search(self, st: PathState, mines: FloatArray, goal: tuple[float, float],
-                radius: float, speed: float, purpose: str) -> tuple[Route | None, str]:
+                radius: float, speed: float, purpose: RoutePurpose
+                ) -> tuple[Route | None, str]:
         pad = self.av.avoid_range_m + 4.0 / self.lim.kappa_max_per_m
         box = search_box(mines, np.array([[st.x_m, st.y_m], goal]), pad)
         rm = self.av.plan_rollout_margin_m
@@ -128,7 +130,7 @@ class PlannerCore:
             hold_radius_m=self.loiter_radius_m if self.av.plan_hold_circle else 0.0)
         self.last_expansions += exp
         self.rejected = None
-        if route is not None and route.purpose == 'rejected':
+        if route is not None and route.purpose is RoutePurpose.REJECTED:
             self.rejected, route = route, None
         if route is not None:
             self.slow = v < speed
@@ -141,15 +143,15 @@ class PlannerCore:
         self.last_expansions = 0
         av = self.av
         clear = av.avoid_range_m + av.plan_margin_m
-        target, purpose, note = goal, 'goal', ''
+        target, purpose, note = goal, RoutePurpose.GOAL, ''
         if len(known) and float(min_clearance(np.array(goal), known)) < \
                 av.avoid_range_m + av.plan_rollout_margin_m:
             target = closest_safe_point(goal, known, clear)
-            purpose = 'safe_point'
+            purpose = RoutePurpose.SAFE_POINT
             note = (f'goal inside R_avoid + margin of a known mine: going to the closest safe '
                     f'point ({target[0]:.2f}, {target[1]:.2f}) m, '
                     f'{math.hypot(target[0] - goal[0], target[1] - goal[1]):.2f} m from the goal')
-        if purpose == 'safe_point' and self.blocked and self.route is not None and \
+        if purpose is RoutePurpose.SAFE_POINT and self.blocked and self.route is not None and \
                 self.route.cyclic and math.hypot(st.x_m - target[0], st.y_m - target[1]) <= \
                 2.0 * self.loiter_radius_m + radius and not changed:
             self.retry_t = st.t_s + av.plan_retry_s
@@ -164,7 +166,7 @@ class PlannerCore:
             self.blocked = False
             self.blocked_msg = ''
             return '; '.join(m for m in (note, 'route found, BLOCKED cleared' if was
-                                         else f'route planned ({route.purpose})') if m)
+                                         else f'route planned ({route.purpose.value})') if m)
         self.retry_t = st.t_s + av.plan_retry_s
         msg = f'BLOCKED: no safe route to ({target[0]:.2f}, {target[1]:.2f}) m ({why})'
         if self.blocked and self.route is not None and not changed and \
@@ -191,7 +193,7 @@ class PlannerCore:
         if loiter is None:  # nothing clear: the least bad
             loiter, keep = self.best_effort(st, known)
             msg = ('no clear loiter circle found: taking the manoeuvre of largest clearance '
-                   f'({loiter.rollout_clearance_m:.2f} m, {loiter.purpose})')
+                   f'({loiter.rollout_clearance_m:.2f} m, {loiter.purpose.value})')
             if keep:  # carrying on: same route and segment, its clearance re-judged
                 self.route = loiter
                 return msg
@@ -218,7 +220,8 @@ class PlannerCore:
         if self.route is not None:
             cands.append((clr(self.route, self.seg), 0, self.route))
         if self.rejected is not None:
-            cands.append((clr(self.rejected), 1, replace(self.rejected, purpose='goal')))
+            cands.append((clr(self.rejected), 1, replace(self.rejected,
+                                                          purpose=RoutePurpose.GOAL)))
         radius = 1.0 / self.lim.kappa_max_per_m
         for i, (ahead, side) in enumerate(itertools.product((0.0, 2.0, 4.0, 6.0, 8.0),
                                                             (1.0, -1.0))):
@@ -248,7 +251,9 @@ class PlannerCore:
              closing: NDArray[np.bool_], *, goal: tuple[float, float], goal_radius_m: float,
              leg_index: int, speed: float, speed_rate: float,
              previous: Reference | None) -> PlannedStep:
-        """One planned step from path state ``st`` (module docstring).
+        """One planned step from path state ``st`` (module docstring): the end of the route
+        by its purpose (``_ROUTE_END``), the timers (``_on_timers``), the replan
+        (``_start_replan``), the speed, then ``follow``.
 
         ``known``: finite mine estimates (N, 2); ``ranges``/``bearings``/``closing``: per row
         of the generator's mine array (non-finite rows have infinite range).
@@ -257,58 +262,15 @@ class PlannerCore:
         need = changed = (self.route is None or leg_index != self._target_leg
                           or self.changed_near_route(known, st))
         if self.route is not None and route_done(st, self.route, self.seg):
-            if self.route.purpose in ('to_loiter', 'loiter_ahead'):
-                k_end = float(self.route.curvatures_per_m[-1])
-                side = 1.0 if k_end >= 0.0 else -1.0
-                radius = self.loiter_radius_m if self.route.purpose == 'to_loiter' else \
-                    1.0 / abs(k_end)
-                self.set_route(replace(loiter_route(st, side, radius),
-                                       rollout_clearance_m=self.route.rollout_clearance_m))
-            elif self.route.purpose == 'safe_point' and not self.blocked:
-                self.blocked = True
-                self.blocked_msg = ('BLOCKED: goal inside R_avoid of a known mine; at the '
-                                    'closest safe point, ' + self.hold(st, known))
-                notes.append(self.blocked_msg)
-                self.retry_t = st.t_s + self.av.plan_retry_s
-            elif self.route.purpose == 'goal':
+            at_end = _ROUTE_END.get(self.route.purpose)
+            if at_end is not None and at_end(self, st, known, self.route, notes):
                 need = changed = True
-        if self.blocked and st.t_s >= self.retry_t:
-            need = True
-        elif self.blocked and st.t_s >= self.judge_t and self.route is not None and \
-                self.route.rollout_clearance_m < self.av.avoid_range_m + self.av.plan_margin_m:
-            self.judge_t = st.t_s + JUDGE_S  # a best effort: the least bad, judged again
-            best, keep = self.best_effort(st, known)
-            if not keep and best.rollout_clearance_m > self.route.rollout_clearance_m:
-                self.set_route(best)
-            else:
-                self.route = replace(self.route,
-                                     rollout_clearance_m=best.rollout_clearance_m)
-        elif not need and st.t_s >= self.retry_t and self.route is not None and \
-                self.slow_speed_m_s < speed:  # speed lever: slow only where the route is tight
-            self.retry_t = st.t_s + self.av.plan_retry_s
-            cur = speed if self.speed is None else self.speed
-            horizon = round(2.0 * self.av.plan_retry_s / self.lim.dt_s)
-            path = rollout(st, self.route, cur, speed, self.lim, horizon, self.seg)
-            tight = len(known) > 0 and path_clearance(path, known) < \
-                self.av.avoid_range_m + self.av.plan_rollout_margin_m
-            if tight != self.slow:
-                self.slow = tight
-                notes.append('route tight ahead at the nominal speed: slowing down' if tight
-                             else 'route clear ahead at the nominal speed: speeding up')
+        need = self._on_timers(st, known, speed, need, notes)
         if self._pending is not None and self._pending.done():
             notes.append(self._adopt(self._pending.result()))
             self._pending = None
-        if need and self.executor is None:  # lockstep and offline: in the step, deterministic
-            self._target_leg = leg_index
-            notes.append(self._replan(st, known, goal, goal_radius_m, speed, changed=changed))
-        elif need and self._pending is None:  # real time: in the background (module docstring)
-            self._target_leg = leg_index
-            assert self.executor is not None
-            self._pending = self.executor.submit(
-                _replan_copy, copy.copy(self), st, known.copy(), goal, goal_radius_m, speed,
-                changed)
-            if self.route is None:  # nothing to follow yet: straight on until the plan comes
-                self.set_route(straight_route(st, self.av.sensor_range_m))
+        if need:
+            self._start_replan(st, known, goal, goal_radius_m, leg_index, speed, changed, notes)
         else:
             self.last_expansions = 0
         if self.speed is None:
@@ -319,6 +281,88 @@ class PlannerCore:
         ref, new, n_reflexive = self.follow(st, ranges, bearings, closing, self.speed,
                                             speed_rate, previous)
         return PlannedStep(ref, new, self.blocked, n_reflexive, '; '.join(n for n in notes if n))
+
+    def _loiter_at_end(self, st: PathState, known: FloatArray, route: Route,
+                       notes: list[str]) -> bool:
+        """A route to a loiter circle (or a best-effort lead-in) ended: that circle, its side
+        and radius from the route's last curvature. No replan."""
+        k_end = float(route.curvatures_per_m[-1])
+        side = 1.0 if k_end >= 0.0 else -1.0
+        radius = self.loiter_radius_m if route.purpose is RoutePurpose.TO_LOITER else \
+            1.0 / abs(k_end)
+        self.set_route(replace(loiter_route(st, side, radius),
+                               rollout_clearance_m=route.rollout_clearance_m))
+        return False
+
+    def _hold_at_safe_point(self, st: PathState, known: FloatArray, route: Route,
+                            notes: list[str]) -> bool:
+        """The route to the closest safe point ended: BLOCKED, holding there (once). No
+        replan."""
+        if not self.blocked:
+            self.blocked = True
+            self.blocked_msg = ('BLOCKED: goal inside R_avoid of a known mine; at the '
+                                'closest safe point, ' + self.hold(st, known))
+            notes.append(self.blocked_msg)
+            self.retry_t = st.t_s + self.av.plan_retry_s
+        return False
+
+    def _goal_route_ended(self, st: PathState, known: FloatArray, route: Route,
+                          notes: list[str]) -> bool:
+        """A route to the goal ended short of the reached disc: replan."""
+        return True
+
+    def _on_timers(self, st: PathState, known: FloatArray, speed: float, need: bool,
+                   notes: list[str]) -> bool:
+        """Whether to replan, with what the clocks add: BLOCKED, the retry time (replan) or
+        the time to judge a best-effort hold again; else the speed lever's look ahead."""
+        if self.blocked and st.t_s >= self.retry_t:
+            return True
+        if self.blocked and st.t_s >= self.judge_t and self.route is not None and \
+                self.route.rollout_clearance_m < self.av.avoid_range_m + self.av.plan_margin_m:
+            self.judge_t = st.t_s + JUDGE_S  # a best effort: the least bad, judged again
+            best, keep = self.best_effort(st, known)
+            if not keep and best.rollout_clearance_m > self.route.rollout_clearance_m:
+                self.set_route(best)
+            else:
+                self.route = replace(self.route,
+                                     rollout_clearance_m=best.rollout_clearance_m)
+        elif not need and st.t_s >= self.retry_t and self.route is not None and \
+                self.slow_speed_m_s < speed:  # speed lever: slow only where the route is tight
+            self._judge_speed(st, known, self.route, speed, notes)
+        return need
+
+    def _judge_speed(self, st: PathState, known: FloatArray, route: Route, speed: float,
+                     notes: list[str]) -> None:
+        """The speed lever: slow down while the route's rollout at the nominal speed comes
+        closer than R_avoid + ``plan_rollout_margin_m`` to a known mine, else speed up."""
+        self.retry_t = st.t_s + self.av.plan_retry_s
+        cur = speed if self.speed is None else self.speed
+        horizon = round(2.0 * self.av.plan_retry_s / self.lim.dt_s)
+        path = rollout(st, route, cur, speed, self.lim, horizon, self.seg)
+        tight = len(known) > 0 and path_clearance(path, known) < \
+            self.av.avoid_range_m + self.av.plan_rollout_margin_m
+        if tight != self.slow:
+            self.slow = tight
+            notes.append('route tight ahead at the nominal speed: slowing down' if tight
+                         else 'route clear ahead at the nominal speed: speeding up')
+
+    def _start_replan(self, st: PathState, known: FloatArray, goal: tuple[float, float],
+                      goal_radius_m: float, leg_index: int, speed: float, changed: bool,
+                      notes: list[str]) -> None:
+        """Replan: in the step (lockstep and offline: deterministic), else in the background
+        unless one is under way (real time, module docstring)."""
+        if self.executor is None:
+            self._target_leg = leg_index
+            notes.append(self._replan(st, known, goal, goal_radius_m, speed, changed=changed))
+        elif self._pending is None:
+            self._target_leg = leg_index
+            self._pending = self.executor.submit(
+                _replan_copy, copy.copy(self), st, known.copy(), goal, goal_radius_m, speed,
+                changed)
+            if self.route is None:  # nothing to follow yet: straight on until the plan comes
+                self.set_route(straight_route(st, self.av.sensor_range_m))
+        else:
+            self.last_expansions = 0
 
     def follow(self, st: PathState, ranges: FloatArray, bearings: FloatArray,
                closing: NDArray[np.bool_], speed: float, speed_rate: float,
@@ -336,6 +380,18 @@ class PlannerCore:
                         dt_s=self.lim.dt_s, mode=self.lim.kinematics, previous=previous,
                         dkds_path_per_m2=dkp, dkds_avoid_per_m2=dka)
         return ref, new, n_used
+
+
+# what the planned step does when the path reaches the end of a route, by its purpose
+# (True: replan); a purpose not here: nothing (a loiter circle never ends, the straight stub
+# is replaced by the first plan)
+_RouteEnd = Callable[[PlannerCore, PathState, FloatArray, Route, list[str]], bool]
+_ROUTE_END: dict[RoutePurpose, _RouteEnd] = {
+    RoutePurpose.TO_LOITER: PlannerCore._loiter_at_end,
+    RoutePurpose.LOITER_AHEAD: PlannerCore._loiter_at_end,
+    RoutePurpose.SAFE_POINT: PlannerCore._hold_at_safe_point,
+    RoutePurpose.GOAL: PlannerCore._goal_route_ended,
+}
 
 
 @jit

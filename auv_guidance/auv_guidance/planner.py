@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass, replace
+from enum import Enum
 from typing import cast
 
 import numpy as np
@@ -30,14 +31,14 @@ from auv_dynamics.jit import jit, jit_active
 from auv_dynamics.units import wrap_angle
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, advance_floats
-from auv_guidance.route_search import (SearchSpec, min_clearance, path_clearance,
+from auv_guidance.route_search import (RouteQuery, SearchSpec, min_clearance, path_clearance,
                                        point_clearance, search_route)
 from auv_guidance.steering import Leg, along_xy, cross_xy, leg_geometry, saturated_law
 
-__all__ = ['FollowLimits', 'Route', 'approach_speed', 'closest_safe_point', 'follow_floats',
-           'follow_route', 'integrate', 'integrate_floats', 'loiter_route', 'plan_loiter',
-           'plan_route', 'rollout', 'rollout_floats', 'route_dkds', 'route_dkds_floats',
-           'route_done', 'straight_route']
+__all__ = ['FollowLimits', 'Route', 'RoutePurpose', 'approach_speed', 'closest_safe_point',
+           'follow_floats', 'follow_route', 'integrate', 'integrate_floats', 'loiter_route',
+           'plan_loiter', 'plan_route', 'rollout', 'rollout_floats', 'route_dkds',
+           'route_dkds_floats', 'route_done', 'straight_route']
 
 FloatArray = NDArray[np.float64]
 
@@ -84,20 +85,26 @@ def _speed_toward(speed: float, target: float, rate: float, dt_s: float) -> floa
     return speed + min(max(target - speed, -step), step)
 
 
+class RoutePurpose(Enum):
+    """What a ``Route`` is for: what the planned step does when the path reaches its end."""
+
+    GOAL = 'goal'  # ends in the goal disc (ended short of it: replan)
+    SAFE_POINT = 'safe_point'  # ends at the closest safe point to a goal covered by a mine
+    TO_LOITER = 'to_loiter'  # ends where a clear loiter circle starts (then that circle)
+    STRAIGHT = 'straight'  # straight on while a first plan is computed
+    LOITER = 'loiter'  # a closed circle (cyclic: never ends)
+    LOITER_AHEAD = 'loiter_ahead'  # best-effort hold: a straight lead-in, once round a circle
+    REJECTED = 'rejected'  # a route whose rollout keeps too little clearance (plan_route)
+
+
 @dataclass(frozen=True)
 class Route:
-    """Polyline route (K >= 2 points) with per-segment curvature; ``cyclic``: a loiter loop.
-
-    ``purpose``: 'goal' (ends in the goal disc), 'safe_point' (ends at the closest safe point
-    to a goal covered by a mine), 'to_loiter' (ends where a clear loiter circle starts),
-    'straight' (straight on while a first plan is computed), 'loiter' (a closed circle),
-    'loiter_ahead' (a best-effort hold: a straight lead-in and
-    once round a circle, then that circle).
-    """
+    """Polyline route (K >= 2 points) with per-segment curvature; ``cyclic``: a loiter loop;
+    ``purpose``: what it is for (``RoutePurpose``)."""
 
     points_xy_m: FloatArray
     curvatures_per_m: FloatArray
-    purpose: str
+    purpose: RoutePurpose
     cyclic: bool = False
     rollout_clearance_m: float = math.inf
     dkds_per_m2: FloatArray | None = None  # per segment: the clothoid ramp (None: arcs)
@@ -295,7 +302,8 @@ def rollout_floats(x_m: float, y_m: float, theta_rad: float, kappa_per_m: float,
 def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
                goal_radius_m: float, *, avoid_m: float, margins_m: tuple[float, ...],
                rollout_margin_m: float, spec: SearchSpec, speed_m_s: float,
-               targets_m_s: tuple[float, ...], lim: FollowLimits, purpose: str = 'goal',
+               targets_m_s: tuple[float, ...], lim: FollowLimits,
+               purpose: RoutePurpose = RoutePurpose.GOAL,
                bounds: tuple[float, float, float, float] | None = None,
                escape_slack_m: float = 0.0, hold_radius_m: float = 0.0
                ) -> tuple[Route | None, float, int, str]:
@@ -306,7 +314,7 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
 
     Returns:
         (route, its target speed, expansions used, reason when rejected). A route whose
-        rollout keeps too little clearance comes back with purpose 'rejected' (the best
+        rollout keeps too little clearance comes back with purpose REJECTED (the best
         effort, for the BLOCKED fallback), None when the search found none.
     """
     expansions = 0
@@ -319,13 +327,11 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
     tries += [(m, 0.0) for m in margins_m]  # a route keeping a holding circle first
     share = max(1, spec.max_expansions // len(tries))  # one budget, equal shares per try
     for margin, hold in tries:
-        res = search_route(mines, start_xy_m=(st.x_m, st.y_m), start_heading_rad=st.theta_rad,
-                           clearance_m=avoid_m + margin,
-                           spec=replace(spec, max_expansions=share),
-                           goal_xy_m=goal_xy,
-                           goal_radius_m=goal_radius_m, bounds=bounds,
-                           escape_slack_m=escape_slack_m, start_kappa_per_m=st.kappa_per_m,
-                           hold_radius_m=hold)
+        res = search_route(mines, RouteQuery(
+            (st.x_m, st.y_m), st.theta_rad, avoid_m + margin, goal_xy_m=goal_xy,
+            goal_radius_m=goal_radius_m, bounds=bounds, escape_slack_m=escape_slack_m,
+            start_kappa_per_m=st.kappa_per_m, hold_radius_m=hold),
+            replace(spec, max_expansions=share))
         expansions += res.expansions
         if not res.found:
             reason = 'search exhausted' if res.exhausted else 'search budget spent'
@@ -350,14 +356,14 @@ def plan_route(st: PathState, mines: FloatArray, goal_xy: tuple[float, float],
     if best is not None and (best.rollout_clearance_m >= avoid_m + 0.1
                              or best.rollout_clearance_m >= c_now - 0.05):
         return best, best_v, expansions, ''
-    return (None if best is None else replace(best, purpose='rejected')), best_v, expansions, \
-        reason
+    rejected = None if best is None else replace(best, purpose=RoutePurpose.REJECTED)
+    return rejected, best_v, expansions, reason
 
 
 def straight_route(st: PathState, length_m: float) -> Route:
     """Straight on along the heading for ``length_m`` (while a first plan is under way)."""
     end = (st.x_m + length_m * math.cos(st.theta_rad), st.y_m + length_m * math.sin(st.theta_rad))
-    return Route(np.array([[st.x_m, st.y_m], end]), np.zeros(1), 'straight')
+    return Route(np.array([[st.x_m, st.y_m], end]), np.zeros(1), RoutePurpose.STRAIGHT)
 
 
 def loiter_route(st: PathState, side: float, radius_m: float, n: int = 36,
@@ -374,10 +380,10 @@ def loiter_route(st: PathState, side: float, radius_m: float, n: int = 36,
     pts[-1] = pts[0]
     kaps = np.full(n, side / radius_m)
     if ahead_m <= 0.0:
-        return Route(pts, kaps, 'loiter', cyclic=True)
+        return Route(pts, kaps, RoutePurpose.LOITER, cyclic=True)
     # lead-in: straight to the circle, then once round it (a leg sequence, not cyclic)
     return Route(np.vstack([[[st.x_m, st.y_m]], pts]), np.concatenate([[0.0], kaps]),
-                 'loiter_ahead')
+                 RoutePurpose.LOITER_AHEAD)
 
 
 def plan_loiter(st: PathState, mines: FloatArray, *, clear_m: float, radius_m: float,
@@ -398,12 +404,12 @@ def plan_loiter(st: PathState, mines: FloatArray, *, clear_m: float, radius_m: f
                                mines) >= clear_m + radius_m:
                 return True
         return False
-    res = search_route(mines, start_xy_m=(st.x_m, st.y_m), start_heading_rad=st.theta_rad,
-                       clearance_m=clear_m, spec=spec, goal_test=clear_spot, bounds=bounds,
-                       start_kappa_per_m=st.kappa_per_m)
+    res = search_route(mines, RouteQuery((st.x_m, st.y_m), st.theta_rad, clear_m,
+                                         goal_test=clear_spot, bounds=bounds,
+                                         start_kappa_per_m=st.kappa_per_m), spec)
     if not res.found or len(res.points_xy_m) < 2:
         return None, res.expansions
-    return Route(res.points_xy_m, res.curvatures_per_m, 'to_loiter',
+    return Route(res.points_xy_m, res.curvatures_per_m, RoutePurpose.TO_LOITER,
                  dkds_per_m2=res.dkds_per_m2), res.expansions
 
 

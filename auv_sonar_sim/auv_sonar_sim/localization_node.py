@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import cast
 
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -89,9 +90,10 @@ class LocalizationNode(Node):
         max_future_s, throttle_s = declare_input_parameters(self)
         self._frames = declare_frames(self)
         odom_qos = odometry_qos(self, self._lockstep)
-        max_age_s = float(declare(self, 'realtime.max_pose_age_s', 0.2,
-                                  'real time only: pair a scan with the latest odometry at most '
-                                  'this far from its stamp when no odometry has its stamp [s]'))
+        max_age_s = float(cast(float, declare(
+            self, 'realtime.max_pose_age_s', 0.2,
+            'real time only: pair a scan with the latest odometry at most this far from its '
+            'stamp when no odometry has its stamp [s]')))
         if not (math.isfinite(max_age_s) and max_age_s >= 0.0):
             raise ValueError(f'realtime.max_pose_age_s must be >= 0 (s), got {max_age_s}')
         self._max_age_ns = seconds_to_ns(max_age_s)

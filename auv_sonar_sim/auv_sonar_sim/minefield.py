@@ -18,7 +18,7 @@ checks the spacing against a grid of cells (O(1) per draw), so its cost is bound
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -208,7 +208,8 @@ def _pair(d: Mapping[str, Any], key: str, where: str) -> tuple[float, float]:
 
 
 def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
-    """Build a minefield from a parsed YAML mapping (module docstring)."""
+    """Build a minefield from a parsed YAML mapping (module docstring): its units, then the
+    one source of mines (``_SOURCES``: explicit mines, a grid or a random field)."""
     if not isinstance(d, Mapping):
         raise MinefieldError(f'minefield: must be a mapping, got {type(d).__name__}')
     if 'minefield' in d:
@@ -221,39 +222,49 @@ def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
     if units not in ('m', 'ft'):
         raise MinefieldError(f"minefield.units: must be 'm' or 'ft', got {units!r}")
     s = FT_TO_M if units == 'ft' else 1.0
-    sources = [k for k in ('mines', 'grid', 'random_uniform') if k in d]
+    sources = [k for k in _SOURCES if k in d]
     if len(sources) != 1:
         raise MinefieldError('minefield: exactly one of mines, grid, random_uniform is required,'
                              f' got {sources}')
     src = sources[0]
-    if src == 'mines':
-        mines = d['mines']
-        if not isinstance(mines, list):
-            raise MinefieldError('minefield.mines: must be a list')
-        _check_count(len(mines), 'minefield.mines')
-        pts, ids = [], []
-        for i, m in enumerate(mines):
-            where = f'minefield.mines[{i}]'
-            if not isinstance(m, Mapping):
-                raise MinefieldError(f'{where}: must be a mapping with x, y')
-            _unknown(m, _SOURCE_KEYS['mines'], where)
-            pts.append((s * _num(m, 'x', where), s * _num(m, 'y', where)))
-            ids.append(_int(m, 'id', where, 0) if 'id' in m else i)
-        if len(set(ids)) != len(ids):
-            raise MinefieldError('minefield.mines[].id: ids must be unique')
-        return Minefield.explicit(np.array(pts).reshape(-1, 2), ids=ids)
-    g = d[src]
     where = f'minefield.{src}'
-    if not isinstance(g, Mapping):
+    if src != 'mines' and not isinstance(d[src], Mapping):
         raise MinefieldError(f'{where}: must be a mapping')
-    _unknown(g, _SOURCE_KEYS[src], where)
-    if src == 'grid':
-        ox, oy = _pair(g, 'origin', where)
-        spacing = _num(g, 'spacing', where)
-        if spacing <= 0.0:
-            raise MinefieldError(f'{where}.spacing: must be > 0, got {spacing}')
-        return Minefield.grid((s * ox, s * oy), s * spacing, _int(g, 'rows', where, 1),
-                              _int(g, 'cols', where, 1))
+    return _SOURCES[src](d[src], where, s)
+
+
+def _explicit_from(mines: Any, where: str, s: float) -> Minefield:
+    """``mines:`` a list of {x, y[, id]} (ids unique; default: the index)."""
+    if not isinstance(mines, list):
+        raise MinefieldError(f'{where}: must be a list')
+    _check_count(len(mines), where)
+    pts, ids = [], []
+    for i, m in enumerate(mines):
+        at = f'{where}[{i}]'
+        if not isinstance(m, Mapping):
+            raise MinefieldError(f'{at}: must be a mapping with x, y')
+        _unknown(m, _SOURCE_KEYS['mines'], at)
+        pts.append((s * _num(m, 'x', at), s * _num(m, 'y', at)))
+        ids.append(_int(m, 'id', at, 0) if 'id' in m else i)
+    if len(set(ids)) != len(ids):
+        raise MinefieldError(f'{where}[].id: ids must be unique')
+    return Minefield.explicit(np.array(pts).reshape(-1, 2), ids=ids)
+
+
+def _grid_from(g: Mapping[str, Any], where: str, s: float) -> Minefield:
+    """``grid:`` {origin, spacing, rows, cols}."""
+    _unknown(g, _SOURCE_KEYS['grid'], where)
+    ox, oy = _pair(g, 'origin', where)
+    spacing = _num(g, 'spacing', where)
+    if spacing <= 0.0:
+        raise MinefieldError(f'{where}.spacing: must be > 0, got {spacing}')
+    return Minefield.grid((s * ox, s * oy), s * spacing, _int(g, 'rows', where, 1),
+                          _int(g, 'cols', where, 1))
+
+
+def _random_from(g: Mapping[str, Any], where: str, s: float) -> Minefield:
+    """``random_uniform:`` {n, x_range, y_range, seed[, clearance, min_spacing, keep_clear]}."""
+    _unknown(g, _SOURCE_KEYS['random_uniform'], where)
     xr, yr = _pair(g, 'x_range', where), _pair(g, 'y_range', where)
     kc = g.get('keep_clear', [])
     if not isinstance(kc, list):
@@ -269,6 +280,11 @@ def minefield_from_dict(d: Mapping[str, Any]) -> Minefield:
         y_range_m=(s * yr[0], s * yr[1]), seed=_int(g, 'seed', where, 0),
         clearance_m=s * clearance, min_spacing_m=s * spacing,
         keep_clear=s * np.array(kcp).reshape(-1, 2))
+
+
+# the sources of mines of a minefield mapping, by key (exactly one per minefield)
+_SOURCES: dict[str, Callable[[Any, str, float], Minefield]] = {
+    'mines': _explicit_from, 'grid': _grid_from, 'random_uniform': _random_from}
 
 
 def load_minefield(path: str | Path) -> Minefield:

@@ -12,6 +12,7 @@ reporting are :mod:`auv_dynamics.ros_input`'s.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, Protocol, cast
 
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -39,6 +40,19 @@ def detections_to_msg(detections: Sequence[Detection], stamp_ns: int,
     return msg
 
 
+class _Logger(Protocol):
+    """The methods of rclpy's node logger this node calls (rclpy leaves them unannotated)."""
+
+    def info(self, message: str, **kwargs: Any) -> bool: ...
+
+    def warning(self, message: str, **kwargs: Any) -> bool: ...
+
+
+def node_logger(node: Node) -> _Logger:
+    """``node.get_logger()``, typed (a narrow cast: rclpy leaves it unannotated)."""
+    return cast(_Logger, cast(Any, node).get_logger())
+
+
 class SonarNode(Node):
     """Simulated sonar: one scan of the simulated minefield per odometry stamp."""
 
@@ -62,7 +76,7 @@ class SonarNode(Node):
         self._pub = self.create_publisher(SonarDetections, topics['detections'], QOS_STREAM)
         self._sub = self.create_subscription(Odometry, topics['odometry'], self._on_odometry,
                                              odom_qos)
-        self.get_logger().info(f'sonar: {len(self._minefield)} mines, range '
+        node_logger(self).info(f'sonar: {len(self._minefield)} mines, range '
                                f'{self._params.range_max_m:.2f} m, lockstep={lockstep}')
 
     @property
@@ -87,7 +101,7 @@ class SonarNode(Node):
         ys = declare_float_array(self, 'mines.y_m', 'mine y (east) positions [m], map_ned')
         if path:
             if xs or ys:
-                self.get_logger().warning('minefield_file is set: mines.x_m/mines.y_m ignored')
+                node_logger(self).warning('minefield_file is set: mines.x_m/mines.y_m ignored')
             return load_minefield(path)
         if len(xs) != len(ys):
             raise ValueError(f'mines.x_m ({len(xs)}) and mines.y_m ({len(ys)}) must have the '
