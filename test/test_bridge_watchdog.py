@@ -1,4 +1,4 @@
-"""CommandWatchdog (pure): expiry, trips, reaction bound with a periodic checker."""
+"""CommandAgeMonitor (pure): expiry, trips, reaction bound with a periodic checker."""
 from __future__ import annotations
 
 import math
@@ -6,17 +6,17 @@ import math
 import pytest
 
 from auv_bridge.errors import ConfigError
-from auv_bridge.watchdog import CommandWatchdog
+from auv_bridge.watchdog import CommandAgeMonitor
 
 
 def test_expired_before_first_command_without_a_trip() -> None:
-    wd = CommandWatchdog(0.5)
+    wd = CommandAgeMonitor(0.5)
     assert wd.expired(0.0) and wd.expired(100.0)
     assert wd.trips == 0 and wd.last_reaction_s is None and wd.age_s(3.0) == math.inf
 
 
 def test_trip_is_counted_once_per_loss() -> None:
-    wd = CommandWatchdog(0.5)
+    wd = CommandAgeMonitor(0.5)
     wd.feed(1.0)
     assert not wd.expired(1.5)  # exactly the timeout is still fresh
     assert wd.expired(1.6) and wd.expired(2.0)
@@ -27,7 +27,7 @@ def test_trip_is_counted_once_per_loss() -> None:
 
 
 def test_feed_never_moves_back() -> None:
-    wd = CommandWatchdog(1.0)
+    wd = CommandAgeMonitor(1.0)
     wd.feed(5.0)
     wd.feed(2.0)  # a late callback with an older time must not shorten the age
     assert wd.last_feed_s == 5.0 and not wd.expired(5.9)
@@ -39,7 +39,7 @@ def test_reaction_within_timeout_plus_one_period(period_s: float) -> None:
     # one period later, whatever the phase of the last command (1e-9: float time sums).
     timeout_s = 0.5
     for phase in (0.0, 0.123, 0.5 * period_s, 0.999 * period_s):
-        wd = CommandWatchdog(timeout_s)
+        wd = CommandAgeMonitor(timeout_s)
         t_last = 10.0 + phase
         wd.feed(t_last)
         k = math.floor(t_last / period_s) + 1
@@ -53,4 +53,4 @@ def test_reaction_within_timeout_plus_one_period(period_s: float) -> None:
 @pytest.mark.parametrize('bad', [0.0, -1.0, math.nan, math.inf])
 def test_bad_timeout_is_refused(bad: float) -> None:
     with pytest.raises(ConfigError, match='timeout_s'):
-        CommandWatchdog(bad)
+        CommandAgeMonitor(bad)

@@ -27,6 +27,7 @@ from auv_autopilot.autopilot_node import AutopilotNode
 from auv_autopilot.gains import SlidingModeGains
 from auv_autopilot.node_params import AutopilotNodeParams
 from auv_bridge.bridge_node import VehicleBridge
+from auv_bridge.bridge_params import BridgeParams
 from auv_bridge.protocol import free_udp_ports
 from auv_bringup.graph_params import (BRIDGE_SKIPS, bridge_parameters, emulator_arguments,
                                       node_parameters)
@@ -63,6 +64,7 @@ SCHEMAS: list[tuple[Any, str, set[str]]] = [
                                       set()),
     (PathState(1.0, 2.0, 0.5), 'start', {'s_m', 't_s'}), (SlidingModeGains(), 'gains', set()),
     (PlantNodeParams(), '', set()), (AutopilotNodeParams(), '', set()),
+    (BridgeParams(), '', set()),
 ]
 # Fields whose validation also depends on another field (the descriptor holds the field's
 # own bounds; the dataclass refuses the combination, naming the field).

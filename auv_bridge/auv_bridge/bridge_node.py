@@ -24,37 +24,41 @@ import sys
 import threading
 import time
 from collections import deque
-from typing import Any
+from typing import Any, Protocol, cast
 
-import rclpy
-from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
+from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg  # type: ignore[attr-defined]
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from auv_bridge.errors import BridgeError, ConfigError
+from auv_bridge.bridge_params import BridgeParams
+from auv_bridge.errors import BridgeError, ConfigError, KeyFileError, WireRangeError
 from auv_bridge.link import LinkSocket
-from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage, parse_endpoint
+from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage
 from auv_bridge.security import Receiver, RejectReason, Sender, load_key
-from auv_bridge.watchdog import CommandWatchdog
-from auv_dynamics.params import ActuatorLimits
+from auv_bridge.watchdog import CommandAgeMonitor
 from auv_dynamics.plant import VehicleState
-from auv_dynamics.plant_node_params import LockstepTiming
-from auv_dynamics.ros_input import InputGuard, Problem, actuator_problems, command_problems
+from auv_dynamics.ros_input import InputGuard, Problem, command_problems
 from auv_dynamics.ros_common import (QOS_CLOCK, QOS_STREAM, TOPICS, declare, declare_dataclass,
                                      declare_frames, graph_stamp, ns_to_stamp, odometry_from_state,
-                                     quiet_teardown, seconds_to_ns, stamp_to_ns,
-                                     unknown_parameters)
+                                     run_node, seconds_to_ns, stamp_to_ns)
 
 __all__ = ['VehicleBridge', 'main']
 
-_OK, _WARN, _ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+_OK: bytes = DiagnosticStatus.OK
+_WARN: bytes = DiagnosticStatus.WARN
+_ERROR: bytes = DiagnosticStatus.ERROR
 
-#: The bridge checks commands against the limits; the vehicle applies its own actuator lags.
-_LAGS = frozenset({'rudder_time_constant_s', 'rpm_time_constant_s'})
+
+class _Logger(Protocol):
+    """The methods of rclpy's node logger used here (rclpy does not annotate them)."""
+
+    def info(self, message: str, **kwargs: Any) -> object: ...
+
+    def warning(self, message: str, **kwargs: Any) -> object: ...
+
+    def error(self, message: str, **kwargs: Any) -> object: ...
 
 
 class _Latency:
@@ -75,66 +79,57 @@ class _Latency:
 
 
 class VehicleBridge(Node):
-    """Vehicle contract (odometry out, actuator command in) over the authenticated UDP link."""
+    """Vehicle contract (odometry out, actuator command in) over the authenticated UDP link.
+
+    Parameters: :class:`~auv_bridge.bridge_params.BridgeParams` (docs/bridge.md), plus
+    ``topic.*``, ``frame.*`` and ``diagnostics.throttle_s`` as on every node.
+    """
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('vehicle_bridge', **kwargs)
-        self.lockstep = bool(declare(self, 'lockstep', True,
-                                     'lockstep (CONTRACT.md) or real time'))
-        # the plant's lockstep.* parameters: same names, defaults and ranges (one schema)
-        timing: LockstepTiming = declare_dataclass(self, LockstepTiming, 'lockstep')
-        self.start_delay_s = timing.start_delay_s
-        self.min_subscribers = timing.min_subscribers
-        self.resend_timeout_s = timing.resend_timeout_s
+        self._log: _Logger = cast(Any, self).get_logger()  # untyped in rclpy
+        p: BridgeParams = declare_dataclass(self, BridgeParams)
         topics = {key: str(declare(self, f'topic.{key}', TOPICS[key], f'{key} topic'))
                   for key in ('odometry', 'command', 'clock', 'diagnostics')}
-        key_file = str(declare(self, 'key_file', '',
-                               'shared key file (mode 0600, >= 16 bytes)'))
-        allow_remote = bool(declare(self, 'link.allow_non_loopback', False,
-                                    'allow non-127/8 endpoints'))
-        bind = parse_endpoint(str(declare(self, 'link.bind', '127.0.0.1:47002',
-                                          'local IPV4:PORT')),
-                              allow_non_loopback=allow_remote)
-        self.peer = parse_endpoint(str(declare(self, 'link.peer', '127.0.0.1:47001',
-                                               'vehicle IPV4:PORT')),
-                                   allow_non_loopback=allow_remote)
-        allow_wr = bool(declare(self, 'link.allow_world_readable_key', False,
-                                'accept an o+r key file'))
-        backstep = int(declare(self, 'link.max_backstep_ns', 0,
-                               'tolerated stamp step back [ns]'))
-        self.state_timeout_s = float(declare(self, 'link.state_timeout_s', 1.0,
-                                             'vehicle silent -> ERROR'))
-        wd_timeout = float(declare(self, 'watchdog.timeout_s', 0.5,
-                                   'no ROS command -> safe command [s]'))
-        self.period_s = float(declare(self, 'watchdog.period_s', 0.05,
-                                      'watchdog / housekeeping period'))
-        limits: ActuatorLimits = declare_dataclass(self, ActuatorLimits, 'limits', skip=_LAGS)
-        self.rpm_max, self.rudder_limit_rad = limits.rpm_max, limits.rudder_limit_rad
-        self.allow_reverse = bool(declare(self, 'limits.allow_reverse', False, 'allow rpm < 0'))
-        safe_rpm = float(declare(self, 'watchdog.safe_rpm', 0.0, 'rpm of the safe command'))
-        diag_period_s = float(declare(self, 'diagnostics.period_s', 1.0,
-                                      'diagnostics period [s]'))
-        max_future_s = float(declare(self, 'input.max_future_s', 1.0,
-                                     'real time: drop a command stamped this far ahead of the '
-                                     'vehicle time [s]'))
-        if not (math.isfinite(max_future_s) and max_future_s > 0.0):
-            raise ConfigError(f'input.max_future_s must be finite and > 0, got {max_future_s!r}')
-        self.max_future_ns = seconds_to_ns(max_future_s)
-        self.max_age_ns = seconds_to_ns(wd_timeout) if math.isfinite(wd_timeout) else 0
         self.frames = declare_frames(self)
-        self._limits = limits
-        if actuator_problems((safe_rpm, 0.0, 0.0), rpm_max=self.rpm_max,
-                             rudder_limit_rad=self.rudder_limit_rad,
-                             allow_reverse=self.allow_reverse, rel_tol=0.0):
-            raise ConfigError(f'watchdog.safe_rpm {safe_rpm!r} is outside the rpm limits')
-        if not key_file:
+        self.params = p
+        self.lockstep = p.lockstep
+        self._limits = p.limits.actuator_limits()
+        self.safe = (p.watchdog.safe_rpm, 0.0, 0.0)
+        self.max_future_ns = seconds_to_ns(p.input.max_future_s)
+        self.max_age_ns = seconds_to_ns(p.watchdog.timeout_s)
+        self._init_security(p)
+        self._init_state()
+        self._init_ros(p, topics)
+        bind, self.peer = p.link.endpoints()
+        try:
+            self._link = LinkSocket(bind, self.peer)
+        except OSError as exc:
+            raise ConfigError(f'parameter link.bind {p.link.bind!r}: {exc}') from exc
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._receive_loop, name='udp_rx', daemon=True)
+        self._thread.start()
+        self._log.info(
+            f'{"lockstep" if self.lockstep else "real time"}: bound {bind[0]}:{bind[1]}, '
+            f'vehicle {self.peer[0]}:{self.peer[1]}, limits {p.limits.rpm_max!r} rpm, '
+            f'{p.limits.rudder_limit_rad!r} rad')
+
+    def _init_security(self, p: BridgeParams) -> None:
+        """The key, the sealing of commands and the checks of states (one set of limits: a
+        command that passes ``limits.*`` also passes the wire check of its datagram)."""
+        if not p.key_file:
             raise ConfigError('parameter key_file is required (a file, mode 0600)')
-        key = load_key(key_file, allow_world_readable=allow_wr)
-        self.safe = (safe_rpm, 0.0, 0.0)
-        self._sender = Sender(key)
-        self.receiver = Receiver(key, expect=MessageKind.STATE, peer=self.peer,
-                                 max_backstep_ns=backstep)
-        self.watchdog = CommandWatchdog(wd_timeout)
+        try:
+            key = load_key(p.key_file, allow_world_readable=p.link.allow_world_readable_key)
+        except KeyFileError as exc:
+            raise KeyFileError(f'parameter key_file: {exc}') from exc
+        self._sender = Sender(key, limits=p.limits.wire_limits())
+        self.receiver = Receiver(key, expect=MessageKind.STATE, peer=p.link.endpoints()[1],
+                                 max_backstep_ns=p.link.max_backstep_ns)
+        self.watchdog = CommandAgeMonitor(p.watchdog.timeout_s)
+
+    def _init_state(self) -> None:
+        """Counters, latencies and the link's bookkeeping (docs/bridge.md, Diagnostics)."""
         self.counters = dict.fromkeys((
             'states', 'state_resends', 'odometry_published', 'odometry_resends', 'commands',
             'commands_sent', 'invalid_commands', 'safe_commands', 'duplicate_commands',
@@ -153,7 +148,14 @@ class VehicleBridge(Node):
         self._started = not self.lockstep
         self._rejected_reported = 0
         self._invalid_reason = ''
+        self._send_error = ''
+        self._invalid_published_s = -math.inf  # wall time of the last link report on one
+        self._send_error_published_s = -math.inf
+        self._foreign_seen = 0
+        self._lock = threading.RLock()  # receive thread vs executor callbacks
 
+    def _init_ros(self, p: BridgeParams, topics: dict[str, str]) -> None:
+        """Publishers, the command subscription, the rejected-input guard and the timers."""
         self._pub_odom = self.create_publisher(Odometry, topics['odometry'], QOS_STREAM)
         self._pub_clock = (self.create_publisher(Clock, topics['clock'], QOS_CLOCK)
                            if self.lockstep else None)
@@ -161,20 +163,10 @@ class VehicleBridge(Node):
                                  lockstep=self.lockstep)
         self._pub_diag = self._guard.diagnostics_publisher  # one publisher on the topic
         self._command_topic = topics['command']
-        self._invalid_published_s = -math.inf  # wall time of the last link report on one
         self.create_subscription(ActuatorCommandMsg, topics['command'], self._on_command,
                                  QOS_STREAM)
-        self._lock = threading.RLock()  # receive thread vs executor callbacks
-        self._link = LinkSocket(bind, self.peer)
-        self._foreign_seen = 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._receive_loop, name='udp_rx', daemon=True)
-        self._thread.start()
-        self.create_timer(self.period_s, self._on_timer)
-        self.create_timer(diag_period_s, self.publish_diagnostics)
-        self.get_logger().info(
-            f'{"lockstep" if self.lockstep else "real time"}: bound {bind[0]}:{bind[1]}, '
-            f'vehicle {self.peer[0]}:{self.peer[1]}')
+        self.create_timer(p.watchdog.period_s, self._on_timer)
+        self.create_timer(p.diagnostics.period_s, self.publish_diagnostics)
 
     # ---- UDP side -------------------------------------------------------------------------
     def _receive_loop(self) -> None:
@@ -194,11 +186,11 @@ class VehicleBridge(Node):
                     try:
                         msg = self.receiver.accept(data, source)
                     except BridgeError as exc:
-                        self.get_logger().warning(f'dropped datagram from {source}: {exc}',
+                        self._log.warning(f'dropped datagram from {source}: {exc}',
                                                   throttle_duration_sec=5.0)
                         continue
-                    assert isinstance(msg, StateMessage)
-                    self._on_state(msg, t_rx_ns)
+                    if isinstance(msg, StateMessage):  # the receiver accepts STATE only
+                        self._on_state(msg, t_rx_ns)
 
     def _on_state(self, msg: StateMessage, t_rx_ns: int) -> None:
         self.counters['states'] += 1
@@ -235,12 +227,30 @@ class VehicleBridge(Node):
             data = self._sender.seal(CommandMessage(0, t_ns, *command))
             self._link.send(data)
         except (BridgeError, OSError) as exc:
-            self.counters['send_errors'] += 1
-            self.get_logger().error(f'command not sent: {exc}')
+            self._send_failed(t_ns, exc)
             return
         self.counters['commands_sent'] += 1
         if safe:
             self.counters['safe_commands'] += 1
+
+    def _send_failed(self, t_ns: int, exc: Exception) -> None:
+        """Count a command that was not sent and publish why at once (a status named
+        ``vehicle_bridge: command not sent`` with the field, value and allowed range when the
+        datagram was refused), at most once per ``diagnostics.throttle_s``."""
+        self.counters['send_errors'] += 1
+        self._send_error = f'command not sent: {exc}'
+        self._log.error(self._send_error, throttle_duration_sec=1.0)
+        now = time.monotonic()
+        if now - self._send_error_published_s < self._guard.throttle_s:
+            return
+        self._send_error_published_s = now
+        values: dict[str, object] = {'t_ns': t_ns, 'send_errors': self.counters['send_errors']}
+        if isinstance(exc, WireRangeError):
+            values.update(field=exc.field, value=repr(exc.value),
+                          allowed=f'[{-exc.bound!r}, {exc.bound!r}]')
+        values['error'] = str(exc)
+        self._publish_status(_ERROR, 'vehicle_bridge: command not sent', self._send_error,
+                             values)
 
     # ---- ROS side -------------------------------------------------------------------------
     def _on_command(self, msg: ActuatorCommandMsg) -> None:
@@ -251,36 +261,22 @@ class VehicleBridge(Node):
         t0 = time.monotonic_ns()
         self.counters['commands'] += 1
         stamp = stamp_to_ns(msg.header.stamp)
-        command = (msg.propeller_rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
         if self.lockstep:
-            latest = self._latest
-            if latest is None:
-                self.counters['early_commands'] += 1
-                return
-            if stamp == self._prev_t_ns:
-                self.counters['duplicate_commands'] += 1
-                self._publish_odometry()  # command k-1 again: its output is odometry k
-                return
-            if stamp != latest.t_ns:
-                self.counters['unexpected_stamps'] += 1
-                return
-            now = time.monotonic()
-            if (self._forwarded is not None and self._forwarded[0] == stamp
-                    and now - self._forwarded[1] < self.resend_timeout_s):
-                self.counters['duplicate_commands'] += 1
-                return
-            self._forwarded = (stamp, now)
+            dropped = self._lockstep_stamp_problem(stamp)
         else:
             dropped = self._realtime_stamp_problem(stamp)
             if dropped:
-                self.counters[dropped] += 1
-                self.get_logger().warning(
+                self._log.warning(
                     f'command stamped {stamp} ns dropped ({dropped}); vehicle time '
                     f'{None if self._latest is None else self._latest.t_ns} ns',
                     throttle_duration_sec=2.0)
-                return
+        if dropped:
+            self.counters[dropped] += 1
+            return
+        command = (msg.propeller_rpm, msg.bow_rudder_rad, msg.stern_rudder_rad)
         problems = command_problems(msg, self._limits, self.frames.base_link,
-                                    allow_reverse=self.allow_reverse, rel_tol=0.0)
+                                    allow_reverse=self.params.limits.allow_reverse,
+                                    rel_tol=0.0)
         if problems:
             self._reject_command(problems)
             command = self.safe
@@ -289,6 +285,24 @@ class VehicleBridge(Node):
         self._last_cmd_t_ns = stamp
         self._send(stamp, command, safe=bool(problems))
         self._latency_tx.add(time.monotonic_ns() - t0)
+
+    def _lockstep_stamp_problem(self, stamp: int) -> str:
+        """'' if a lockstep command stamp is the step to forward now, else the counter to
+        bump (command k-1 again republishes odometry k, its output)."""
+        latest = self._latest
+        if latest is None:
+            return 'early_commands'
+        if stamp == self._prev_t_ns:
+            self._publish_odometry()
+            return 'duplicate_commands'
+        if stamp != latest.t_ns:
+            return 'unexpected_stamps'
+        now = time.monotonic()
+        if (self._forwarded is not None and self._forwarded[0] == stamp
+                and now - self._forwarded[1] < self.params.lockstep_timing.resend_timeout_s):
+            return 'duplicate_commands'
+        self._forwarded = (stamp, now)
+        return ''
 
     def _realtime_stamp_problem(self, stamp: int) -> str:
         """'' if a real-time command stamp may be forwarded, else the counter to bump."""
@@ -317,33 +331,39 @@ class VehicleBridge(Node):
 
     def _on_timer(self) -> None:
         with self._lock:
-            self._on_timer_locked()
+            if self.lockstep:
+                self._lockstep_timer(time.monotonic())
+            else:
+                self._watchdog_timer(time.monotonic())
 
-    def _on_timer_locked(self) -> None:
-        now = time.monotonic()
-        if not self.lockstep:
-            tripped_before = self.watchdog.tripped
-            if self.watchdog.expired(now):
-                if not tripped_before:
-                    self.counters['watchdog_trips'] = self.watchdog.trips
-                    self.get_logger().warning(
-                        f'watchdog: no valid command for {self.watchdog.last_reaction_s:.3f} s,'
-                        ' sending the safe command')
-                self._send(self._last_cmd_t_ns, self.safe, safe=True)
-                if not tripped_before:
-                    self.publish_diagnostics()
+    def _watchdog_timer(self, now: float) -> None:
+        """Real time: the safe command every period while no valid command is fresh."""
+        tripped_before = self.watchdog.tripped
+        if not self.watchdog.expired(now):
             return
+        if not tripped_before:
+            self.counters['watchdog_trips'] = self.watchdog.trips
+            self._log.warning(
+                f'watchdog: no valid command for {self.watchdog.last_reaction_s:.3f} s,'
+                ' sending the safe command')
+        self._send(self._last_cmd_t_ns, self.safe, safe=True)
+        if not tripped_before:
+            self.publish_diagnostics()
+
+    def _lockstep_timer(self, now: float) -> None:
+        """Lockstep: step 0 once started; odometry k again when command k did not come."""
+        timing = self.params.lockstep_timing
         if not self._started:
-            if (now - self._t_start >= self.start_delay_s
-                    and self._pub_odom.get_subscription_count() >= self.min_subscribers):
+            if (now - self._t_start >= timing.start_delay_s
+                    and self._pub_odom.get_subscription_count() >= timing.min_subscribers):
                 self._started = True
                 self._publish_odometry()
             return
         latest = self._latest
         answered = self._forwarded is not None and latest is not None \
             and self._forwarded[0] == latest.t_ns
-        if latest is not None and not answered and now - self._last_pub_s >= \
-                self.resend_timeout_s:
+        if latest is not None and not answered and \
+                now - self._last_pub_s >= timing.resend_timeout_s:
             self._publish_odometry()
 
     def stats(self) -> dict[str, Any]:
@@ -363,10 +383,11 @@ class VehicleBridge(Node):
     def publish_diagnostics(self) -> None:
         """One DiagnosticStatus 'vehicle_bridge: link' with every counter."""
         with self._lock:
-            self._publish_diagnostics_locked()
+            level, text = self._link_status()
+            self._publish_status(level, 'vehicle_bridge: link', text, self.stats())
 
-    def _publish_diagnostics_locked(self) -> None:
-        now = time.monotonic()
+    def _link_status(self) -> tuple[bytes, str]:
+        """Level and message of the link status (the worst condition since the last one)."""
         level, text = _OK, 'link ok'
         rejected = self.receiver.rejected
         if rejected > self._rejected_reported:
@@ -377,42 +398,37 @@ class VehicleBridge(Node):
         if self._invalid_reason:
             level, text = _ERROR, f'invalid command replaced: {self._invalid_reason}'
             self._invalid_reason = ''
-        silent = now - (self._last_state_s if self._last_state_s is not None else self._t_start)
-        if silent > self.state_timeout_s:
+        if self._send_error:
+            level, text = _ERROR, self._send_error
+            self._send_error = ''
+        last = self._last_state_s if self._last_state_s is not None else self._t_start
+        silent = time.monotonic() - last
+        if silent > self.params.link.state_timeout_s:
             level, text = _ERROR, f'no vehicle state for {silent:.1f} s'
-        status = DiagnosticStatus(level=level, name='vehicle_bridge: link', message=text,
+        return level, text
+
+    def _publish_status(self, level: bytes, name: str, message: str,
+                        values: dict[str, object]) -> None:
+        status = DiagnosticStatus(level=level, name=name, message=message,
                                   hardware_id=f'{self.peer[0]}:{self.peer[1]}')
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in self.stats().items()]
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = graph_stamp(self)
         self._pub_diag.publish(array)
 
     def destroy_node(self) -> None:
         """Stop the receive thread and close the socket, then destroy the node."""
-        self._stop.set()
-        self._thread.join(timeout=1.0)
-        self._link.close()
-        super().destroy_node()
+        if hasattr(self, '_thread'):  # built: the link and its thread exist
+            self._stop.set()
+            self._thread.join(timeout=1.0)
+            self._link.close()
+        cast(Any, super()).destroy_node()  # untyped in rclpy
 
 
 def main(args: list[str] | None = None) -> int:
-    """Entry point of ``ros2 run auv_bridge vehicle_bridge`` (2: invalid configuration)."""
-    rclpy.init(args=args)
-    node: VehicleBridge | None = None
-    try:
-        node = VehicleBridge()
-        unknown = unknown_parameters(node)
-        if unknown:
-            raise ConfigError(f'invalid configuration: unknown parameter(s) {unknown}')
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (OSError, ValueError, ParameterException) as exc:  # BridgeError is a ValueError
-        print(f'vehicle_bridge: {exc}', file=sys.stderr, flush=True)
-        return 2
-    finally:
-        quiet_teardown(node)
-    return 0
+    """Entry point of ``ros2 run auv_bridge vehicle_bridge`` (2: invalid configuration, the
+    error names the parameter)."""
+    return run_node(VehicleBridge, 'vehicle_bridge', args)
 
 
 if __name__ == '__main__':

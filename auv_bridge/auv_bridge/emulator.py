@@ -34,9 +34,10 @@ from typing import Any
 
 from auv_bridge.errors import BridgeError, ConfigError, ProtocolError
 from auv_bridge.link import LinkSocket
-from auv_bridge.protocol import CommandMessage, MessageKind, StateMessage, parse_endpoint
+from auv_bridge.protocol import (CommandMessage, MessageKind, StateMessage, WireLimits,
+                                 parse_endpoint)
 from auv_bridge.security import Receiver, RejectReason, Sender, load_key
-from auv_bridge.watchdog import CommandWatchdog
+from auv_bridge.watchdog import CommandAgeMonitor
 from auv_dynamics.errors import DynamicsError
 from auv_dynamics.integrator import IntegratorMode
 from auv_dynamics.param_schema import from_flat, param_specs
@@ -114,9 +115,11 @@ class VehicleEmulator:
                               f'{config.safe_rpm!r}')
         self.safe_command = ActuatorCommand(config.safe_rpm, 0.0, 0.0)
         self._sender = Sender(key, seq0=seq0)
+        # a command within the plant's limits is well-formed on the wire (one set of limits)
         self.receiver = Receiver(key, expect=MessageKind.CMD, peer=peer,
-                                 max_backstep_ns=config.max_backstep_ns)
-        self.watchdog = CommandWatchdog(config.watchdog_timeout_s)
+                                 max_backstep_ns=config.max_backstep_ns,
+                                 limits=WireLimits.for_actuators(limits))
+        self.watchdog = CommandAgeMonitor(config.watchdog_timeout_s)
         self.t_ns = config.t0_ns
         self._step_ns = _seconds_to_ns(config.step_s)
         self._tick_ns = _seconds_to_ns(config.tick_s)

@@ -1,7 +1,8 @@
 """Exceptions of auv_bridge (each a ValueError, so callers may catch bad input generically)."""
 from __future__ import annotations
 
-__all__ = ['BridgeError', 'ProtocolError', 'SecurityError', 'KeyFileError', 'ConfigError']
+__all__ = ['BridgeError', 'ProtocolError', 'WireRangeError', 'SecurityError', 'KeyFileError',
+           'ConfigError']
 
 
 class BridgeError(ValueError):
@@ -10,6 +11,17 @@ class BridgeError(ValueError):
 
 class ProtocolError(BridgeError):
     """A datagram is malformed: length, encoding, grammar, field count, non-finite or range."""
+
+
+class WireRangeError(ProtocolError):
+    """A value is finite but outside its wire range: ``field``, ``value`` and the allowed
+    range ``[-bound, bound]`` are attributes, so a sender can report which one."""
+
+    def __init__(self, field: str, value: float, bound: float) -> None:
+        super().__init__(f'{field} must be in [-{bound!r}, {bound!r}], got {value!r}')
+        self.field = field
+        self.value = value
+        self.bound = bound
 
 
 class SecurityError(BridgeError):

@@ -28,11 +28,13 @@ from dataclasses import dataclass, field, fields
 from enum import Enum
 from typing import ClassVar
 
-from auv_bridge.errors import ConfigError, ProtocolError
+from auv_bridge.errors import ConfigError, ProtocolError, WireRangeError
+from auv_dynamics.params import ActuatorLimits
 
-__all__ = ['TAG', 'MAX_DATAGRAM_BYTES', 'MessageKind', 'WireLimits', 'StateMessage',
-           'CommandMessage', 'Message', 'encode_body', 'format_datagram', 'parse_datagram',
-           'signed_part', 'parse_endpoint', 'open_udp_socket', 'free_udp_ports']
+__all__ = ['TAG', 'MAX_DATAGRAM_BYTES', 'MessageKind', 'WireLimits', 'WIRE_LIMITS',
+           'StateMessage', 'CommandMessage', 'Message', 'encode_body', 'format_datagram',
+           'parse_datagram', 'signed_part', 'parse_endpoint', 'open_udp_socket',
+           'free_udp_ports']
 
 TAG = 'AUV1'
 MAX_DATAGRAM_BYTES = 512
@@ -51,27 +53,38 @@ class MessageKind(Enum):
     CMD = 'CMD'
 
 
+_ACTUATOR_DEFAULTS = ActuatorLimits()
+
+
 @dataclass(frozen=True)
 class WireLimits:
     """Ranges a datagram's values must lie in (inclusive), else it is malformed.
 
-    State limits are sanity bounds (a vehicle past them is lost anyway); the command limits
-    are the actuator limits of Appendix A (500 rpm, 25 deg rudders). Reverse rpm is legal on
-    the wire (the thesis' cottle1993 mode uses it); the bridge refuses it unless allowed.
+    State limits are sanity bounds (a vehicle past them is lost anyway). The command limits
+    are the vehicle's actuator limits: by default those of ``ActuatorLimits`` (Appendix A:
+    500 rpm, 25 deg rudders); both ends of a link with other limits build theirs with
+    :meth:`for_actuators`. Reverse rpm is legal on the wire (the thesis' cottle1993 mode uses
+    it); the bridge refuses it unless allowed.
     """
 
     speed_max_m_s: float = 100.0
     yaw_rate_max_rad_s: float = 10.0
     heading_max_rad: float = 2.0 * math.pi
     position_max_m: float = 1.0e7
-    rpm_max: float = 500.0
-    rudder_limit_rad: float = math.radians(25.0)
+    rpm_max: float = _ACTUATOR_DEFAULTS.rpm_max
+    rudder_limit_rad: float = _ACTUATOR_DEFAULTS.rudder_limit_rad
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'WireLimits.{f.name} must be finite and > 0, got {value!r}')
+
+    @classmethod
+    def for_actuators(cls, limits: ActuatorLimits) -> WireLimits:
+        """The wire limits of a vehicle with actuator ``limits`` (its rpm and rudder limits;
+        the state bounds are the defaults)."""
+        return cls(rpm_max=limits.rpm_max, rudder_limit_rad=limits.rudder_limit_rad)
 
 
 WIRE_LIMITS = WireLimits()
@@ -88,7 +101,7 @@ def _check_float(name: str, value: float, bound: float) -> None:
     if not math.isfinite(value):
         raise ProtocolError(f'{name} must be finite, got {value!r}')
     if abs(value) > bound:
-        raise ProtocolError(f'{name} must be in [-{bound!r}, {bound!r}], got {value!r}')
+        raise WireRangeError(name, value, bound)
 
 
 @dataclass(frozen=True)

@@ -1,8 +1,10 @@
-"""Command watchdog (pure: no clock of its own, the caller passes monotonic time in seconds).
+"""Age of the last command against a timeout: the timing core of a command watchdog (pure: no
+clock of its own, the caller passes monotonic time in seconds).
 
-Used by the vehicle emulator, the vehicle bridge and the plant node: when no fresh command was
-fed for longer than ``timeout_s`` the caller must apply its safe command (rudders 0, rpm to a
-safe value). A caller that checks every ``period_s`` reacts to a command loss within
+Used by the vehicle emulator and the vehicle bridge (the plant node has its own watchdog;
+its parameters are ``auv_dynamics.plant_node_params.CommandWatchdog``): when no fresh command
+was fed for longer than ``timeout_s`` the caller must apply its safe command (rudders 0, rpm to
+a safe value). A caller that checks every ``period_s`` reacts to a command loss within
 ``timeout_s + period_s`` of the last command.
 """
 from __future__ import annotations
@@ -11,10 +13,10 @@ import math
 
 from auv_bridge.errors import ConfigError
 
-__all__ = ['CommandWatchdog']
+__all__ = ['CommandAgeMonitor']
 
 
-class CommandWatchdog:
+class CommandAgeMonitor:
     """Trips when ``expired(t)`` sees more than ``timeout_s`` since the last ``feed``.
 
     Before the first ``feed`` the watchdog is expired (no command yet: stay safe) but that
@@ -25,7 +27,7 @@ class CommandWatchdog:
     def __init__(self, timeout_s: float) -> None:
         if not (isinstance(timeout_s, (int, float)) and math.isfinite(timeout_s)
                 and timeout_s > 0.0):
-            raise ConfigError(f'CommandWatchdog.timeout_s must be finite and > 0, got '
+            raise ConfigError(f'CommandAgeMonitor.timeout_s must be finite and > 0, got '
                               f'{timeout_s!r}')
         self.timeout_s = float(timeout_s)
         self.trips = 0

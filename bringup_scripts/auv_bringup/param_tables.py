@@ -14,15 +14,13 @@ import re
 from pathlib import Path
 
 from auv_autopilot.node_params import AutopilotNodeParams
+from auv_bridge.bridge_params import BridgeParams
 from auv_dynamics.param_schema import ParamSpec, param_specs
-from auv_dynamics.params import ActuatorLimits
 from auv_dynamics.plant_node_params import PlantNodeParams
 from auv_guidance.path_generator import PathGeneratorParams
 from auv_guidance.path_generator_node import NODE_DEFAULTS as GUIDANCE_DEFAULTS
 from auv_sonar_sim.localization import LocalizationParams
 from auv_sonar_sim.sonar import SonarParams
-
-from auv_bringup.graph_params import BRIDGE_SKIPS
 
 __all__ = ['tables', 'render', 'DOCS', 'main']
 
@@ -69,7 +67,7 @@ def tables() -> dict[str, str]:
                                  + param_specs(g['profile'], 'profile')),
         'sonar': render(param_specs(SonarParams, 'sonar')),
         'localization': render(param_specs(LocalizationParams, 'localization')),
-        'vehicle_bridge': render(param_specs(ActuatorLimits, 'limits', skip=set(BRIDGE_SKIPS))),
+        'vehicle_bridge': render(param_specs(BridgeParams)),
     }
 
 
