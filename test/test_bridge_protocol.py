@@ -181,6 +181,7 @@ def test_endpoints_are_loopback_unless_allowed() -> None:
 
 def test_pure_modules_do_not_import_rclpy() -> None:
     code = ('import sys, auv_bridge.protocol, auv_bridge.security, auv_bridge.watchdog, '
-            'auv_bridge.emulator; sys.exit(1 if "rclpy" in sys.modules else 0)')
+            'auv_bridge.emulator, auv_bridge.bridge_params; '
+            'sys.exit(1 if "rclpy" in sys.modules else 0)')
     assert subprocess.run([PYTHON, '-c', code], env=ros_env(), timeout=60,
                           check=False).returncode == 0
