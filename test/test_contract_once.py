@@ -23,9 +23,7 @@ PRODUCT = ['auv_dynamics', 'auv_autopilot', 'auv_guidance', 'auv_sonar_sim', 'au
            'bringup_scripts', 'bench']
 SKIP_PARTS = {'build', 'install', 'log', '__pycache__'}
 #: Copies still to be removed elsewhere: path -> why (keep this list short).
-ALLOWED: dict[str, str] = {
-    'auv_bridge/auv_bridge/protocol.py': 'WireLimits defaults: to come from ActuatorLimits',
-}
+ALLOWED: dict[str, str] = {}
 TOPIC_NAMES = {n.lstrip('/') for n in TOPICS.values()}  # relative; '/clock' -> 'clock'
 FRAMES = {FRAME_MAP, FRAME_BODY}
 
