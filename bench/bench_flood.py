@@ -1,11 +1,11 @@
 """Benchmark of the bridge link under a UDP flood (prints figures; no asserts on time).
 
-A lockstep V-2 mission (160 s simulated) over ``--plant bridge`` while ``test/udp_flood.py``
-sends garbage to both UDP ports from ``--sources`` loopback sockets for ``--seconds`` (5 s), as
-fast as one process can. Printed, with the load average: the flood rate, the mission's wall
-time and status, the largest gap between two odometry messages in the bag (recorder receive
-times), the link's lost datagrams (``rx_missing``) and how the flood was counted (read and
-discarded, dropped by the kernel) at the bridge and at the emulator.
+A lockstep V-2 mission (160 s simulated) over ``--plant bridge`` while
+``test/support/udp_flood.py`` sends garbage to both UDP ports from ``--sources`` loopback sockets
+for ``--seconds`` (5 s), as fast as one process can. Printed, with the load average: the flood
+rate, the mission's wall time and status, the largest gap between two odometry messages in the bag
+(recorder receive times), the link's lost datagrams (``rx_missing``) and how the flood was counted
+(read and discarded, dropped by the kernel) at the bridge and at the emulator.
 
 Run (ROS environment as in the Makefile; loopback only)::
 
@@ -25,7 +25,7 @@ from pathlib import Path
 
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / 'test'))
+sys.path.insert(0, str(REPO))  # the test package (test.auv_bridge.test_bridge_flood)
 
 
 def main() -> int:
@@ -35,7 +35,7 @@ def main() -> int:
     ap.add_argument('--sources', type=int, default=4)
     args = ap.parse_args()
     import numpy as np
-    import test_bridge_flood as flood
+    import test.auv_bridge.test_bridge_flood as flood
     from rosbags.highlevel import AnyReader
 
     from auv_bringup.errors import MissionError

@@ -1,30 +1,28 @@
-"""Session setup shared by all tests: loopback-only DDS and a per-session ROS_DOMAIN_ID.
+"""Session setup shared by all tests: loopback-only DDS, one ROS_DOMAIN_ID, the fast tier.
 
 The environment is set here, before any test imports rclpy, so in-process nodes and the node
-processes started through the `procs` fixture both stay on this machine.
+processes started through the `procs` fixture both stay on this machine and in this session's
+domain (:mod:`test.support.ros_env`, the one place that computes it).
 """
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test.support.processes import ProcessGroup
+from test.support.ros_env import clean_shared_memory, ros_environment
+from test.support.tiers import mark_fast_tier
 
-from ros_harness import (
-    ProcessGroup, clean_shared_memory, ros_environment, session_domain_id)
-
-DOMAIN_ID = session_domain_id()
-os.environ.update(ros_environment(DOMAIN_ID))
+os.environ.update(ros_environment())
 
 
 @pytest.fixture(scope='session')
 def ros_env() -> dict[str, str]:
     """Environment for node processes (LOCALHOST discovery, this session's domain)."""
-    return ros_environment(DOMAIN_ID)
+    return ros_environment()
 
 
 @pytest.fixture
@@ -44,6 +42,15 @@ def rclpy_context() -> Iterator[None]:
     rclpy.try_shutdown()
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line('markers', 'fast: the fast tier (`make test-fast`; test/support/'
+                                       'tiers.py): no ROS process, no DDS, no long run')
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    mark_fast_tier(items)
+
+
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     """Remove shared-memory files left behind by killed node processes (only dead ones)."""
     clean_shared_memory()
@@ -51,7 +58,7 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
 
 def pytest_terminal_summary(terminalreporter, exitstatus: int, config) -> None:  # type: ignore[no-untyped-def]
     """Print how many fuzzed / bad inputs each fuzz test tried."""
-    from fuzz_report import COUNTS
+    from test.support.fuzz_report import COUNTS
     if COUNTS:
         terminalreporter.section('fuzzed and bad inputs tried')
         for kind, n in sorted(COUNTS.items()):

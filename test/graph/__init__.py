@@ -1,0 +1,1 @@
+"""Multi-node runs: node processes in lockstep, namespaces, conformance, thesis figures."""

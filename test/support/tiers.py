@@ -1,0 +1,3 @@
+"""placeholder"""
+def mark_fast_tier(items):
+    pass

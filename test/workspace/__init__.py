@@ -1,0 +1,1 @@
+"""The workspace: ament lookups, colcon build, messages, lint and types, docs links."""
