@@ -11,7 +11,7 @@ DEMO_OUT ?= $(ROOT)/out/demo
 ROS_ENV := ROS_AUTOMATIC_DISCOVERY_RANGE=$${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST} \
 	AMENT_PREFIX_PATH=$(VENV) RMW_IMPLEMENTATION=rmw_fastrtps_cpp PATH=$(VENV)/bin:$$PATH
 
-.PHONY: setup demo test bench clean distclean
+.PHONY: setup demo test test-fast bench clean distclean
 setup: $(VENV)/.stamp-packages
 
 $(VENV)/.stamp-venv:
@@ -44,6 +44,10 @@ demo: setup
 
 test: setup
 	$(ROS_ENV) $(PY) -m pytest test -q -p no:cacheprovider
+
+# The fast tier: no ROS, no long runs (test/support/tiers.py); under a minute on 2 cores.
+test-fast: setup
+	$(ROS_ENV) $(PY) -m pytest test -q -p no:cacheprovider -m fast
 
 bench: setup
 	$(ROS_ENV) $(PY) bench/bench_dynamics.py

@@ -14,7 +14,7 @@ import pytest
 
 from test.support.processes import ProcessGroup
 from test.support.ros_env import clean_shared_memory, ros_environment
-from test.support.tiers import mark_fast_tier
+from test.support.tiers import mark_fast_tier, outside_fast_tier
 
 os.environ.update(ros_environment())
 
@@ -49,6 +49,13 @@ def pytest_configure(config: pytest.Config) -> None:
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     mark_fast_tier(items)
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """Under ``-m fast`` the full-tier-only directories and modules are not even imported."""
+    if config.getoption('markexpr') == 'fast' and outside_fast_tier(collection_path):
+        return True
+    return None
 
 
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
