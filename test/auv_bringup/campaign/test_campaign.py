@@ -10,8 +10,11 @@ import time
 from pathlib import Path
 from typing import Any
 
+import matplotlib.image as mpimg
+import numpy as np
 import pytest
 import yaml
+from matplotlib.figure import Figure
 
 from auv_bringup import campaign as campaign_cli
 from auv_bringup import sim
@@ -104,9 +107,63 @@ def test_wilson_interval() -> None:
     assert lo == pytest.approx(0.4385, abs=1e-4)
 
 
-def test_campaign_outputs_and_runs_equal_auv_sim(tmp_path: Path) -> None:
+def _capture_figures(monkeypatch: pytest.MonkeyPatch) -> dict[str, Figure]:
+    """Every figure saved from now on, by file stem (kept after plt.close for inspection)."""
+    figs: dict[str, Figure] = {}
+    save = Figure.savefig
+
+    def capture(fig: Figure, fname: Any, *args: Any, **kwargs: Any) -> None:
+        figs[Path(fname).stem] = fig
+        save(fig, fname, *args, **kwargs)
+
+    monkeypatch.setattr(Figure, 'savefig', capture)
+    return figs
+
+
+def _check_figures(figs: dict[str, Figure], out: Path, summary: dict[str, Any],
+                   records: list[dict[str, Any]]) -> None:
+    """The four campaign figures draw the campaign's numbers, at their size (100 dpi)."""
+    assert set(figs) == {'success_rate', 'outcomes', 'closest_approach', 'failed_fields'}
+    for name, fig in figs.items():
+        png = mpimg.imread(out / 'figures' / f'{name}.png')
+        w, h = fig.get_size_inches() * 100
+        assert png.shape[:2] == (round(h), round(w)), name
+        assert np.ptp(png[..., :3]) > 0.5, f'{name} is blank'  # white paper, dark ink
+    groups = [g for g in summary['groups'].values() if g['family'] != 'all']
+    # success rate: one bar per (variant, family) at the group's rate, on a 0..1 axis
+    ax = figs['success_rate'].axes[0]
+    heights = sorted(np.nan_to_num([r.get_height() for r in ax.patches], nan=-1.0))
+    want = sorted(-1.0 if g['success_rate'] is None else g['success_rate'] for g in groups)
+    np.testing.assert_allclose(heights, want, rtol=0, atol=1e-12)
+    assert ax.get_ylim() == (0.0, 1.0)
+    # outcomes: per group a stack of the outcome fractions, summing to 1
+    stacks: dict[float, float] = {}
+    for r in figs['outcomes'].axes[0].patches:
+        stacks[r.get_x()] = stacks.get(r.get_x(), 0.0) + r.get_height()
+    assert len(stacks) == len(groups)
+    np.testing.assert_allclose(list(stacks.values()), 1.0, rtol=0, atol=1e-12)
+    # closest approach: one step histogram per variant (its counts) and the R_avoid line
+    ax = figs['closest_approach'].axes[0]
+    ranges = {v: [r['metrics']['min_mine_range_vehicle_m'] for r in records
+                  if r['variant'] == v] for v in sorted({r['variant'] for r in records})}
+    bins = np.linspace(0.0, max(x for v in ranges.values() for x in v) * 1.02, 40)
+    peaks = [max(p.get_xy()[:, 1]) for p in ax.patches]
+    assert peaks == [np.histogram(v, bins)[0].max() for v in ranges.values()]
+    assert [line.get_xdata()[0] for line in ax.lines] == summary['avoid_range_m']
+    # failed fields: one titled map per run that did not succeed
+    maps = [a for a in figs['failed_fields'].axes if a.axison]
+    failed = [r for r in records if not r['success']]
+    assert len(maps) == max(1, min(len(failed), 24))
+    if failed:
+        assert sorted(a.get_title().rsplit(': ', 1)[1] for a in maps) == \
+            sorted(r['outcome'] for r in failed)
+
+
+def test_campaign_outputs_and_runs_equal_auv_sim(tmp_path: Path,
+                                                 monkeypatch: pytest.MonkeyPatch) -> None:
     path = _write(tmp_path, SMALL)
     out = tmp_path / 'out'
+    figs = _capture_figures(monkeypatch)
     summary = run_campaign(load_campaign(path), out, workers=2, campaign_file=path)
     rows = list(csv.DictReader((out / 'runs.csv').open()))
     assert len(rows) == 4
@@ -127,10 +184,9 @@ def test_campaign_outputs_and_runs_equal_auv_sim(tmp_path: Path) -> None:
     assert g['clear_start_violations'] == sum(r['outcome'] == 'violation' for r in clear)
     assert 'improved' in summary['table']
     assert (out / 'summary.json').exists()
-    for f in ('success_rate', 'outcomes', 'closest_approach', 'failed_fields'):
-        assert (out / 'figures' / f'{f}.png').stat().st_size > 1000
     # A sample of runs, replayed by auv-sim from cases/<id>.yaml: the same metrics exactly.
     records = read_jsonl(out / 'runs.jsonl')
+    _check_figures(figs, out, summary, records)
     for rec in records[::3]:
         d = tmp_path / f"sim-{rec['case_id']}"
         assert sim.main([str(out / 'cases' / f"{rec['case_id']}.yaml"), '--out', str(d),
