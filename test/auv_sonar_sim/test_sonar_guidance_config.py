@@ -13,7 +13,6 @@ from auv_sonar_sim.sonar import SonarParams
 from test.support.paths import REPO
 
 
-
 def _check(obj: Any, params: dict[str, Any]) -> None:
     for key, val in params.items():
         if isinstance(val, dict):

@@ -10,7 +10,6 @@ from test.support.ros2_run import NODE_PACKAGES
 from test.support.paths import REPO
 
 
-
 def test_colcon_build_gives_the_ros2_run_layout(tmp_path: Path) -> None:
     venv = Path(sys.prefix)
     env = dict(os.environ, AMENT_PREFIX_PATH=str(venv), CMAKE_PREFIX_PATH=str(venv),

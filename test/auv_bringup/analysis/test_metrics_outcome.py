@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 
+import pytest
 import yaml
 
 from auv_bringup.metrics import OUTCOMES, compute_metrics
 from auv_bringup.offline import run_offline
 from auv_bringup.scenario import load_scenario, scenario_from_dict
+from auv_dynamics.units import to_ft
 from test.support.paths import REPO
-
 
 
 def test_planned_field_is_a_success_with_time_and_length() -> None:
@@ -23,9 +24,30 @@ def test_planned_field_is_a_success_with_time_and_length() -> None:
     d = [math.hypot(x - goal.x_m, y - goal.y_m) for x, y in zip(rec.x_m, rec.y_m, strict=True)]
     first = next(i for i, v in enumerate(d) if v <= sc.goal_radius_m)
     assert m['time_to_goal_s'] == rec.t_s[first] - rec.t_s[0]
-    # a detour: longer than the 43.1 m straight line, shorter than half again
-    assert 1.0 < m['path_length_ratio'] < 1.5
+    # the README's demo table (planned row): 22.4 ft, 70.8 s, 1.04 (as rounded there)
+    assert to_ft(m['min_mine_range_vehicle_m']) == pytest.approx(22.4, abs=0.05)
+    assert m['time_to_goal_s'] == pytest.approx(70.8, abs=0.05)
+    # a detour: longer than the 43.1 m straight line, by 4 %
+    assert m['path_length_ratio'] == pytest.approx(1.04, abs=0.005)
     assert m['outcome'] in OUTCOMES
+
+
+@pytest.mark.parametrize(('mode', 'outcome', 'closest_ft', 'time_to_goal_s', 'length_ratio'), [
+    ('improved', 'violation', 16.4, None, 1.47), ('cottle1993', 'violation', 14.7, 77.8, 1.14)])
+def test_demo_field_in_the_thesis_modes_is_as_quoted(mode: str, outcome: str,
+                                                     closest_ft: float,
+                                                     time_to_goal_s: float | None,
+                                                     length_ratio: float) -> None:
+    """The README's demo table, the reflexive rows: outcome, the vehicle's closest approach
+    (one decimal quoted: +-0.05 ft), time to goal (+-0.05 s) and path length ratio (+-0.005)."""
+    d = yaml.safe_load((REPO / 'scenarios' / 'planned_ten_random_mines.yaml').read_text())
+    d['guidance']['avoidance']['mode'] = mode
+    m = compute_metrics(run_offline(scenario_from_dict(d)))
+    assert m['outcome'] == outcome
+    assert to_ft(m['min_mine_range_vehicle_m']) == pytest.approx(closest_ft, abs=0.05)
+    assert m['time_to_goal_s'] == (None if time_to_goal_s is None
+                                   else pytest.approx(time_to_goal_s, abs=0.05))
+    assert m['path_length_ratio'] == pytest.approx(length_ratio, abs=0.005)
 
 
 def test_blocked_ring_ends_blocked_and_clear() -> None:

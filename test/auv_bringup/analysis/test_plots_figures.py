@@ -16,7 +16,6 @@ from auv_dynamics.units import M_TO_FT
 from test.support.paths import REPO
 
 
-
 def avoidance_record() -> MissionRecord:
     """A path bending 6 m east around a mine at (50, 1) and a vehicle lagging it."""
     n = 800

@@ -272,7 +272,6 @@ def test_set_on_auv_mission_is_validated(tmp_path: Path,
     assert not (tmp_path / 'm' / 'bag').exists()
 
 
-
 @pytest.mark.parametrize('name', ['thesis_montecarlo.yaml', 'planner_options.yaml'])
 def test_shipped_campaigns_resolve(name: str) -> None:
     c = load_campaign(REPO / 'campaigns' / name)
