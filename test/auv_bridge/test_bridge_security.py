@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import random
+import re
 from pathlib import Path
 
 import pytest
@@ -58,7 +59,9 @@ def test_keygen_writes_a_private_random_key(tmp_path: Path) -> None:
     assert keygen_main([str(path)]) == 0
     assert path.stat().st_mode & 0o777 == 0o600
     key = load_key(path)
-    assert len(key) == 64 and int(key, 16) >= 0  # 32 random bytes as hex
+    assert re.fullmatch(rb'[0-9a-f]{64}', key)  # 32 random bytes as lowercase hex
+    assert keygen_main([str(tmp_path / 'other')]) == 0
+    assert load_key(tmp_path / 'other') != key  # random: equal with probability 2**-256
     with pytest.raises(FileExistsError):
         write_key_file(path)  # never overwrites an existing key
     with pytest.raises(SystemExit):

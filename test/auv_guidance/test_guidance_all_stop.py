@@ -48,11 +48,18 @@ def _ahead(mode: str) -> dict[str, object]:
         'minefield': {'mines': [{'x': 3.17, 'y': 0.0}]}}
 
 
-@pytest.mark.parametrize(('case', 'mode', 'min_after_m'), [
-    (_grid, 'improved', 2.0), (_grid, 'cottle1993', 1.35),
-    (_ahead, 'improved', 0.1), (_ahead, 'cottle1993', 0.1)])
-def test_all_stop_holds_clear_instead_of_coasting(case, mode: str,  # type: ignore[no-untyped-def]
-                                                  min_after_m: float) -> None:
+# docs/guidance_sonar.md (ALL_STOP table), per case: the latch (s, m from the nearest mine),
+# the closest approach after it (m), when the range reaches R_avoid + margin (s) and the least
+# range from then on (m); quoted to 0.1 s and 0.01 m, so asserted within half of that.
+QUOTED = {(_grid, 'improved'): (7.1, 3.02, 2.16, 40.6, 7.02),
+          (_grid, 'cottle1993'): (6.9, 3.04, 1.53, 45.6, 7.02),
+          (_ahead, 'improved'): (0.3, 2.99, 0.21, 31.1, 7.02),
+          (_ahead, 'cottle1993'): (0.3, 2.99, 0.21, 31.1, 7.02)}
+
+
+@pytest.mark.parametrize(('case', 'mode'), list(QUOTED))
+def test_all_stop_holds_clear_instead_of_coasting(case, mode: str) -> None:  # type: ignore[no-untyped-def]
+    latch_s, latch_m, min_after_m, clear_s, then_m = QUOTED[(case, mode)]
     sc = scenario_from_dict(case(mode))
     r = run_offline(sc)
     mines = np.asarray(sc.minefield.positions_m)
@@ -65,17 +72,19 @@ def test_all_stop_holds_clear_instead_of_coasting(case, mode: str,  # type: igno
     after = rng[k:]
     print(f'{sc.name} {mode}: latch t={r.t_s[k]:.1f} s at {rng[k]:.3f} m, min after '
           f'{after.min():.3f} m, end {after[-1]:.2f} m')  # before the asserts
-    assert r.t_s[k] < 10.0  # latched early (7.1 s grid, 0.3 s ahead)
+    assert r.t_s[k] == pytest.approx(latch_s, abs=0.05)  # latched early
+    assert rng[k] == pytest.approx(latch_m, abs=0.005)
     assert np.all(np.asarray(r.mode)[k:-1] == ReferenceMode.ALL_STOP)  # latched to the end
     # steerage way: the reference keeps the slow speed (0.1 U, at least 1 ft/s), never zero
     ref_speed = np.asarray(r.ref_speed_m_s)[k:-1]
     assert np.all(ref_speed > 0.0)
     assert ref_speed[-1] == pytest.approx(ft(1.0))
-    assert after.min() >= min_after_m
+    assert after.min() == pytest.approx(min_after_m, abs=0.005)
     assert after.min() <= rng[k]  # (the bound is not vacuous: the turn does lose range)
     # it does not go on towards the mine: it leaves to clear water and stays there
     out = np.flatnonzero(after >= CLEAR)
     assert len(out) > 0
-    assert r.t_s[k + out[0]] < 60.0
+    assert r.t_s[k + out[0]] == pytest.approx(clear_s, abs=0.05)
     assert after[out[0]:].min() >= CLEAR - 0.1
+    assert after[out[0]:].min() == pytest.approx(then_m, abs=0.005)
     assert after[-1] > rng[k] + 5.0
