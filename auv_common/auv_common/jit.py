@@ -3,7 +3,7 @@
 The decorated function stays the one implementation: nodes, ``auv-sim`` and campaigns all call
 it, compiled or not. Compilation is ``numba.njit(cache=True)`` without fastmath (IEEE
 semantics, no reassociation or fused multiply-add), so compiled and interpreted calls give
-the same floats (test/test_offline_reference.py).
+the same floats (test/auv_bringup/engine/test_offline_reference.py).
 
 Compilation is opt-in and lazy: :func:`enable_jit` (called by the offline engine,
 ``auv_bringup.engine.offline.run_offline``) allows it; numba is then imported (about 0.4 s) and the

@@ -4,7 +4,7 @@
 # Plant's dt_s (RK4 substep), dt_s the control step each command is held for.
 # The vehicle coefficients are VehicleParams.from_thesis() (Appendix A, converted from
 # feet/slugs once), built by the node itself: they are not parameters. Every key here is a
-# parameter the node declares, at its default (test/test_params_schema.py checks both);
+# parameter the node declares, at its default (test/auv_common/test_params_schema.py checks both);
 # a key the node does not declare makes it exit with code 2. Reference: docs/parameters.md.
 plant:
   ros__parameters:

@@ -2,7 +2,7 @@
 
 The docs (docs/nodes_plant_autopilot.md, docs/nodes_guidance_sonar.md, docs/bridge.md) hold
 each table between ``<!-- params:<table> -->`` and ``<!-- /params:<table> -->``;
-``test/test_params_schema.py`` checks that they equal :func:`tables`, and
+``test/auv_common/test_params_schema.py`` checks that they equal :func:`tables`, and
 ``python -m auv_bringup.scenario.param_tables --write`` rewrites them. Parameters a node declares
 itself (topics, input checks, the path generator's mode and waypoint arrays, ...) are in
 hand-written tables next to these.
