@@ -369,7 +369,8 @@ def test_an_unknown_params_file_key_exits_2_naming_it(
                                    ['-p', 'plant:vehicle.mass_kg:=9999.0']])
 def test_an_unknown_command_line_parameter_exits_2_naming_it(given: list[str]) -> None:
     run = subprocess.run([str(ros2_run_path('auv_dynamics', 'plant')), '--ros-args',
-                          '-p', 'lockstep:=true', *given], env=ros_environment(), capture_output=True,
+                          '-p', 'lockstep:=true', *given], env=ros_environment(),
+                         capture_output=True,
                          text=True, timeout=60, check=False)
     assert run.returncode == 2, run.stdout + run.stderr
     assert "invalid configuration: unknown parameter(s) ['vehicle.mass_kg']" in run.stderr

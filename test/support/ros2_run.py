@@ -8,7 +8,8 @@ from ament_index_python.packages import get_package_prefix, get_package_share_di
 
 from test.support.waiting import spin_until
 
-__all__ = ['NODE_PACKAGES', 'ROS_PACKAGES', 'package_executables', 'ros2_run_path', 'ros_args', 'spin_until']
+__all__ = ['NODE_PACKAGES', 'ROS_PACKAGES', 'package_executables', 'ros2_run_path', 'ros_args',
+           'spin_until']
 
 NODE_PACKAGES = ['auv_dynamics', 'auv_autopilot', 'auv_guidance', 'auv_sonar_sim', 'auv_bridge']
 #: Every ament_python package of the workspace: the contract and the node packages.
