@@ -404,6 +404,8 @@ def main(args: list[str] | None = None) -> int:
         unknown = unknown_parameters(node)
         if unknown:
             raise ConfigError(f'invalid configuration: unknown parameter(s) {unknown}')
+        from auv_dynamics.graph_guard import attach_graph_guard
+        attach_graph_guard(node)  # a second graph in the domain: docs/usage.md
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -353,6 +353,8 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
             unknown = unknown_parameters(node)
             if unknown:
                 raise ValueError(f'unknown parameter(s) {unknown}')
+            from auv_dynamics.graph_guard import attach_graph_guard  # imports this module
+            attach_graph_guard(node)  # a second graph in the domain: docs/usage.md
         except (ValueError, ParameterException) as exc:
             rclpy.logging.get_logger(name).fatal(f'invalid configuration: {exc}')
             return 2

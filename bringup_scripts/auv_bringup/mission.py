@@ -31,6 +31,7 @@ from auv_bringup.graph_params import (
 )
 from auv_bringup.offline import mission_meta
 from auv_bringup.cli_args import add_figure_arguments
+from auv_bringup.domain_guard import add_domain_argument, apply_domain_id, runner_node_name
 from auv_bringup.overrides import add_override_arguments, load_scenario_with
 from auv_bringup.scenario import Scenario
 from auv_bringup.supervise import (
@@ -223,6 +224,10 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
         if failure is None and signals.first is not None:
             failure = stopped(signals.first)
     status = end_status(failure, run.end_reason)
+    if getattr(failure, 'before_start', False):  # refused before its graph started: no bag
+        from auv_bringup.metrics import write_metrics
+        write_metrics(out_dir / 'metrics.json', status)
+        raise failure  # type: ignore[misc]
     try:
         result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime,
                           status=status, namespace=namespace, units=units, fmt=fmt)
@@ -285,7 +290,7 @@ class _Run:
             # No rclpy signal handlers: StopSignals owns SIGINT/SIGTERM (rclpy's would shut the
             # context down under the executor, racing the runner's own stop).
             rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-            self.node = rclpy.create_node('auv_mission', context=self.context,
+            self.node = rclpy.create_node(runner_node_name(), context=self.context,
                                           namespace=namespace or None)
         finally:
             for k, v in caller.items():
@@ -308,6 +313,9 @@ class _Run:
         from auv_msgs.msg import MineEstimate, MineEstimates
 
         from auv_dynamics.ros_common import FRAME_MAP, QOS_LATCHED, TOPICS
+        from auv_bringup.domain_guard import RunGuard  # another graph on these topics: refused
+        self.guard = RunGuard(self.node, self.namespace)
+        self.guard.before_start(self.check)  # before this run has anything on them
         truth = MineEstimates()
         truth.header.frame_id = FRAME_MAP
         truth.mines = [MineEstimate(id=int(i), x_m=float(p[0]), y_m=float(p[1]))
@@ -347,6 +355,7 @@ class _Run:
         while time.monotonic() < settle:
             self.executor.spin_once(timeout_sec=0.05)
             self.check()
+        self.guard.adopt()  # the endpoints on the graph's topics now are this run's
 
     def _plausible(self, stamp: int, latest_ns: int) -> bool:
         """Whether a stamp can be the graph's own time (docs/reliability.md, "Supervision").
@@ -404,6 +413,7 @@ class _Run:
         self.node.create_subscription(DiagnosticArray, TOPICS['diagnostics'], on_diagnostics,
                                       QOS_STREAM)
         self.node.create_subscription(Odometry, TOPICS['odometry'], on_odometry, QOS_STREAM)
+        self.guard.adopt(only_mine=True)
         self.stamp_wall = last_print = time.monotonic()
         end_ns = round(self.sc.duration_s * 1e9)
         end_wall = time.monotonic() + self.sc.duration_s
@@ -427,6 +437,7 @@ class _Run:
             self.check()
             now = time.monotonic()
             self._check_alive()
+            self.guard.check()  # another graph's node on the topics: ForeignGraphError
             if self.plant_failure:
                 raise failed('plant_step_failed', f'the plant step failed at t = '
                               f'{self._sim_time_s():.1f} s: {self.plant_failure}')
@@ -561,6 +572,8 @@ def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
         record = read_mission(bag, join='latest', meta=meta, namespace=namespace)
     else:
         record = mission_rows(read_mission(bag, meta=meta, namespace=namespace), sc)
+    from auv_bringup.domain_guard import own_truth
+    record = own_truth(record, sc)  # never another run's latched truth
     metrics = compute_metrics(record, wall_time_s=run_wall_s)
     metrics.update(status or {})
     write_metrics(out_dir / 'metrics.json', metrics)
@@ -577,7 +590,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog='auv-mission', description=__doc__.splitlines()[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog='example:\n  auv-mission '
-        'scenarios/V-5_ten_random_mines.yaml --out out/V-5 --units ft')
+        'scenarios/V-5_ten_random_mines.yaml --out out/V-5 --units ft\n'
+        '  auv-mission scenarios/V-3_four_mines.yaml --out out/V-3 --domain-id auto  '
+        '# beside another run')
     ap.add_argument('scenario', type=Path, help='scenario YAML file (see README)')
     ap.add_argument('--out', type=Path, required=True,
                     help='output directory (bag/, metrics.json, figures/, params/, logs/); '
@@ -592,10 +607,13 @@ def main(argv: list[str] | None = None) -> int:
     add_figure_arguments(ap)
     ap.add_argument('--namespace', default='', metavar='NS',
                     help='ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in '
-                         'the same domain (default: none, topics /auv/...)')
+                         'the same domain (default: none, topics /auv/...); a run that finds '
+                         'another graph on its topics is refused (exit 2)')
+    add_domain_argument(ap)
     add_override_arguments(ap)
     args = ap.parse_args(argv)
     try:
+        apply_domain_id(args.domain_id)
         sc = load_scenario_with(args.scenario, args.set, args.seed)
         print(f'auv-mission: {sc.name} ({sc.duration_s:.0f} s simulated) -> {args.out}',
               flush=True)

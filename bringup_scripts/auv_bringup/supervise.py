@@ -31,7 +31,7 @@ __all__ = ['END_REASONS', 'STOP_SIGNALS', 'StopSignals', 'Stopped', 'child_preex
 #: ``end_reason`` in metrics.json: the first two complete a run (``run_status: complete``),
 #: every other one cuts it short (``run_status: cut_short``, non-zero exit).
 END_REASONS = ('duration', 'finished', 'stalled', 'node_exited', 'plant_step_failed',
-               'signal', 'startup_failed', 'error')
+               'signal', 'startup_failed', 'foreign_graph', 'error')
 
 STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
 _PR_SET_PDEATHSIG = 1
