@@ -38,8 +38,9 @@ from rclpy.publisher import Publisher
 
 from auv_dynamics.ros_common import QOS_STREAM, TOPICS, diagnostic
 
-__all__ = ['GRAPH_NODE_NAMES', 'RUNNER_PREFIX', 'UNKNOWN_NODE', 'SHARED_TOPICS', 'CHECK_PERIOD_S', 'FIXES', 'Endpoint',
-           'GraphGuard', 'attach_graph_guard', 'endpoints', 'gid_text']
+__all__ = ['GRAPH_NODE_NAMES', 'RUNNER_PREFIX', 'UNKNOWN_NODE', 'SHARED_TOPICS',
+           'CHECK_PERIOD_S', 'FIXES', 'Endpoint', 'GraphGuard', 'attach_graph_guard',
+           'endpoints', 'gid_text']
 
 #: Node names of this project's graph (the recorder's too).
 GRAPH_NODE_NAMES = frozenset({'plant', 'autopilot', 'path_generator', 'sonar', 'localization',
