@@ -317,3 +317,26 @@ def test_a_node_started_by_hand_refuses_a_foreign_graphs_publisher(autopilot_by_
     finally:
         ours.close()
         theirs.close()
+
+
+def test_of_two_runners_listening_together_the_earlier_one_flies(domain_env: dict[str, str]
+                                                                ) -> None:
+    """Both runners are in their listen, before either has an endpoint on the graph's topics:
+    the names carry when each process started, and only the later one is refused."""
+    from auv_bringup.domain_guard import ForeignGraphError, RunGuard
+    earlier, later = _Nodes(domain_env), _Nodes(domain_env)
+    try:
+        first = earlier.node('auv_mission_1000_11')
+        second = later.node('auv_mission_2000_22')
+        assert later.spin_until(lambda: ('auv_mission_1000_11', '/') in
+                                second.get_node_names_and_namespaces(), 10.0)
+        with pytest.raises(ForeignGraphError, match=r'node /auv_mission_1000_11 of another run') \
+                as refused:
+            RunGuard(second, '').before_start()
+        assert refused.value.before_start and refused.value.exit_code == 2
+        t0 = time.monotonic()
+        RunGuard(first, '').before_start()  # sees the later one, and flies
+        assert time.monotonic() - t0 < 2.0
+    finally:
+        earlier.close()
+        later.close()

@@ -51,7 +51,7 @@ __all__ = ['AUTO_DOMAINS', 'LISTEN_S', 'ForeignGraphError', 'RunGuard', 'add_dom
 #: candidate [s]. Discovery on the loopback takes well under 0.5 s.
 LISTEN_S = 1.0
 #: After a foreign graph node was seen: how long to wait for one of its topics [s].
-NAME_TOPIC_S = 1.0
+NAME_TOPIC_S = 0.5
 #: ``--domain-id auto`` candidates: the upper range ROS recommends on Linux (its UDP ports stay
 #: below the ephemeral ports) and outside the 1-200 that ``auv-mission`` and the tests take by
 #: process id when ROS_DOMAIN_ID is not set.
@@ -73,10 +73,28 @@ class ForeignGraphError(MissionError):
         self.before_start = before_start
 
 
+_IMPORTED_MS = time.time_ns() // 1_000_000
+
+
+def _process_start_ms() -> int:
+    """When this process started (Unix time, ms; 10 ms resolution), from /proc; else when this
+    module was imported."""
+    try:
+        with open('/proc/self/stat') as f:  # field 22, starttime, in clock ticks after boot
+            ticks = int(f.read().rsplit(')', 1)[1].split()[19])
+        with open('/proc/stat') as f:
+            boot_s = next(int(line.split()[1]) for line in f if line.startswith('btime '))
+        return boot_s * 1000 + ticks * 1000 // os.sysconf('SC_CLK_TCK')
+    except (OSError, ValueError, IndexError, StopIteration):
+        return _IMPORTED_MS
+
+
 def runner_node_name() -> str:
-    """The runner's node name, ``auv_mission_<start ms>_<pid>``: the run's identifier."""
+    """The runner's node name, ``auv_mission_<process start ms>_<pid>``: the run's identifier.
+    Of two runners that see each other before either started its graph, the one whose process
+    started first flies (a run started a second later may get to its node first)."""
     from auv_dynamics.graph_guard import RUNNER_PREFIX
-    return f'{RUNNER_PREFIX}{time.time_ns() // 1_000_000}_{os.getpid()}'
+    return f'{RUNNER_PREFIX}{_process_start_ms()}_{os.getpid()}'
 
 
 def _runner_order(name: str) -> tuple[int, int] | None:
