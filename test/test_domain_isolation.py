@@ -206,6 +206,7 @@ def test_another_graphs_node_appearing_mid_run_stops_the_run(tmp_path: Path,
     assert all(f in lines[0] for f in FIXES), lines[0]
     metrics = json.loads((tmp_path / 'out' / 'metrics.json').read_text())
     assert (metrics['run_status'], metrics['end_reason']) == ('cut_short', 'foreign_graph')
+    print(f'stopped after {stopped_after_s:.2f} s')
 
 
 def test_another_nodes_latched_truth_is_warned_about_and_not_used(
@@ -298,6 +299,7 @@ def test_a_node_started_by_hand_refuses_a_foreign_graphs_publisher(autopilot_by_
         assert ours.spin_until(lambda: any(s.level == DiagnosticStatus.ERROR for s in statuses),
                                10.0), proc.output()
         reported_after_s = time.monotonic() - t0
+        print(f'reported after {reported_after_s:.2f} s')
         error = next(s for s in statuses if s.level == DiagnosticStatus.ERROR)
         assert f'another graph is on {topic}: {ns}/plant' in error.message, error.message
         assert all(f in error.message for f in ('--namespace NAME', 'ROS_DOMAIN_ID'))
