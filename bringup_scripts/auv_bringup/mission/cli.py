@@ -14,6 +14,7 @@ from pathlib import Path
 
 from auv_bringup.analysis.figure_args import add_figure_arguments
 from auv_bringup.errors import BringupError
+from auv_bringup.mission.domain_guard import add_domain_argument, apply_domain_id
 from auv_bringup.mission.runner import run_mission
 from auv_bringup.scenario.overrides import add_override_arguments, load_scenario_with
 
@@ -25,7 +26,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog='auv-mission', description=__doc__.splitlines()[0],
         formatter_class=argparse.RawDescriptionHelpFormatter, epilog='example:\n  auv-mission '
-        'scenarios/V-5_ten_random_mines.yaml --out out/V-5 --units ft')
+        'scenarios/V-5_ten_random_mines.yaml --out out/V-5 --units ft\n'
+        '  auv-mission scenarios/V-3_four_mines.yaml --out out/V-3 --domain-id auto  '
+        '# beside another run')
     ap.add_argument('scenario', type=Path, help='scenario YAML file (see README)')
     ap.add_argument('--out', type=Path, required=True,
                     help='output directory (bag/, metrics.json, figures/, params/, logs/); '
@@ -40,10 +43,13 @@ def main(argv: list[str] | None = None) -> int:
     add_figure_arguments(ap)
     ap.add_argument('--namespace', default='', metavar='NS',
                     help='ROS namespace of the whole graph, e.g. /auv2 for a second vehicle in '
-                         'the same domain (default: none, topics /auv/...)')
+                         'the same domain (default: none, topics /auv/...); a run that finds '
+                         'another graph on its topics is refused (exit 2)')
+    add_domain_argument(ap)
     add_override_arguments(ap)
     args = ap.parse_args(argv)
     try:
+        apply_domain_id(args.domain_id)
         sc = load_scenario_with(args.scenario, args.set, args.seed)
         print(f'auv-mission: {sc.name} ({sc.duration_s:.0f} s simulated) -> {args.out}',
               flush=True)

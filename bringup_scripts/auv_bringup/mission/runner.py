@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from auv_bringup.engine.offline import mission_meta
+from auv_bringup.mission.domain_guard import RunGuard, own_truth, runner_node_name
 from auv_bringup.errors import BringupError, MissionError
 from auv_bringup.mission.bridge import start_bridge
 from auv_bringup.mission.dds import FASTDDS_PROFILE_ENV, fastdds_profile
@@ -90,6 +91,10 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
         if failure is None and signals.first is not None:
             failure = stopped(signals.first)
     status = end_status(failure, run.monitor.end_reason)
+    if getattr(failure, 'before_start', False):  # refused before its graph started: no bag
+        from auv_bringup.analysis.metrics import write_metrics
+        write_metrics(out_dir / 'metrics.json', status)
+        raise failure  # type: ignore[misc]
     try:
         result = _analyse(sc, out_dir, bag, run.run_wall_s, figures, realtime=realtime,
                           status=status, namespace=namespace, units=units, fmt=fmt)
@@ -158,7 +163,7 @@ class _Run:
             # No rclpy signal handlers: StopSignals owns SIGINT/SIGTERM (rclpy's would shut the
             # context down under the executor, racing the runner's own stop).
             rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-            self.node = rclpy.create_node('auv_mission', context=self.context,
+            self.node = rclpy.create_node(runner_node_name(), context=self.context,
                                           namespace=self.namespace or None)
         finally:
             for k, v in caller.items():
@@ -170,6 +175,8 @@ class _Run:
 
     def start(self, bag: Path, storage: str, plant: str) -> None:
         """Start the recorder, then the nodes; wait until the graph is discovered."""
+        self.guard = RunGuard(self.node, self.namespace)  # another graph on these topics
+        self.guard.before_start(self.check)  # is refused before this run has anything there
         self._publish_truth()
         meta_json = self.out_dir / 'params' / 'mission_meta.json'
         meta_json.write_text(json.dumps(mission_meta(self.sc).to_dict()))
@@ -189,6 +196,7 @@ class _Run:
                          realtime=self.realtime, ns_args=ns_args)
         wait_line(recorder, 'recorder ready', 30.0, self.check)
         self._wait_discovery()
+        self.guard.adopt()  # the endpoints on the graph's topics now are this run's
 
     def _publish_truth(self) -> None:
         """The minefield's truth, latched (the recorder stores it with the run)."""
@@ -228,12 +236,14 @@ class _Run:
         """Complete the plant's subscriber count (step 0 starts) and run to the end."""
         mon = self.monitor
         mon.subscribe(self.node)
+        self.guard.adopt(only_mine=True)
         last_print = time.monotonic()
         while not mon.done():
             self.executor.spin_once(timeout_sec=0.05)
             self.check()
             now = time.monotonic()
             self._check_alive()
+            self.guard.check()  # another graph's node on the topics: ForeignGraphError
             if mon.plant_failure:
                 raise failed('plant_step_failed', f'the plant step failed at t = '
                               f'{mon.sim_time_s():.1f} s: {mon.plant_failure}')
@@ -287,6 +297,7 @@ def _analyse(sc: Scenario, out_dir: Path, bag: Path, run_wall_s: float,
         record = read_mission(bag, join='latest', meta=meta, namespace=namespace)
     else:
         record = mission_rows(read_mission(bag, meta=meta, namespace=namespace), sc)
+    record = own_truth(record, sc)  # never another run's latched truth
     metrics = compute_metrics(record, wall_time_s=run_wall_s)
     metrics.update(status or {})
     write_metrics(out_dir / 'metrics.json', metrics)
