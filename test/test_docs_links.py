@@ -29,8 +29,18 @@ OUTPUT_NAMES = frozenset({
     'orders.png', 'mine_range.png', 'summary.png', 'runs.csv', 'runs.jsonl', 'summary.json',
     'table.txt', 'feasibility.jsonl', 'campaign.yaml', 'CAMPAIGN.yaml',
 })
-# Files that work in progress on other branches creates, named before they exist (none now).
-PENDING: frozenset[str] = frozenset()
+# Files that work in progress on other branches creates, named before they exist: the contract
+# package and the bringup subpackages of the package layout (docs/DESIGN.md, "Layout").
+PENDING: frozenset[str] = frozenset({
+    'auv_common/', 'auv_common/auv_common/', 'auv_common/auv_common/ros/',
+    *(f'auv_common/auv_common/{m}.py' for m in (
+        'topics', 'frames', 'units', 'modes', 'limits', 'qos', 'message_rules',
+        'param_schema', 'flat_params', 'safe_yaml', 'jit', 'errors')),
+    *(f'auv_common/auv_common/ros/{m}.py' for m in ('qos', 'params', 'node', 'input_guard')),
+    *(f'bringup_scripts/auv_bringup/{d}/' for d in (
+        'scenario', 'engine', 'bags', 'analysis', 'campaign', 'mission')),
+    'test/support/',
+})
 PATH_SUFFIXES = (
     '.py', '.md', '.yaml', '.yml', '.msg', '.txt', '.toml', '.lock', '.xml', '.json', '.cfg',
     '.ini', '.mcap', '.db3', '.png', '.csv', '.sh',
