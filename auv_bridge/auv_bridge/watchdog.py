@@ -1,9 +1,10 @@
 """Command watchdog (pure: no clock of its own, the caller passes monotonic time in seconds).
 
-Used by the vehicle emulator, the vehicle bridge and the plant node: when no fresh command was
-fed for longer than ``timeout_s`` the caller must apply its safe command (rudders 0, rpm to a
-safe value). A caller that checks every ``period_s`` reacts to a command loss within
-``timeout_s + period_s`` of the last command.
+Used by the vehicle emulator and the vehicle bridge (the plant node checks the age of its last
+command itself, at each integration tick): when no fresh command was fed for longer than
+``timeout_s`` the caller must apply its safe command (rudders 0, rpm to a safe value). A caller
+that checks every ``period_s`` reacts to a command loss within ``timeout_s + period_s`` of the
+last command.
 """
 from __future__ import annotations
 
