@@ -3,7 +3,7 @@
 sources:
   sim: {command: '.venv/bin/auv-sim scenarios/{run}.yaml --out out/fig/{run}', date: 2026-12-22}
   sim_mode: {command: '.venv/bin/auv-sim scenarios/planned_ten_random_mines.yaml --out out/fig/demo-{run} --set guidance.avoidance.mode={run}', date: 2026-12-22}
-  test_v1: {command: '.venv/bin/python -m pytest test/test_dynamics_plant.py -k v1 -q', date: 2026-12-12}
+  test_v1: {command: '.venv/bin/python -m pytest test/auv_dynamics/test_dynamics_plant.py -k v1 -q', date: 2026-12-12}
   demo_graph: {command: 'make demo (real_time_factor in out/demo/metrics.json)', date: 2026-12-22}
   mc: {command: '.venv/bin/auv-campaign campaigns/thesis_montecarlo.yaml --out out/mc', date: 2026-12-16}
   bench_dynamics: {command: '.venv/bin/python bench/bench_dynamics.py', date: 2026-12-16}
@@ -12,17 +12,17 @@ sources:
   first_run: {command: 'make setup && time .venv/bin/auv-sim scenarios/planned_ten_random_mines.yaml --out DIR (twice)', date: 2026-12-16}
   setup_times: {command: 'time make setup; time make test; time bash .ci/run (in a fresh clone)', date: 2026-12-16}
   hops: {command: 'make bench (bench/bench_mission.py)', date: 2026-12-12}
-  watchdogs: {command: '.venv/bin/python -m pytest test/test_node_plant.py test/test_bridge_node.py test/test_bridge_emulator.py -k watchdog -s', date: 2026-12-16}
+  watchdogs: {command: '.venv/bin/python -m pytest test/auv_dynamics/test_node_plant.py test/auv_bridge/test_bridge_node.py test/auv_bridge/test_bridge_emulator.py -k watchdog -s', date: 2026-12-16}
   fuzz: {command: 'make test (the "fuzzed and bad inputs tried" lines)', date: 2026-12-12}
   seeds: {command: 'auv-sim scenarios/V-5_ten_random_mines.yaml --seed S for S in 0..39 (docs/scenarios.md)', date: 2026-12-22}
   bags: {command: '.venv/bin/auv-mission scenarios/IV-7_localization.yaml --out out/iv7; .venv/bin/python bench/bag_size.py out/iv7/bag', date: 2026-12-16}
   analyze: {command: '.venv/bin/auv-analyze BAG --out DIR on a 300 s mission bag (21 301 messages)', date: 2026-12-12}
   planner_options: {command: '.venv/bin/auv-campaign campaigns/planner_options.yaml --out out/options --seeds 0:50', date: 2026-12-16}
   planner_time: {command: '.venv/bin/python bench/bench_planner.py --fields 1 --realtime-s 15; .venv/bin/python bench/bench_planner.py --fields 0 --realtime-s 60', date: 2026-12-16}
-  all_stop: {command: '.venv/bin/python -m pytest test/test_guidance_all_stop.py -q -s', date: 2026-12-16}
-  conformance: {command: '.venv/bin/python -m pytest test/test_conformance.py -q -s', date: 2026-12-12}
+  all_stop: {command: '.venv/bin/python -m pytest test/auv_guidance/test_guidance_all_stop.py -q -s', date: 2026-12-16}
+  conformance: {command: '.venv/bin/python -m pytest test/graph/test_conformance.py -q -s', date: 2026-12-12}
   flood: {command: '.venv/bin/python bench/bench_flood.py', date: 2026-12-16}
-  bridge: {command: '.venv/bin/python -m pytest test/test_bridge_node.py -q -s', date: 2026-12-12}
+  bridge: {command: '.venv/bin/python -m pytest test/auv_bridge/test_bridge_node.py -q -s', date: 2026-12-12}
 figures:
   iii3_rudder_sat_pct: {value: '80', unit: '%', source: sim, run: III-3_sinusoid_sharp, metric: rudder_saturation_fraction, digits: 0}
   iii3_pos_err_ft: {value: '3.4', unit: ft, source: sim, run: III-3_sinusoid_sharp, metric: position_error_max_m}

@@ -30,7 +30,7 @@ OUTPUT_NAMES = frozenset({
     'table.txt', 'feasibility.jsonl', 'campaign.yaml', 'CAMPAIGN.yaml',
 })
 # Files that work in progress on other branches creates, named before they exist: the contract
-# package and the bringup subpackages of the package layout (docs/DESIGN.md, "Layout").
+# package, the bringup subpackages and the test layout of docs/DESIGN.md, "Layout".
 PENDING: frozenset[str] = frozenset({
     'auv_common/', 'auv_common/auv_common/', 'auv_common/auv_common/ros/',
     *(f'auv_common/auv_common/{m}.py' for m in (
@@ -39,7 +39,39 @@ PENDING: frozenset[str] = frozenset({
     *(f'auv_common/auv_common/ros/{m}.py' for m in ('qos', 'params', 'node', 'input_guard')),
     *(f'bringup_scripts/auv_bringup/{d}/' for d in (
         'scenario', 'engine', 'bags', 'analysis', 'campaign', 'mission')),
-    'test/support/',
+    'test/support/', 'search_lattice.py', 'clearance.py',
+    # the test layout (test/<package>/, test/graph/, test/workspace/, test/support/)
+    'test/auv_autopilot/test_node_autopilot.py',
+    'test/auv_bridge/test_bridge_emulator.py',
+    'test/auv_bridge/test_bridge_flood.py',
+    'test/auv_bridge/test_bridge_node.py',
+    'test/auv_bringup/campaign/test_campaign.py',
+    'test/auv_bringup/campaign/test_campaign_dask.py',
+    'test/auv_bringup/engine/test_offline_reference.py',
+    'test/auv_bringup/mission/test_fault_supervision.py',
+    'test/auv_bringup/mission/test_mission.py',
+    'test/auv_bringup/scenario/test_fault_files.py',
+    'test/auv_common/test_diagnostics_throttle.py',
+    'test/auv_common/test_node_inputs_realtime.py',
+    'test/auv_common/test_params_schema.py',
+    'test/auv_dynamics/test_dynamics_plant.py',
+    'test/auv_dynamics/test_node_plant.py',
+    'test/auv_guidance/test_guidance_all_stop.py',
+    'test/auv_guidance/test_guidance_flyable.py',
+    'test/auv_guidance/test_node_path_generator.py',
+    'test/auv_sonar_sim/test_node_localization.py',
+    'test/auv_sonar_sim/test_node_sonar.py',
+    'test/graph/test_chapter3_figures.py',
+    'test/graph/test_chapter4_avoidance.py',
+    'test/graph/test_chapter4_localization.py',
+    'test/graph/test_conformance.py',
+    'test/graph/test_fault_stamps.py',
+    'test/graph/test_graph_plant_autopilot.py',
+    'test/graph/test_mission_realtime_bridge.py',
+    'test/graph/test_namespaces.py',
+    'test/support/conformance.py',
+    'test/workspace/test_docs_links.py',
+    'test/workspace/test_lint.py',
 })
 PATH_SUFFIXES = (
     '.py', '.md', '.yaml', '.yml', '.msg', '.txt', '.toml', '.lock', '.xml', '.json', '.cfg',
