@@ -29,7 +29,6 @@ OUTPUT_NAMES = frozenset({
     'orders.png', 'mine_range.png', 'summary.png', 'runs.csv', 'runs.jsonl', 'summary.json',
     'table.txt', 'feasibility.jsonl', 'campaign.yaml', 'CAMPAIGN.yaml',
 })
-# Files that work in progress on other branches creates, named before they exist (none now).
 PENDING: frozenset[str] = frozenset()
 PATH_SUFFIXES = (
     '.py', '.md', '.yaml', '.yml', '.msg', '.txt', '.toml', '.lock', '.xml', '.json', '.cfg',
