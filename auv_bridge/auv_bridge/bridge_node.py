@@ -26,7 +26,7 @@ import time
 from collections import deque
 from typing import Any, Protocol, cast
 
-from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg  # type: ignore[attr-defined]
+from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.node import Node

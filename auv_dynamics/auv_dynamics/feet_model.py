@@ -52,7 +52,10 @@ def simulate_ft(x0: FloatArray, commands: Sequence[tuple[float, float, float]], 
     for rpm, drb, drs in commands:
         delta = np.array([rpm * abs(rpm), drb, drs])
         x = out[-1]
+
+        def f(s: FloatArray, d: FloatArray = delta) -> FloatArray:
+            return derivatives_ft(s, d, current_ft_s=current_ft_s)
         for _ in range(n_sub):
-            x = rk4_step(lambda s, d=delta: derivatives_ft(s, d, current_ft_s=current_ft_s), x, h)
+            x = rk4_step(f, x, h)
         out.append(x)
     return np.array(out)
