@@ -5,7 +5,7 @@ from pathlib import Path
 
 import yaml
 from distributed import LocalCluster
-from test.auv_bringup.campaign.cli.test_campaign import SMALL
+from test.auv_bringup.campaign.test_campaign import SMALL
 
 from auv_bringup.campaign.cli import main, read_jsonl
 

@@ -19,7 +19,7 @@ import pytest
 import yaml
 from test.support.processes import wait_until
 from rosbags.highlevel import AnyReader
-from test.auv_bringup.mission.runner.test_mission import _wait_progress, long_v2
+from test.auv_bringup.mission.test_mission import _wait_progress, long_v2
 
 from auv_bringup.errors import MissionError
 from auv_bringup.mission.runner import run_mission
