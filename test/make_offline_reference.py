@@ -1,8 +1,13 @@
 """Record the offline engine's reference trajectories and metrics (test/data/offline_reference).
 
-Run once before a change of the engine's speed (compiled kernels), so that
-test_offline_reference.py can show that the faster engine flies the same missions:
+test_offline_reference.py compares every machine's runs with this record within stated
+tolerances (1e-9 m, rad, ...; its docstring). Record before a change meant to keep the
+trajectories (a speed-up, a restructuring), so the tests show it does; re-record only after a
+deliberate change of the math, and say so in the commit:
     .venv/bin/python test/make_offline_reference.py
+Last recorded after the per-step math became BLAS-free (fixed-order floats in kalman2 and
+cottle_dkds), on an AMD EPYC (AVX2, FMA, no AVX-512); the previous record (an AVX-512 machine,
+numpy's OpenBLAS in those two places) differed from it by at most 7e-15 m.
 """
 from __future__ import annotations
 

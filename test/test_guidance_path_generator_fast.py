@@ -2,8 +2,9 @@
 
 ``_scan`` (compiled and interpreted) against numpy's vector ``np.hypot`` and the closing
 selection; the kept mines array against fresh copies; ``GuidanceOutput.of`` against the
-constructor; ``avoidance_dkds`` against the array formulas of IV-24 / Appendix B (numpy, as
-written in the thesis module docstring).
+constructor; ``avoidance_dkds`` against the array formulas of IV-24 / Appendix B (numpy
+element-wise, as written in the thesis module docstring; COTTLE1993's dot products summed in
+index order).
 """
 from __future__ import annotations
 
@@ -135,8 +136,18 @@ def test_guidance_output_of_equals_constructor() -> None:
         fast.leg_index = 3  # type: ignore[misc]  # still frozen
 
 
+def _index_order_dot(a: np.ndarray, b: np.ndarray) -> float:
+    """``a . b`` summed in index order from +0 (COTTLE1993's documented order; not numpy's
+    BLAS ``np.dot``, whose order and fused steps depend on the CPU's kernel)."""
+    acc = 0.0
+    for x, y in zip(a.tolist(), b.tolist(), strict=True):
+        acc += x * y
+    return acc
+
+
 def _dkds_arrays(r: np.ndarray, b: np.ndarray, p: AvoidanceParams) -> float:
-    """IV-24 (IMPROVED) and Appendix B (COTTLE1993) on arrays, as numpy evaluates them."""
+    """IV-24 (IMPROVED) and Appendix B (COTTLE1993) on arrays, as numpy evaluates them
+    element-wise (sums: numpy's ``np.sum``, COTTLE1993's ``_index_order_dot``)."""
     keep = np.isfinite(r) & np.isfinite(b)
     r, b = r[keep], b[keep]
     if r.size == 0:
@@ -148,10 +159,10 @@ def _dkds_arrays(r: np.ndarray, b: np.ndarray, p: AvoidanceParams) -> float:
         rf = np.where(near, p.range_factor_max,
                       np.abs((p.sensor_range_m - r) / np.where(near, 1.0, den)))
         bf = 1.0 - np.abs(b) * 2.0 / math.pi
-        bb = float(np.dot(b, b))
+        bb = _index_order_dot(b, b)
         if bb == 0.0:
-            return float(-p.k_scale_per_m2 * np.sum(rf * bf * sign))
-        return float(-p.k_scale_per_m2 * np.dot(rf * bf * np.abs(b), b) / bb)
+            return float(-p.k_scale_per_m2 * _index_order_dot(rf * bf, sign))
+        return float(-p.k_scale_per_m2 * _index_order_dot(rf * bf * np.abs(b), b) / bb)
     r_sat = p.avoid_range_m + p.saturation_margin_m
     rr = np.maximum(r, r_sat)
     rf = np.minimum(np.maximum((p.sensor_range_m - rr) / (rr - p.avoid_range_m), 0.0),

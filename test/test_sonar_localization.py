@@ -127,17 +127,32 @@ def test_errors_helper_and_validation() -> None:
         LocalizationParams(gate_m=0.0)
 
 
-def test_kalman_inverse_is_numpys_bit_for_bit() -> None:
-    """The filter's 2x2 inverse (numpy's gufunc called directly) equals ``np.linalg.inv`` bit
-    for bit, on covariance-like and general matrices, and raises as it does when singular."""
-    from auv_sonar_sim.localization import _inv
+def test_mahalanobis_gate_is_the_exact_chi_square_test() -> None:
+    """The gate's ``nu^T (P + Rz)^-1 nu`` (kalman2, fixed-order floats) decides as the exact
+    rational value does against ``gate_chi2``, for noisy contacts on noisy tracks (cases within
+    1e-9 relative of the threshold, where the last bits may decide, are left out)."""
+    from fractions import Fraction
     rng = np.random.default_rng(7)
-    for _ in range(2000):
-        a = rng.normal(size=(2, 2)) * 10.0 ** rng.uniform(-6, 6)
-        for m in (a, a @ a.T + 1e-4 * np.eye(2)):
-            assert np.array_equal(_inv(m), np.linalg.inv(m))
-            assert _inv(m).tobytes() == np.linalg.inv(m).tobytes()
-    with pytest.raises(np.linalg.LinAlgError):
-        _inv(np.zeros((2, 2)))
-    with pytest.raises(np.linalg.LinAlgError):
-        _inv(np.array([[1.0, 2.0], [2.0, 4.0]]))
+    params = LocalizationParams(range_noise_std_m=0.2, bearing_noise_std_rad=0.02,
+                                gate_mode=GateMode.MAHALANOBIS, gate_m=50.0)
+    decided = {True: 0, False: 0}
+    for _ in range(300):
+        loc = MineLocalizer(params)
+        mine = rng.uniform(-30, 30, 2)
+        for _ in range(int(rng.integers(1, 6))):
+            loc.update([_contact(mine, 0.0, 0.0, 0.0, rng, 0.2, 0.02)], 0.0, 0.0, 0.0)
+        tr = loc._tracks[0]
+        z, rz = loc._measure(float(np.hypot(*mine)) + float(rng.normal(0.0, 2.0)),
+                             math.atan2(mine[1], mine[0]) + float(rng.normal(0.0, 0.2)),
+                             0.0, 0.0, 0.0)
+        s = [Fraction(a) + Fraction(b) for a, b in zip(tr.p, rz, strict=True)]
+        n0, n1 = Fraction(z[0]) - Fraction(tr.x[0]), Fraction(z[1]) - Fraction(tr.x[1])
+        det = s[0] * s[3] - s[1] * s[2]
+        d2 = (n0 * (s[3] * n0 - s[1] * n1) + n1 * (s[0] * n1 - s[2] * n0)) / det
+        chi2 = Fraction(params.gate_chi2)
+        if abs(d2 - chi2) <= chi2 / 10 ** 9:
+            continue
+        rejects = d2 > chi2
+        assert loc._mahalanobis_rejects(tr, z, rz) is rejects
+        decided[rejects] += 1
+    assert decided[True] > 30 and decided[False] > 30

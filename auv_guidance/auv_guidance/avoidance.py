@@ -287,21 +287,23 @@ def avoidance_dkds(ranges_m: ArrayLike, bearings_rad: ArrayLike,
     # delKa = -sum(delKr.*delKb.*abs(BRG)/BRG)*Kscale  (MATLAB: (a*b')/(b*b'), a scalar).
     w, wb = np.empty(n), np.empty(n)
     cottle_weights(r, b, n, p.avoid_range_m, p.sensor_range_m, p.range_factor_max, w, wb)
-    return cottle_dkds(w, wb, b, n, p.k_scale_per_m2)
+    return float(cottle_dkds(w, wb, b, n, p.k_scale_per_m2))
 
 
+@jit
 def cottle_dkds(w: FloatArray, wb: FloatArray, bearings_rad: FloatArray, n: int,
                 k_scale_per_m2: float) -> float:
     """COTTLE1993 delKa of the first ``n`` mines from their ``cottle_weights``: the two dot
-    products by numpy (its BLAS sums in its own order), one mine: one product."""
-    b, w, wb = bearings_rad[:n], w[:n], wb[:n]
-    if n == 1:
-        b0 = float(b[0])
-        bb = 0.0 + b0 * b0
-        ab = 0.0 + float(wb[0]) * b0
-    else:  # (ndarray.dot: np.dot's BLAS call, with less overhead)
-        bb = float(b.dot(b))
-        ab = float(wb.dot(b))
+    products ``b . b`` and ``wb . b`` summed in index order from +0 (plain float math, no
+    BLAS: the same floats on every CPU, compiled or not)."""
+    bb, ab = 0.0, 0.0
+    for i in range(n):
+        bi = bearings_rad[i]
+        bb += bi * bi
+        ab += wb[i] * bi
     if bb == 0.0:  # all bearings 0: per-mine sign +1
-        return float(-k_scale_per_m2 * np.sum(w * np.where(b >= 0.0, 1.0, -1.0)))
+        acc = 0.0
+        for i in range(n):
+            acc += w[i] * (1.0 if bearings_rad[i] >= 0.0 else -1.0)
+        return -k_scale_per_m2 * acc
     return -k_scale_per_m2 * ab / bb

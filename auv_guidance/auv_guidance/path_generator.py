@@ -254,15 +254,14 @@ def _avoid(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
            theta_rad: float, improved: bool, avoid_m: float, sensor_m: float, margin_m: float,
            range_factor_max: float, k_scale_per_m2: float, r_out: FloatArray, b_out: FloatArray,
            w: FloatArray, wb: FloatArray) -> float:
-    """``_gather`` of the used mines, then IMPROVED: delKa (``improved_dkds``); COTTLE1993: their
-    ``cottle_weights`` into ``w``, ``wb`` and NaN (``cottle_dkds``, numpy's dot products,
-    follows)."""
+    """``_gather`` of the used mines, then their delKa: IMPROVED ``improved_dkds``; COTTLE1993
+    their ``cottle_weights`` into ``w``, ``wb``, then ``cottle_dkds``."""
     _gather(angles, ranges, used, n_used, theta_rad, r_out, b_out)
     if improved:
         return improved_dkds(r_out, b_out, n_used, avoid_m, sensor_m, margin_m,
                              range_factor_max, k_scale_per_m2)
     cottle_weights(r_out, b_out, n_used, avoid_m, sensor_m, range_factor_max, w, wb)
-    return math.nan
+    return cottle_dkds(w, wb, b_out, n_used, k_scale_per_m2)
 
 
 @jit
@@ -492,11 +491,10 @@ class PathGenerator:
         dka = 0.0
         if n_used:
             improved = av.mode is not AvoidanceMode.COTTLE1993
-            dka = _avoid(np.arctan2(dy, dx), range_arr, m.used, n_used, th, improved,
-                         av.avoid_range_m, av.sensor_range_m, av.saturation_margin_m,
-                         av.range_factor_max, av.k_scale_per_m2, m.r_used, m.b_used, m.w, m.wb)
-            dka = float(dka) if improved else cottle_dkds(m.w, m.wb, m.b_used, n_used,
-                                                          av.k_scale_per_m2)
+            dka = float(_avoid(np.arctan2(dy, dx), range_arr, m.used, n_used, th, improved,
+                               av.avoid_range_m, av.sensor_range_m, av.saturation_margin_m,
+                               av.range_factor_max, av.k_scale_per_m2, m.r_used, m.b_used,
+                               m.w, m.wb))
         lim = self._limits
         if p.steering is SteeringMode.LINEAR:
             along = along_track(x, y, leg)

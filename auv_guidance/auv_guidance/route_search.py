@@ -218,8 +218,9 @@ def min_clearance(points_xy: FloatArray, mines_xy: FloatArray) -> FloatArray:
     pts = np.asarray(points_xy, dtype=np.float64)
     if len(mines_xy) == 0:
         return np.full(pts.shape[:-1], np.inf)
-    d = pts[..., None, :] - mines_xy
-    out: FloatArray = np.sqrt(np.min(np.einsum('...ij,...ij->...i', d, d), axis=-1))
+    m = np.asarray(mines_xy, dtype=np.float64)
+    dx, dy = pts[..., None, 0] - m[:, 0], pts[..., None, 1] - m[:, 1]
+    out: FloatArray = np.sqrt(np.min(dx * dx + dy * dy, axis=-1))  # (dx^2 + dy^2, in this order)
     return out
 
 

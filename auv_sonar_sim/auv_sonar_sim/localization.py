@@ -26,8 +26,7 @@ from numpy.typing import NDArray
 from auv_dynamics.param_schema import meta, validate_fields
 from auv_dynamics.units import ft
 from auv_sonar_sim.errors import SonarSimError
-from auv_sonar_sim.kalman2 import _inv  # noqa: F401 - numpy's inverse, used by kalman2 (tests)
-from auv_sonar_sim.kalman2 import Mat2, kalman_update, matmul2, matmul2_t
+from auv_sonar_sim.kalman2 import Mat2, kalman_update, mahalanobis2, matmul2, matmul2_t
 from auv_sonar_sim.minefield import Minefield
 from auv_sonar_sim.sonar import Detection
 
@@ -144,9 +143,9 @@ class MineLocalizer:
 
     def _mahalanobis_rejects(self, tr: _TrackFilter, z: tuple[float, float], rz: Mat2
                              ) -> bool:
-        nu = np.array(z) - np.array(tr.x)
-        s = np.array(tr.p).reshape(2, 2) + np.array(rz).reshape(2, 2)
-        return float(nu @ np.linalg.solve(s, nu)) > self.params.gate_chi2
+        p = tr.p
+        s = (p[0] + rz[0], p[1] + rz[1], p[2] + rz[2], p[3] + rz[3])
+        return mahalanobis2((z[0] - tr.x[0], z[1] - tr.x[1]), s) > self.params.gate_chi2
 
     def update(self, detections: Sequence[Detection], x_m: float, y_m: float,
                psi_rad: float) -> list[MineEstimate]:

@@ -1,0 +1,97 @@
+"""Portability guard: no result depends on numpy's OpenBLAS kernel.
+
+numpy's bundled OpenBLAS picks its kernel per CPU (FMA or not, vector width), so a result
+computed through numpy's BLAS may differ in its last bits from one machine to another. The
+per-step math is written out in fixed-order floats instead (docs/performance.md,
+"Determinism and portability"); this guard checks it on this machine by forcing another
+kernel that the CPU can run (``OPENBLAS_CORETYPE=Sandybridge`` needs AVX, ``Prescott`` SSE3):
+
+- the reference, kalman2 and kernel tests run once more under it, in a subprocess, and pass;
+- trajectories recorded under every such kernel equal this process' bit for bit.
+
+Each subprocess first asserts that its kernel really is another one than this process'.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from blas_kernel import CANDIDATES, cpu_flags, openblas_corename
+from make_offline_reference import COLUMNS, record
+
+TEST = Path(__file__).resolve().parent
+REPO = TEST.parent
+HERE = openblas_corename()
+#: the kernels this CPU can run besides this process' (each checked again in its subprocess)
+OTHERS = [k for k, flag in CANDIDATES if flag in cpu_flags() and k.lower() != HERE.lower()]
+RERUN = ('test_offline_reference.py', 'test_sonar_fast_paths.py', 'test_engine_kernels.py',
+         'test_guidance_kernels.py', 'test_guidance_path_generator_fast.py')
+CASES = ('IV-4', 'V-5_s3_cottle1993_150s', 'V-5_s7_lags_noise', 'V-1_cottle1993_euler')
+PLANNED = 'planned_ten_random_mines.yaml'
+
+# run first in every subprocess: the forced kernel is in effect, and it is not this process'
+_SWITCHED = ('import sys; sys.path.insert(0, {test!r})\n'
+             'from blas_kernel import openblas_corename\n'
+             'name = openblas_corename()\n'
+             'assert name.lower() != {here!r}.lower(), f"OpenBLAS kernel not switched: {{name}}"\n'
+             'print("OpenBLAS kernel:", name, flush=True)\n')
+
+
+def _env(kernel: str) -> dict[str, str]:
+    return {**os.environ, 'OPENBLAS_CORETYPE': kernel, 'PYTHONPATH': str(TEST)}
+
+
+def _planned() -> dict[str, np.ndarray]:
+    from auv_bringup.offline import run_offline
+    from auv_bringup.overrides import load_scenario_with
+    rec = run_offline(load_scenario_with(REPO / 'scenarios' / PLANNED, [], None))
+    return {c: np.asarray(getattr(rec, c)) for c in COLUMNS}
+
+
+def test_another_kernel_is_available() -> None:
+    """This CPU can run at least one other kernel (else the guard would check nothing)."""
+    assert OTHERS, (HERE, sorted(cpu_flags() & {'avx', 'sse3'}))
+
+
+@pytest.mark.parametrize('kernel', OTHERS[:1])
+def test_reference_and_kernel_tests_pass_under_another_kernel(kernel: str) -> None:
+    """The recorded-reference, kalman2 and compiled-kernel tests, once more under another
+    OpenBLAS kernel (one subprocess, the kernel checked first)."""
+    code = _SWITCHED.format(test=str(TEST), here=HERE) + (
+        'import pytest\n'
+        f'sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", *{list(RERUN)!r}]))\n')
+    res = subprocess.run([sys.executable, '-c', code], cwd=TEST, env=_env(kernel),
+                         capture_output=True, text=True, timeout=900, check=False)
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-2000:]
+    assert 'OpenBLAS kernel: ' in res.stdout and ' passed' in res.stdout
+    assert ' failed' not in res.stdout and ' skipped' not in res.stdout, res.stdout[-2000:]
+
+
+@pytest.mark.parametrize('kernel', OTHERS)
+def test_trajectories_are_bit_identical_under_another_kernel(kernel: str,
+                                                             tmp_path: Path) -> None:
+    """Reflexive (IMPROVED, COTTLE1993 with its dot products, a noisy sonar with the general
+    Kalman path, Euler) and planned missions: every column bit for bit this process' (the same
+    machine, another BLAS kernel)."""
+    out = tmp_path / 'records.npz'
+    code = _SWITCHED.format(test=str(TEST), here=HERE) + (
+        'import numpy as np, make_offline_reference as m, test_portability as t\n'
+        'arrays = {}\n'
+        f'for name in {CASES!r}:\n'
+        '    cols, _ = m.record(name)\n'
+        '    arrays.update({name + "/" + c: v for c, v in cols.items()})\n'
+        'arrays.update({"planned/" + c: v for c, v in t._planned().items()})\n'
+        'np.savez(sys.argv[1], **arrays)\n')
+    res = subprocess.run([sys.executable, '-c', code, str(out)], cwd=TEST, env=_env(kernel),
+                         capture_output=True, text=True, timeout=600, check=False)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-3000:]
+    other = np.load(out)
+    here = {name: record(name)[0] for name in CASES}
+    here['planned'] = _planned()
+    for name, cols in here.items():
+        for c in COLUMNS:
+            assert cols[c].tobytes() == other[f'{name}/{c}'].tobytes(), f'{name} {c} ({kernel})'
