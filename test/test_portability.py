@@ -10,6 +10,13 @@ kernel that the CPU can run (``OPENBLAS_CORETYPE=Sandybridge`` needs AVX, ``Pres
 - trajectories recorded under every such kernel equal this process' bit for bit.
 
 Each subprocess first asserts that its kernel really is another one than this process'.
+
+Besides, the recorded references hold within their tolerances on an emulated older CPU: that
+kernel together with glibc's libm variants for a CPU without AVX2 and FMA
+(``GLIBC_TUNABLES=glibc.cpu.hwcaps=-AVX2,-FMA``) and numpy's baseline loops instead of its
+AVX2/AVX-512 ones (``NPY_DISABLE_CPU_FEATURES=X86_V3``). There the last bits do differ
+(``sin``, ``cos``, ``atan2``, ``exp``, ``log`` round differently), so only the tolerances are
+asserted.
 """
 from __future__ import annotations
 
@@ -95,3 +102,35 @@ def test_trajectories_are_bit_identical_under_another_kernel(kernel: str,
     for name, cols in here.items():
         for c in COLUMNS:
             assert cols[c].tobytes() == other[f'{name}/{c}'].tobytes(), f'{name} {c} ({kernel})'
+
+
+_LIBM = ('import math, hashlib\n'
+         'print("libm:", hashlib.sha256(repr([f(0.001 * i + 0.3) for i in range(20000) '
+         'for f in (math.sin, math.cos, math.exp)]).encode()).hexdigest())\n')
+
+
+def _libm_digest(env: dict[str, str]) -> str:
+    res = subprocess.run([sys.executable, '-c', _LIBM], env=env, capture_output=True,
+                         text=True, timeout=60, check=True)
+    return res.stdout.split('libm:')[1].strip()
+
+
+def test_references_hold_on_an_emulated_older_cpu() -> None:
+    """test_offline_reference.py's reference comparisons under another OpenBLAS kernel, libm's
+    variants for a CPU without AVX2/FMA and numpy's baseline SIMD loops, in a subprocess that
+    first checks that numpy's float64 ``sin`` loop is the baseline one (and, on a CPU with FMA,
+    that libm's results changed)."""
+    env = {**_env(OTHERS[0]), 'NPY_DISABLE_CPU_FEATURES': 'X86_V3',
+           'GLIBC_TUNABLES': 'glibc.cpu.hwcaps=-AVX2,-FMA'}
+    if 'fma' in cpu_flags():
+        assert _libm_digest(env) != _libm_digest({**os.environ, 'PYTHONPATH': str(TEST)})
+    code = _SWITCHED.format(test=str(TEST), here=HERE) + (
+        'import numpy as np, pytest\n'
+        'info = np._core._multiarray_umath.__cpu_targets_info__\n'
+        'assert info["sin"]["dd"]["current"].startswith("baseline"), info["sin"]\n'
+        'sys.exit(pytest.main(["-q", "-p", "no:cacheprovider", "test_offline_reference.py", '
+        '"-k", "matches_reference or catches"]))\n')
+    res = subprocess.run([sys.executable, '-c', code], cwd=TEST, env=env, capture_output=True,
+                         text=True, timeout=600, check=False)
+    assert res.returncode == 0, res.stdout[-4000:] + res.stderr[-2000:]
+    assert ' passed' in res.stdout and ' failed' not in res.stdout, res.stdout[-2000:]
