@@ -7,12 +7,16 @@ tests under another kernel to show that no result depends on it.
 from __future__ import annotations
 
 import ctypes
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
 
-#: kernels to force (OPENBLAS_CORETYPE) and the /proc/cpuinfo flag each needs
-CANDIDATES = (('Sandybridge', 'avx'), ('Prescott', 'sse3'))
+#: kernels to force (OPENBLAS_CORETYPE) and the /proc/cpuinfo flag each needs (Linux lists
+#: SSE3 as ``pni``)
+CANDIDATES = (('Sandybridge', 'avx'), ('Prescott', 'pni'))
 
 
 def openblas_corename() -> str:
@@ -36,3 +40,20 @@ def cpu_flags() -> set[str]:
         if line.startswith('flags'):
             return set(line.split(':', 1)[1].split())
     return set()
+
+
+def corename_under(kernel: str) -> str:
+    """The kernel OpenBLAS loads in a fresh process with ``OPENBLAS_CORETYPE=kernel`` (its
+    name may differ from the one asked for: ``Prescott`` reports ``Katmai`` here)."""
+    code = (f'import sys; sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})\n'
+            'from blas_kernel import openblas_corename; print(openblas_corename())\n')
+    res = subprocess.run([sys.executable, '-c', code], env={**os.environ,
+                         'OPENBLAS_CORETYPE': kernel}, capture_output=True, text=True,
+                         timeout=60, check=True)
+    return res.stdout.strip()
+
+
+def other_kernels() -> list[str]:
+    """The CANDIDATES this CPU can run whose kernel is not this process' one."""
+    here, flags = openblas_corename().lower(), cpu_flags()
+    return [k for k, flag in CANDIDATES if flag in flags and corename_under(k).lower() != here]

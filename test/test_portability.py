@@ -4,7 +4,8 @@ numpy's bundled OpenBLAS picks its kernel per CPU (FMA or not, vector width), so
 computed through numpy's BLAS may differ in its last bits from one machine to another. The
 per-step math is written out in fixed-order floats instead (docs/performance.md,
 "Determinism and portability"); this guard checks it on this machine by forcing another
-kernel that the CPU can run (``OPENBLAS_CORETYPE=Sandybridge`` needs AVX, ``Prescott`` SSE3):
+kernel that the CPU can run (``OPENBLAS_CORETYPE=Sandybridge`` needs AVX, ``Prescott`` SSE3,
+``pni`` in /proc/cpuinfo):
 
 - the reference, kalman2 and kernel tests run once more under it, in a subprocess, and pass;
 - trajectories recorded under every such kernel equal this process' bit for bit.
@@ -27,14 +28,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from blas_kernel import CANDIDATES, cpu_flags, openblas_corename
+from blas_kernel import cpu_flags, openblas_corename, other_kernels
 from make_offline_reference import COLUMNS, record
 
 TEST = Path(__file__).resolve().parent
 REPO = TEST.parent
 HERE = openblas_corename()
 #: the kernels this CPU can run besides this process' (each checked again in its subprocess)
-OTHERS = [k for k, flag in CANDIDATES if flag in cpu_flags() and k.lower() != HERE.lower()]
+OTHERS = other_kernels()
 RERUN = ('test_offline_reference.py', 'test_sonar_fast_paths.py', 'test_engine_kernels.py',
          'test_guidance_kernels.py', 'test_guidance_path_generator_fast.py')
 CASES = ('IV-4', 'V-5_s3_cottle1993_150s', 'V-5_s7_lags_noise', 'V-1_cottle1993_euler')
@@ -61,7 +62,7 @@ def _planned() -> dict[str, np.ndarray]:
 
 def test_another_kernel_is_available() -> None:
     """This CPU can run at least one other kernel (else the guard would check nothing)."""
-    assert OTHERS, (HERE, sorted(cpu_flags() & {'avx', 'sse3'}))
+    assert OTHERS, (HERE, sorted(cpu_flags() & {'avx', 'pni'}))
 
 
 @pytest.mark.parametrize('kernel', OTHERS[:1])
