@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from auv_common.jit import jit
-from auv_guidance.avoidance import cottle_weights, improved_dkds
+from auv_guidance.avoidance import cottle_dkds, cottle_weights, improved_dkds
 from auv_guidance.errors import GuidanceError
 
 __all__ = ['MineBuffers', 'Mines', 'avoid', 'bearings', 'gather', 'memory', 'mine_arrays',
@@ -102,18 +102,17 @@ def gather(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
 
 @jit
 def avoid(angles: FloatArray, ranges: FloatArray, used: IntArray, n_used: int,
-           theta_rad: float, improved: bool, avoid_m: float, sensor_m: float, margin_m: float,
-           range_factor_max: float, k_scale_per_m2: float, r_out: FloatArray, b_out: FloatArray,
-           w: FloatArray, wb: FloatArray) -> float:
-    """``gather`` of the used mines, then IMPROVED: delKa (``improved_dkds``); COTTLE1993: their
-    ``cottle_weights`` into ``w``, ``wb`` and NaN (``cottle_dkds``, numpy's dot products,
-    follows)."""
+          theta_rad: float, improved: bool, avoid_m: float, sensor_m: float, margin_m: float,
+          range_factor_max: float, k_scale_per_m2: float, r_out: FloatArray, b_out: FloatArray,
+          w: FloatArray, wb: FloatArray) -> float:
+    """``gather`` of the used mines, then their delKa: IMPROVED ``improved_dkds``; COTTLE1993
+    their ``cottle_weights`` into ``w``, ``wb``, then ``cottle_dkds``."""
     gather(angles, ranges, used, n_used, theta_rad, r_out, b_out)
     if improved:
         return improved_dkds(r_out, b_out, n_used, avoid_m, sensor_m, margin_m,
                              range_factor_max, k_scale_per_m2)
     cottle_weights(r_out, b_out, n_used, avoid_m, sensor_m, range_factor_max, w, wb)
-    return math.nan
+    return cottle_dkds(w, wb, b_out, n_used, k_scale_per_m2)
 
 
 def mine_arrays(ranges: FloatArray, dx: FloatArray, dy: FloatArray, theta_rad: float,

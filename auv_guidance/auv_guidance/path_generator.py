@@ -40,7 +40,7 @@ from auv_common.modes import GuidanceMode
 from auv_common.param_schema import meta
 from auv_common.units import FT_TO_M, wrap_angle
 from auv_guidance.all_stop import AllStopHold
-from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams, cottle_dkds
+from auv_guidance.avoidance import AvoidanceMode, AvoidanceParams
 from auv_guidance.errors import GuidanceError
 from auv_guidance.kinematics import KinematicsMode, PathState, Reference, reference
 from auv_guidance.mine_arrays import MineBuffers, Mines
@@ -347,11 +347,10 @@ class PathGenerator:
         dka = 0.0
         if n_used:
             improved = av.mode is not AvoidanceMode.COTTLE1993
-            dka = _avoid(np.arctan2(m.dy, m.dx), range_arr, m.used, n_used, th, improved,
-                         av.avoid_range_m, av.sensor_range_m, av.saturation_margin_m,
-                         av.range_factor_max, av.k_scale_per_m2, m.r_used, m.b_used, m.w, m.wb)
-            dka = float(dka) if improved else cottle_dkds(m.w, m.wb, m.b_used, n_used,
-                                                          av.k_scale_per_m2)
+            dka = float(_avoid(np.arctan2(m.dy, m.dx), range_arr, m.used, n_used, th, improved,
+                               av.avoid_range_m, av.sensor_range_m, av.saturation_margin_m,
+                               av.range_factor_max, av.k_scale_per_m2, m.r_used, m.b_used,
+                               m.w, m.wb))
         if p.steering is SteeringMode.LINEAR:
             along = along_track(x, y, leg)
         else:  # the SATURATED step in one compiled call
