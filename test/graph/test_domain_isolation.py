@@ -42,7 +42,7 @@ def domain_env(ros_env: dict[str, str]) -> dict[str, str]:
     """The session's environment in a ROS domain nobody else uses now (as ``--domain-id auto``
     picks it): another test session on this machine may share the session's domain, and its
     graph would rightly be refused as a foreign one."""
-    from auv_bringup.mission.runner.domain_guard import pick_domain
+    from auv_bringup.mission.domain_guard import pick_domain
     return dict(ros_env, ROS_DOMAIN_ID=str(pick_domain()))
 
 
@@ -326,7 +326,7 @@ def test_of_two_runners_listening_together_the_earlier_one_flies(domain_env: dic
                                                                 ) -> None:
     """Both runners are in their listen, before either has an endpoint on the graph's topics:
     the names carry when each process started, and only the later one is refused."""
-    from auv_bringup.mission.runner.domain_guard import ForeignGraphError, RunGuard
+    from auv_bringup.mission.domain_guard import ForeignGraphError, RunGuard
     earlier, later = _Nodes(domain_env), _Nodes(domain_env)
     try:
         first = earlier.node('auv_mission_1000_11')

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from auv_bringup.analysis.figure_args import add_figure_arguments
 from auv_bringup.errors import BringupError
-from auv_bringup.mission.runner.domain_guard import add_domain_argument, apply_domain_id
+from auv_bringup.mission.domain_guard import add_domain_argument, apply_domain_id
 from auv_bringup.mission.runner import run_mission
 from auv_bringup.scenario.overrides import add_override_arguments, load_scenario_with
 

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from auv_bringup.engine.offline import mission_meta
-from auv_bringup.mission.runner.domain_guard import RunGuard, own_truth, runner_node_name
+from auv_bringup.mission.domain_guard import RunGuard, own_truth, runner_node_name
 from auv_bringup.errors import BringupError, MissionError
 from auv_bringup.mission.bridge import start_bridge
 from auv_bringup.mission.dds import FASTDDS_PROFILE_ENV, fastdds_profile
