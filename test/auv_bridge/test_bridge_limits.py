@@ -208,7 +208,7 @@ def test_a_bad_parameter_is_named(tmp_path: Path, param: str, value: Any, reason
     key = make_key(tmp_path / 'key', KEY)
     proc = DeadlineProcess(bridge_args(key, 0, 1, f'limits.rpm_max:={ABOVE[1]!r}',
                                        f'{param}:={value!r}'), tmp_path, 'bad', deadline_s=30)
-    assert proc.proc.wait(30) == 2
+    assert proc.popen.wait(30) == 2
     proc.stop()
     assert reason in proc.stderr(), proc.stderr()
 

@@ -29,7 +29,7 @@ from auv_bringup.analysis.metrics import compute_metrics
 from auv_bringup.engine.offline import run_offline
 from auv_bringup.scenario.loader import scenario_from_dict
 
-REPO = Path(__file__).resolve().parents[1]
+from test.support.paths import REPO
 V2 = REPO / 'scenarios' / 'V-2_single_mine.yaml'
 V3 = REPO / 'scenarios' / 'V-3_four_mines.yaml'
 #: metrics.json keys that differ between a graph run and auv-sim by nature (wall clock, status)

@@ -50,8 +50,12 @@ FULL_ONLY = (
     'auv_bridge/test_bridge_emulator.py::test_emulator_process_lockstep_and_rejections',
     'auv_bridge/test_bridge_emulator.py::test_emulator_process_realtime_watchdog',
     'auv_bridge/test_bridge_emulator.py::test_emulator_refuses_non_loopback_and_bad_keys',
+    'auv_bridge/test_bridge_limits.py::test_lockstep_bridge_applies_the_scenario_limits',
+    'auv_bridge/test_bridge_limits.py::test_the_node_seals_with_its_limits_and_names_a_refused_send',
+    'auv_bridge/test_bridge_limits.py::test_a_bad_parameter_is_named',
     # node processes started through `ros2 run`
     'auv_common/test_params_schema.py::test_an_unknown_params_file_key_exits_2_naming_it',
+    'auv_common/test_params_schema.py::test_an_unknown_command_line_parameter_exits_2_naming_it',
     # colcon build, the ROS lookups and messages between processes, mypy over the packages
     'workspace/test_workspace_colcon.py',
     'workspace/test_workspace_ament.py',

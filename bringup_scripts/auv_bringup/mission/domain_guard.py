@@ -109,7 +109,7 @@ def graph_topics(namespace: str) -> list[str]:
     from auv_common.topics import TOPICS
     rel = [TOPICS[k] for k in ('odometry', 'command', 'reference', 'detections', 'estimates',
                                'status', 'truth', 'route')]
-    clock = f'{namespace}/clock' if namespace else TOPICS['clock']
+    clock = namespace + TOPICS['clock']  # namespaced lockstep graphs move /clock too
     return [f'{namespace}/{t}' for t in rel] + [clock]
 
 

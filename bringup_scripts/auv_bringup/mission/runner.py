@@ -72,24 +72,7 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
     with StopSignals() as signals:
         run = _Run(sc, out_dir, realtime=realtime, quiet=quiet, stall_timeout_s=stall_timeout_s,
                    namespace=namespace, check=signals.check)
-        failure: MissionError | None = None
-        try:
-            run.start(bag, storage, plant)
-            run.fly()
-        except MissionError as err:
-            failure = err
-        except (Stopped, KeyboardInterrupt) as err:
-            signum = err.signum if isinstance(err, Stopped) else signal.SIGINT
-            failure = stopped(signum)
-        except Exception as err:  # the runner's own crash: the children still go, below
-            failure = MissionError(f'auv-mission failed: {type(err).__name__}: {err}')
-            failure.end_reason = 'error'  # type: ignore[attr-defined]
-            raise
-        finally:
-            with signals.shield():  # a second Ctrl-C must not leave a child behind
-                run.shutdown()
-        if failure is None and signals.first is not None:
-            failure = stopped(signals.first)
+        failure = _fly(run, signals, bag, storage, plant)
     status = end_status(failure, run.monitor.end_reason)
     if getattr(failure, 'before_start', False):  # refused before its graph started: no bag
         from auv_bringup.analysis.metrics import write_metrics
@@ -115,6 +98,31 @@ def run_mission(sc: Scenario, out_dir: Path, *, realtime: bool = False, storage:
               f'{result.metrics.get("real_time_factor"):.1f}x), start-up to the first step '
               f'{run.monitor.startup_s:.2f} s', flush=True)
     return result
+
+
+def _fly(run: _Run, signals: StopSignals, bag: Path, storage: str,
+         plant: str) -> MissionError | None:
+    """Start and fly ``run``, then stop its processes whatever happened; the error that cut
+    it short (None: it completed). The runner's own crash is raised after the shutdown."""
+    failure: MissionError | None = None
+    try:
+        run.start(bag, storage, plant)
+        run.fly()
+    except MissionError as err:
+        failure = err
+    except (Stopped, KeyboardInterrupt) as err:
+        signum = err.signum if isinstance(err, Stopped) else signal.SIGINT
+        failure = stopped(signum)
+    except Exception as err:  # the runner's own crash: the children still go, below
+        failure = MissionError(f'auv-mission failed: {type(err).__name__}: {err}')
+        failure.end_reason = 'error'  # type: ignore[attr-defined]
+        raise
+    finally:
+        with signals.shield():  # a second Ctrl-C must not leave a child behind
+            run.shutdown()
+    if failure is None and signals.first is not None:
+        failure = stopped(signals.first)
+    return failure
 
 
 class _Run:
