@@ -36,6 +36,10 @@ def ros_environment() -> dict[str, str]:
     return env
 
 
+#: The bag tests' DDS settings (loopback, UDP transport; test_bags_record.py says why).
+UDP_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+
+
 def clean_shared_memory() -> None:
     """Remove FastDDS shared-memory files whose owner process is gone.
 

@@ -36,7 +36,7 @@ from auv_bringup.bags.recorder import Recorder, contract_topics
 from auv_common.ros.qos import QOS_LATCHED, QOS_STREAM
 from auv_common.topics import TOPICS
 from auv_common.ros.stamps import ns_to_stamp
-from test.support.ros_env import ros_environment
+from test.support.ros_env import UDP_ENV, ros_environment
 
 # Topics under a namespace unique to each test (set by the autouse fixture): neither another
 # process sharing the domain id nor a node left over from an earlier test (a latched truth
@@ -46,7 +46,7 @@ TOP: dict[str, str] = {}
 _COUNTER = itertools.count()
 # Loopback discovery. (FASTDDS_BUILTIN_TRANSPORTS is ignored by rmw_fastrtps under LOCALHOST;
 # the delivery failures once blamed on shared memory came from a harness cleanup, since fixed.)
-DDS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+DDS_ENV = UDP_ENV
 ENV = {**ros_environment(), **DDS_ENV}
 DT_NS = 100_000_000
 N_STEPS = 12

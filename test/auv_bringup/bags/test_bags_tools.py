@@ -29,12 +29,12 @@ from auv_bringup.analysis.cli import main as analyze_main
 from auv_bringup.bags.bag_io import DEFAULT_TOPICS, read_mission
 from auv_bringup.bags.bag_io import auv_typestore
 from auv_bringup.analysis.metrics import METRIC_KEYS
-from test.support.ros_env import ros_environment
+from test.support.ros_env import UDP_ENV, ros_environment
 
 NS = ''  # per-test topic namespace (autouse fixture; see test_bags_record for why)
 T: dict[str, str] = {}
 _COUNTER = itertools.count()
-DDS_ENV = {'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', 'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+DDS_ENV = UDP_ENV
 ENV = {**ros_environment(), **DDS_ENV}
 DT_NS = 100_000_000
 T0_NS = 1_700_000_000_000_000_000
