@@ -4,7 +4,8 @@ SHELL := /bin/bash
 ROOT := $(abspath .)
 VENV := $(ROOT)/.venv
 PY := $(VENV)/bin/python
-PIP := $(VENV)/bin/pip --disable-pip-version-check -q
+# --no-compile: modules are byte-compiled when first imported, not all at install
+PIP := $(VENV)/bin/pip --disable-pip-version-check -q --no-compile
 PYTHON ?= python3
 PACKAGES := $(patsubst %/setup.py,%,$(wildcard */setup.py))
 DEMO_OUT ?= $(ROOT)/out/demo
@@ -27,6 +28,7 @@ MSG_SOURCES := $(wildcard auv_msgs/msg/*.msg) auv_msgs/CMakeLists.txt auv_msgs/p
 	auv_msgs/pyproject.toml
 $(VENV)/.stamp-msgs: $(MSG_SOURCES) $(VENV)/.stamp-deps
 	AMENT_PREFIX_PATH=$(VENV) CMAKE_PREFIX_PATH=$(VENV) PATH=$(VENV)/bin:$$PATH \
+		CMAKE_BUILD_PARALLEL_LEVEL=2 \
 		$(PIP) install --no-build-isolation --no-deps --force-reinstall ./auv_msgs
 	touch $@
 

@@ -217,8 +217,9 @@ def test_resume_skips_done_runs(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_keeps_finished_runs_and_resumes(tmp_path: Path) -> None:
+    # 60 s missions: long enough that Ctrl-C after the first two lands mid-campaign
     path = _write(tmp_path, {**SMALL, 'seeds': {'start': 0, 'stop': 24},
-                             'set': {'duration_s': 20.0}})
+                             'set': {'duration_s': 60.0}})
     out = tmp_path / 'out'
     cmd = [sys.executable, '-m', 'auv_bringup.campaign.cli', str(path), '--out', str(out),
            '--workers', '2', '--no-figures']

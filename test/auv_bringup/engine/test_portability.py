@@ -35,10 +35,11 @@ from test.support.paths import REPO
 HERE = openblas_corename()
 #: the kernels this CPU can run besides this process' (each checked again in its subprocess)
 OTHERS = other_kernels()
+#: the recorded-reference and kalman2 tests, and the path generator's compiled step against its
+#: float oracle (the compiled-against-interpreted kernel tests compute nothing through BLAS;
+#: whole missions under every other kernel are compared below)
 RERUN = ('test/auv_bringup/engine/test_offline_reference.py',
          'test/auv_sonar_sim/test_sonar_fast_paths.py',
-         'test/auv_bringup/engine/test_engine_kernels.py',
-         'test/auv_guidance/test_guidance_kernels.py',
          'test/auv_guidance/test_guidance_path_generator_fast.py')
 CASES = ('IV-4', 'V-5_s3_cottle1993_150s', 'V-5_s7_lags_noise', 'V-1_cottle1993_euler')
 PLANNED = 'planned_ten_random_mines.yaml'
@@ -69,7 +70,7 @@ def test_another_kernel_is_available() -> None:
 
 @pytest.mark.parametrize('kernel', OTHERS[:1])
 def test_reference_and_kernel_tests_pass_under_another_kernel(kernel: str) -> None:
-    """The recorded-reference, kalman2 and compiled-kernel tests, once more under another
+    """The recorded-reference, kalman2 and path-generator kernel tests, once more under another
     OpenBLAS kernel (one subprocess, the kernel checked first)."""
     code = _SWITCHED.format(test=str(REPO), here=HERE) + (
         'import pytest\n'
