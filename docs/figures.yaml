@@ -7,7 +7,9 @@ sources:
   demo_graph: {command: 'make demo (real_time_factor in out/demo/metrics.json)', date: 2026-12-22}
   mc: {command: '.venv/bin/auv-campaign campaigns/thesis_montecarlo.yaml --out out/mc', date: 2026-12-16}
   bench_dynamics: {command: '.venv/bin/python bench/bench_dynamics.py', date: 2026-12-16}
-  bench_mission: {command: 'make bench (bench/bench_mission.py --runs 3)', date: 2026-12-12}
+  bench_mission: {command: 'make bench (bench/bench_mission.py --runs 3)', date: 2026-12-22}
+  bench_engine: {command: '.venv/bin/python bench/bench_campaign.py --mission-only', date: 2026-12-22}
+  bench_latency: {command: 'make bench (bench/bench_mission.py, real-time part)', date: 2026-12-12}
   bench_campaign: {command: '.venv/bin/python bench/bench_campaign.py; AUV_NO_JIT=1 .venv/bin/python bench/bench_campaign.py --mission-only', date: 2026-12-16}
   first_run: {command: 'make setup && time .venv/bin/auv-sim scenarios/planned_ten_random_mines.yaml --out DIR (twice)', date: 2026-12-16}
   setup_times: {command: 'time make setup; time make test; time bash .ci/run (in a fresh clone)', date: 2026-12-16}
@@ -49,8 +51,8 @@ figures:
   demo_cottle_closest_ft: {value: '14.7', unit: ft, source: sim_mode, run: cottle1993, metric: min_mine_range_vehicle_m}
   demo_cottle_time_s: {value: '77.8', unit: s, source: sim_mode, run: cottle1993, metric: time_to_goal_s}
   demo_cottle_ratio: {value: '1.14', unit: '-', source: sim_mode, run: cottle1993, metric: path_length_ratio, digits: 2}
-  demo_graph_rtf: {value: '5.5', unit: x, source: demo_graph}
-  demo_graph_load: {value: '12–16', unit: '-', source: demo_graph}
+  demo_graph_rtf: {value: '21.8', unit: x, source: demo_graph}
+  demo_graph_load: {value: '1.3', unit: '-', source: demo_graph}
   mc_feasible: {value: '778', unit: fields, source: mc}
   mc_hold: {value: '703', unit: fields, source: mc}
   mc_no_hold: {value: '283 of the 986', unit: fields, source: mc}
@@ -64,16 +66,16 @@ figures:
   bench_plant_step_us: {value: '53', unit: µs, source: bench_dynamics}
   bench_autopilot_us: {value: '21', unit: µs, source: bench_dynamics}
   bench_closed_loop_160_s: {value: '0.10–0.16', unit: s, command: .venv/bin/python bench/bench_dynamics.py, date: 2026-12-12}
-  bench_load: {value: '0.9–2.2 (mission), 1.2–1.7 (campaign), 3–4 (cores)', unit: '-', source: bench_campaign}
-  mission_v5_rtf: {value: '21.3', unit: x, source: bench_mission}
-  mission_v5_rtf_runs: {value: '23.8, 20.5, 21.3', unit: x, source: bench_mission}
-  mission_bridge_rtf: {value: '19.4', unit: x, source: bench_mission}
-  mission_startup_s: {value: '1.78', unit: s, source: bench_mission}
-  mission_startup_range_s: {value: '1.56–1.89', unit: s, source: bench_mission}
-  mission_latency_median_ms: {value: '1.47', unit: ms, source: bench_mission}
-  mission_latency_p99_ms: {value: '6.19', unit: ms, source: bench_mission}
-  sim_engine_rtf: {value: '1455–2165', unit: x, source: bench_campaign}
-  sim_engine_us_per_step: {value: '46–69', unit: µs, source: bench_campaign}
+  bench_load: {value: '0.4–1.9 (mission), 1.2 (engine), 1.2–1.7 (campaign), 3–4 (cores)', unit: '-', source: bench_campaign}
+  mission_v5_rtf: {value: '22.5', unit: x, source: bench_mission}
+  mission_v5_rtf_runs: {value: '22.5, 23.6, 20.1', unit: x, source: bench_mission}
+  mission_bridge_rtf: {value: '19.2', unit: x, source: bench_mission}
+  mission_startup_s: {value: '3.27', unit: s, source: bench_mission}
+  mission_startup_range_s: {value: '3.13–3.71', unit: s, source: bench_mission}
+  mission_latency_median_ms: {value: '1.47', unit: ms, source: bench_latency}
+  mission_latency_p99_ms: {value: '6.19', unit: ms, source: bench_latency}
+  sim_engine_rtf: {value: '1332–1416', unit: x, source: bench_engine}
+  sim_engine_us_per_step: {value: '71–75', unit: µs, source: bench_engine}
   sim_engine_rtf_interp: {value: '754', unit: x, source: bench_campaign}
   campaign_runs_s: {value: '21.7–26.2', unit: runs/s, source: bench_campaign}
   campaign_planned_runs_s: {value: '11.8–14.7', unit: runs/s, source: bench_campaign}
