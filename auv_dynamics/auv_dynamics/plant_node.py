@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any, Protocol, cast
 
 from auv_msgs.msg import ActuatorCommand as ActuatorCommandMsg
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -41,6 +40,7 @@ from auv_dynamics.errors import DynamicsError
 from auv_dynamics.params import VehicleParams
 from auv_dynamics.plant import ActuatorCommand, Plant, VehicleState
 from auv_dynamics.plant_node_params import PlantNodeParams
+from auv_common.ros.typed import node_logger
 from auv_common.ros.qos import QOS_CLOCK, QOS_STREAM
 from auv_common.topics import TOPICS
 from auv_common.ros.params import declare, declare_dataclass, declare_frames
@@ -56,18 +56,6 @@ __all__ = ['PlantNode', 'main', 'COMMAND_FIELDS', 'WATCHDOG_PERIOD_S']
 #: Real time: longest integration tick, hence the watchdog's check period [s].
 WATCHDOG_PERIOD_S = 0.05
 
-
-class _Logger(Protocol):
-    """The methods of rclpy's node logger this node calls (rclpy leaves them unannotated)."""
-
-    def info(self, message: str, **kwargs: Any) -> bool: ...
-
-    def error(self, message: str, **kwargs: Any) -> bool: ...
-
-
-def node_logger(node: Node) -> _Logger:
-    """``node.get_logger()``, typed (a narrow cast: rclpy leaves it unannotated)."""
-    return cast(_Logger, cast(Any, node).get_logger())
 
 
 class PlantNode(Node):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from concurrent.futures import ThreadPoolExecutor
 from enum import Enum
-from typing import Any, Protocol, cast
+from typing import Any, cast
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -25,6 +25,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 
+from auv_common.ros.typed import node_logger
 from auv_common.frames import FRAME_MAP
 from auv_common.ros.qos import QOS_LATCHED, QOS_STREAM, odometry_qos
 from auv_common.topics import TOPICS
@@ -57,16 +58,6 @@ _THESIS_TRACK = Track([Waypoint(ft(-50.0), ft(-50.0)), Waypoint(ft(50.0), ft(50.
 NODE_DEFAULTS = {'start': _THESIS_START, 'track': _THESIS_TRACK,
                  'profile': CurvatureProfile(ProfileKind.ZERO)}
 
-
-class _Logger(Protocol):
-    """The methods of rclpy's node logger this node calls (rclpy leaves them unannotated)."""
-
-    def info(self, message: str, **kwargs: Any) -> bool: ...
-
-
-def node_logger(node: Node) -> _Logger:
-    """``node.get_logger()``, typed (a narrow cast: rclpy leaves it unannotated)."""
-    return cast(_Logger, cast(Any, node).get_logger())
 
 
 class NodeMode(Enum):

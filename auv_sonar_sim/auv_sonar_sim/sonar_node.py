@@ -12,11 +12,11 @@ reporting are :mod:`auv_common.ros.input_guard`'s.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, Protocol, cast
 
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
+from auv_common.ros.typed import node_logger
 from auv_common.frames import FRAME_BODY
 from auv_common.ros.qos import QOS_STREAM, odometry_qos
 from auv_common.topics import TOPICS
@@ -44,18 +44,6 @@ def detections_to_msg(detections: Sequence[Detection], stamp_ns: int,
                       for d in detections]
     return msg
 
-
-class _Logger(Protocol):
-    """The methods of rclpy's node logger this node calls (rclpy leaves them unannotated)."""
-
-    def info(self, message: str, **kwargs: Any) -> bool: ...
-
-    def warning(self, message: str, **kwargs: Any) -> bool: ...
-
-
-def node_logger(node: Node) -> _Logger:
-    """``node.get_logger()``, typed (a narrow cast: rclpy leaves it unannotated)."""
-    return cast(_Logger, cast(Any, node).get_logger())
 
 
 class SonarNode(Node):

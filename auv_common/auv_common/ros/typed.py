@@ -1,22 +1,28 @@
 """Typed views of the few rclpy calls the glue makes that rclpy leaves unannotated.
 
-rclpy (Jazzy) ships ``py.typed`` but its loggers, ``Node.destroy_node`` and
-``QoSProfile.__init__`` carry no annotations, so strict mypy refuses to call them from typed
-code. Each is called here once through a narrow cast, with the signature this project uses.
+rclpy (Jazzy) ships ``py.typed`` but its loggers, ``Node.destroy_node``, ``Timer.cancel`` and
+``QoSProfile.__init__`` carry no annotations, and ``rclpy.Context`` / ``rclpy.try_shutdown``
+are not re-exported, so strict mypy refuses them in typed code. Each is called here once
+through a narrow cast, with the signature this project uses (nodes, glue and bringup alike).
 """
 from __future__ import annotations
 
 from typing import Any, Protocol, cast
 
 import rclpy.logging
+import rclpy.utilities
+from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ['Logger', 'get_logger', 'node_logger', 'destroy_node', 'qos_profile']
+__all__ = ['Logger', 'get_logger', 'node_logger', 'destroy_node', 'qos_profile', 'cancel_timer',
+           'new_context', 'try_shutdown']
 
 
 class Logger(Protocol):
     """The methods of rclpy's RcutilsLogger this project calls."""
+
+    def info(self, message: str, **kwargs: Any) -> bool: ...
 
     def warning(self, message: str, **kwargs: Any) -> bool: ...
 
@@ -46,3 +52,18 @@ def qos_profile(*, history: HistoryPolicy, depth: int, reliability: ReliabilityP
     return cast(QoSProfile, cast(Any, QoSProfile)(history=history, depth=depth,
                                                   reliability=reliability,
                                                   durability=durability))
+
+
+def cancel_timer(timer: Any) -> None:
+    """``timer.cancel()`` of an rclpy timer."""
+    cast(Any, timer).cancel()
+
+
+def new_context() -> Context:
+    """``rclpy.Context()``: a context of its own (not the default one)."""
+    return Context()
+
+
+def try_shutdown(context: Context | None = None) -> None:
+    """``rclpy.try_shutdown(context=...)``: shut ``context`` down unless it already is."""
+    rclpy.utilities.try_shutdown(context=context)

@@ -27,7 +27,7 @@ from auv_bringup.bags.bag_io import open_bag
 from auv_bringup.bags.recorder import message_class
 from auv_bringup.errors import BagError, BringupError
 from auv_common.qos import LATCHED_DEPTH
-from auv_bringup.ros_typed import destroy_node, qos_profile, try_shutdown
+from auv_common.ros.typed import destroy_node, qos_profile, try_shutdown
 
 __all__ = ['Player', 'main']
 

@@ -55,7 +55,7 @@ from auv_bringup.bags.clock import GraphClock, cdr_stamp_ns
 from auv_bringup.bags.viz import VIZ_TOPICS, VizDeriver
 from auv_bringup.errors import BringupError
 from auv_common.ros.qos import QOS_LATCHED, QOS_STREAM
-from auv_bringup.ros_typed import cancel_timer, destroy_node, qos_profile, try_shutdown
+from auv_common.ros.typed import cancel_timer, destroy_node, qos_profile, try_shutdown
 
 __all__ = ['Recorder', 'contract_topics', 'message_class', 'main']
 

@@ -159,7 +159,7 @@ class _Run:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.signals import SignalHandlerOptions
 
-        from auv_bringup.ros_typed import new_context
+        from auv_common.ros.typed import new_context
         # Always a context of its own: the default one may be in use by the caller, or shut down
         # by an earlier run (rclpy cannot init it twice).
         self.context = new_context()
@@ -276,7 +276,7 @@ class _Run:
 
     def shutdown(self) -> None:
         """Stop the nodes (deadline 5 s), then the recorder (it closes the bag), then rclpy."""
-        from auv_bringup.ros_typed import destroy_node, try_shutdown
+        from auv_common.ros.typed import destroy_node, try_shutdown
         first_wall = self.monitor.first_wall
         if first_wall is not None and not self.run_wall_s:
             self.run_wall_s = time.monotonic() - first_wall
