@@ -160,7 +160,7 @@ class Recorder:
             default every topic whose name ends with the truth topic's (/sim/mines_truth).
         depth: Reader queue depth of each subscription; DDS keeps receiving into it while
             Python is busy (a chunk flush, a GC pause). What it cannot cover: a sample the
-            publisher's own history (QOS_STREAM: depth STREAM_DEPTH) overwrites before it was delivered.
+            publisher's own history (QOS_STREAM, STREAM_DEPTH) overwrites before it was delivered.
         flush_period_s: Chunk close / commit period (crash safety); 0 disables the timer.
         log_time: 'stamp' (the graph's clock, see the module docstring) or 'receive'.
         compress: zstd chunk compression of an MCAP bag.
